@@ -1,0 +1,150 @@
+"""The low-level loop: 50 Hz hand velocity commands to 500 Hz joint set-points.
+
+At every control step the commanded hand velocity (x, y, yaw rate and an
+optional vertical speed for lifting) is integrated into a target palm pose at
+the end of the step; inverse kinematics turns that pose into joint targets.
+At every physics substep the PD servos of the mount receive the linearly
+interpolated joint set-point and the matching joint velocity (feed-forward).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from graspsuite.control.inverse_kinematics import ArmIK, FloatingIK
+
+# Hand speed bounds of the seed paper (section State and Action Space).
+MAX_HAND_SPEED = 1.0  # m/s along x and y
+MAX_YAW_RATE = 1.0  # rad/s
+MAX_LIFT_SPEED = 0.5  # m/s, used by the lift test only
+
+
+@dataclasses.dataclass
+class MotionStatus:
+  """What the last control step could not do (flags, never exceptions)."""
+  joint_limit_reached: bool = False
+  target_unreachable: bool = False
+
+
+class HandMotionController:
+  """Tracks a horizontal palm pose with a mount's joint servos.
+
+  Args:
+    mount: a :class:`~graspsuite.entities.panda_arm.PandaArm` or
+      :class:`~graspsuite.entities.floating_mount.FloatingMount`.
+    palm_site: the hand's palm-centre site.
+    home_qpos: arm posture the redundancy resolution pulls towards (arm only).
+    control_timestep, physics_timestep: seconds.
+  """
+
+  def __init__(self, mount, palm_site, control_timestep, physics_timestep, home_qpos=None):
+    self._mount = mount
+    self._palm_site = palm_site
+    self._home_qpos = home_qpos
+    self._control_dt = float(control_timestep)
+    self._substeps = int(round(control_timestep / physics_timestep))
+    self._is_floating = hasattr(mount, "yaw_body")
+    self._solver = None
+    self._solver_model = None
+    self.status = MotionStatus()
+    self._target_pos = np.zeros(3)
+    self._target_yaw = 0.0
+    self._q_start = None
+    self._q_end = None
+    self._substep = 0
+
+  def _ensure_solver(self, physics):
+    if self._solver is not None and self._solver_model is physics.model.ptr:
+      return self._solver
+    if self._is_floating:
+      self._solver = FloatingIK(physics, self._mount.joints, self._palm_site,
+                                self._mount.yaw_body, self._mount.joint_limits)
+    else:
+      self._solver = ArmIK(physics, self._mount.joints, self._palm_site,
+                           self._mount.joint_limits, self._mount.joint_speed_limits,
+                           self._home_qpos)
+    self._solver_model = physics.model.ptr
+    return self._solver
+
+  # Accessors.
+
+  @property
+  def target_position(self):
+    return self._target_pos.copy()
+
+  @property
+  def target_yaw(self):
+    return self._target_yaw
+
+  @property
+  def joint_target(self):
+    return None if self._q_end is None else self._q_end.copy()
+
+  # Control.
+
+  def reset(self, physics, palm_position, yaw, q_seed=None):
+    """Places the mount so that the palm is at ``palm_position`` with ``yaw``.
+
+    Returns the :class:`~graspsuite.control.inverse_kinematics.IKResult`; the
+    mount is teleported there with zero velocity and its servos hold it.
+    """
+    joints = physics.bind(self._mount.joints)
+    if q_seed is None:
+      q_seed = self._home_qpos if self._home_qpos is not None else joints.qpos.copy()
+    solver = self._ensure_solver(physics)
+    result = solver.solve(np.asarray(q_seed, dtype=float), np.asarray(palm_position, dtype=float),
+                          float(yaw))
+    if not self._is_floating:
+      # More Newton passes from the first solution for an exact start.
+      for _ in range(10):
+        result = solver.solve(result.qpos, np.asarray(palm_position, dtype=float), float(yaw))
+    joints.qpos = result.qpos
+    joints.qvel = 0.0
+    self._target_pos = np.array(palm_position, dtype=float)
+    self._target_yaw = float(yaw)
+    self._q_start = result.qpos.copy()
+    self._q_end = result.qpos.copy()
+    self._substep = self._substeps
+    self.status = MotionStatus(result.limit_reached, not result.reached)
+    self._write_setpoints(physics, self._q_end, np.zeros_like(self._q_end))
+    return result
+
+  def command(self, physics, vx, vy, yaw_rate, vz=0.0):
+    """Integrates one control step of hand velocity into new joint targets."""
+    vx, vy = np.clip((vx, vy), -MAX_HAND_SPEED, MAX_HAND_SPEED)
+    yaw_rate = float(np.clip(yaw_rate, -MAX_YAW_RATE, MAX_YAW_RATE))
+    vz = float(np.clip(vz, -MAX_LIFT_SPEED, MAX_LIFT_SPEED))
+    solver = self._ensure_solver(physics)
+    dt = self._control_dt
+    target_pos = self._target_pos + dt * np.array([vx, vy, vz])
+    target_yaw = self._target_yaw + dt * yaw_rate
+    result = solver.solve(self._q_end, target_pos, target_yaw, dt=dt)
+    unreachable = not result.reached
+    if unreachable:
+      # Out of reach: hold the last reachable target rather than let the
+      # target run away from the hand.
+      result = solver.solve(self._q_end, self._target_pos, self._target_yaw, dt=dt)
+    else:
+      self._target_pos, self._target_yaw = target_pos, target_yaw
+    self.status = MotionStatus(result.limit_reached, unreachable)
+    self._q_start = self._q_end
+    self._q_end = result.qpos
+    self._substep = 0
+
+  def before_substep(self, physics):
+    """Writes the interpolated set-point of the current physics substep."""
+    if self._q_end is None:
+      return
+    self._substep = min(self._substep + 1, self._substeps)
+    alpha = self._substep / self._substeps
+    q_ref = self._q_start + alpha * (self._q_end - self._q_start)
+    qd_ref = (self._q_end - self._q_start) / self._control_dt
+    if self._substep == self._substeps and np.all(self._q_start == self._q_end):
+      qd_ref = np.zeros_like(qd_ref)
+    self._write_setpoints(physics, q_ref, qd_ref)
+
+  def _write_setpoints(self, physics, q_ref, qd_ref):
+    physics.bind(self._mount.position_actuators).ctrl = q_ref
+    physics.bind(self._mount.velocity_actuators).ctrl = qd_ref

@@ -1,0 +1,122 @@
+"""A floating hand mount: x, y, z slides and a yaw hinge, no arm.
+
+Same action interface as the arm (the controller writes joint set-points of PD
+servos), without the arm's inverse kinematics, links and self-collisions: for
+fast training. Differences from the arm are listed in docs/physics.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from dm_control import composer, mjcf
+from dm_control.composer.observation import observable
+
+# Carriage masses: 2 kg in all, about the Panda's effective end-point mass
+# near the ground in the workspace (the hand then moves with similar inertia).
+_CARRIAGE_MASS = 0.5
+# Slide servos: kp 2e4 N/m keeps the 1 kg hand plus a 0.8 kg object within
+# 1 mm of its height set-point; kv 600 N s/m is about critical damping for the
+# 3-4 kg carried. Yaw servo: 300 N m/rad, 6 N m s/rad for the hand's ~0.02
+# kg m^2 about the yaw axis.
+_SLIDE_KP, _SLIDE_KV = 2.0e4, 600.0
+_YAW_KP, _YAW_KV = 300.0, 6.0
+# Force limits of the servos, about what a Panda exerts at its end point.
+_SLIDE_FORCE_LIMIT = 150.0  # N
+_YAW_TORQUE_LIMIT = 12.0  # N m, the Panda wrist's torque limit
+# Travel of the slides, m: covers the arm's workspace in front of the base.
+_SLIDE_RANGES = ((-1.0, 1.0), (-1.0, 1.0), (0.0, 0.6))
+_SPEED_LIMITS = (1.5, 1.5, 1.5, 2.61)
+# Hand frame at yaw 0: hand z (palm normal) along world x, hand y (the F1/F2
+# offset) along world z, hand x along world y: a 120 deg turn about (1,1,1).
+_HAND_QUAT = (0.5, 0.5, 0.5, 0.5)
+
+
+class FloatingMount(composer.Entity):
+  """A Cartesian x-y-z carriage with a yaw joint carrying the hand."""
+
+  def _build(self, name: str = "floating_mount"):
+    root = mjcf.RootElement(model=name)
+    self._mjcf_root = root
+    body = root.worldbody
+    self._joints = []
+    self._position_actuators = []
+    self._velocity_actuators = []
+    specs = [("x", "slide", (1, 0, 0), _SLIDE_RANGES[0]),
+             ("y", "slide", (0, 1, 0), _SLIDE_RANGES[1]),
+             ("z", "slide", (0, 0, 1), _SLIDE_RANGES[2]),
+             ("yaw", "hinge", (0, 0, 1), None)]
+    for i, (axis_name, kind, axis, limits) in enumerate(specs):
+      body = body.add("body", name=f"carriage_{axis_name}", gravcomp=1.0)
+      joint_kwargs = dict(name=axis_name, type=kind, axis=axis, armature=0.01)
+      if limits is not None:
+        joint_kwargs.update(range=limits, limited=True)
+      joint = body.add("joint", **joint_kwargs)
+      # Invisible, non-colliding mass of the carriage stage.
+      body.add("inertial", pos=(0, 0, 0), mass=_CARRIAGE_MASS, diaginertia=(1e-3, 1e-3, 1e-3))
+      is_slide = kind == "slide"
+      force = _SLIDE_FORCE_LIMIT if is_slide else _YAW_TORQUE_LIMIT
+      self._position_actuators.append(root.actuator.add(
+          "position", name=f"{axis_name}_position", joint=joint,
+          kp=_SLIDE_KP if is_slide else _YAW_KP, forcelimited=True, forcerange=(-force, force)))
+      self._velocity_actuators.append(root.actuator.add(
+          "velocity", name=f"{axis_name}_velocity", joint=joint,
+          kv=_SLIDE_KV if is_slide else _YAW_KV, forcelimited=True, forcerange=(-force, force),
+          ctrllimited=True, ctrlrange=(-_SPEED_LIMITS[i], _SPEED_LIMITS[i])))
+      self._joints.append(joint)
+    self._base = root.worldbody
+    self._attachment_site = body.add("site", name="hand_mount", quat=_HAND_QUAT, size=(0.01,),
+                                     group=4)
+    self._yaw_body = body
+
+  def _build_observables(self):
+    return FloatingMountObservables(self)
+
+  @property
+  def mjcf_model(self):
+    return self._mjcf_root
+
+  @property
+  def attachment_site(self):
+    """Hand mount; the attached hand's palm normal points along world x at yaw 0."""
+    return self._attachment_site
+
+  @property
+  def joints(self):
+    """x, y, z slides and the yaw hinge."""
+    return tuple(self._joints)
+
+  @property
+  def geoms(self):
+    """The mount has no collision geometry (no self-collision possible)."""
+    return ()
+
+  @property
+  def yaw_body(self):
+    return self._yaw_body
+
+  @property
+  def position_actuators(self):
+    return tuple(self._position_actuators)
+
+  @property
+  def velocity_actuators(self):
+    return tuple(self._velocity_actuators)
+
+  @property
+  def joint_limits(self):
+    return np.array(list(_SLIDE_RANGES) + [(-np.inf, np.inf)])
+
+  @property
+  def joint_speed_limits(self):
+    return np.array(_SPEED_LIMITS)
+
+
+class FloatingMountObservables(composer.Observables):
+
+  @composer.observable
+  def joint_pos(self):
+    return observable.MJCFFeature("qpos", self._entity.joints)
+
+  @composer.observable
+  def joint_vel(self):
+    return observable.MJCFFeature("qvel", self._entity.joints)

@@ -1,0 +1,191 @@
+"""The physical world every grasping task shares, as a composer Task base.
+
+Composes the arena, a mount (Panda arm or floating carriage), the Barrett Hand
+and one prop; owns the action interface of the paper:
+
+    action = (v_x, v_y, yaw rate, tau_F1, tau_F2, tau_F3)
+
+with |v| <= 1 m/s, |yaw rate| <= 1 rad/s and |tau| <= 2 N m, at 50 Hz over
+2 ms physics steps. Scoring lives in the subclasses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from dm_control import composer
+from dm_env import specs
+
+from graspsuite.control.hand_motion import (MAX_HAND_SPEED, MAX_YAW_RATE, HandMotionController)
+from graspsuite.entities import barrett_constants
+from graspsuite.entities.arena import GraspArena
+from graspsuite.entities.barrett_hand import BarrettHand
+from graspsuite.entities.floating_mount import FloatingMount
+from graspsuite.entities.panda_arm import PandaArm
+from graspsuite.entities.props import Prop, make_prop
+
+CONTROL_TIMESTEP = 0.02  # 50 Hz high-level loop (paper)
+PHYSICS_TIMESTEP = 0.002  # 500 Hz low-level loop (paper)
+
+# Palm-centre height above the ground: the lowest height at which the palm
+# and the lower finger F2 clear the ground by 1 cm (palm half height 35 mm);
+# it puts the closing plane 1 cm above the 7 cm cube's centre.
+HAND_HEIGHT = 0.045
+
+# Arm base at the world origin facing +x; the home palm pose in front of it.
+HOME_PALM_POSITION = (0.45, 0.0, HAND_HEIGHT)
+HOME_YAW = 0.0
+# Elbow-up, flange-down posture with the palm at (0.6, 0, HAND_HEIGHT) facing
+# +x; the IK's redundancy resolution pulls towards it.
+PANDA_HOME_QPOS = (0.0, 0.635, 0.0, -2.13, 0.0, 2.764, 0.0)
+
+MOUNTS = ("arm", "floating")
+
+# Action layout.
+ACTION_NAMES = ("hand_vx", "hand_vy", "hand_yaw_rate", "tau_f1", "tau_f2", "tau_f3")
+ACTION_MINIMUM = np.array([-MAX_HAND_SPEED, -MAX_HAND_SPEED, -MAX_YAW_RATE]
+                          + [-barrett_constants.MAX_FINGER_TORQUE] * 3)
+ACTION_MAXIMUM = -ACTION_MINIMUM
+
+
+class GraspWorld(composer.Task):
+  """Arena + mount + Barrett Hand + prop, driven by the paper's actions.
+
+  Args:
+    mount: "arm" (Franka Panda with differential IK) or "floating".
+    prop: a prop name of :func:`graspsuite.entities.props.make_prop` or a
+      :class:`~graspsuite.entities.props.Prop` instance.
+    ycb_root: folder with the user's YCB meshes (optional).
+    breakaway: enable the Barrett TorqueSwitch model.
+    hand_height: palm-centre height of the planar hand motion, m.
+  """
+
+  def __init__(self, mount: str = "arm", prop="cube", ycb_root=None, breakaway: bool = False,
+               hand_height: float = HAND_HEIGHT, control_timestep: float = CONTROL_TIMESTEP,
+               physics_timestep: float = PHYSICS_TIMESTEP):
+    if mount not in MOUNTS:
+      raise ValueError(f"unknown mount {mount!r}; valid mounts: {', '.join(MOUNTS)}")
+    self._arena = GraspArena()
+    self._hand = BarrettHand(breakaway=breakaway)
+    self._mount_kind = mount
+    self._mount = PandaArm() if mount == "arm" else FloatingMount()
+    self._mount.attach(self._hand, attach_site=self._mount.attachment_site)
+    self._arena.attach(self._mount)
+    self._prop = prop if isinstance(prop, Prop) else make_prop(prop, ycb_root=ycb_root)
+    self._arena.add_free_entity(self._prop)
+    self._hand_height = float(hand_height)
+    self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics_timestep)
+    self._controller = HandMotionController(
+        self._mount, self._hand.palm_site, control_timestep, physics_timestep,
+        home_qpos=PANDA_HOME_QPOS if mount == "arm" else None)
+    self._action_spec = specs.BoundedArray(
+        shape=(6,), dtype=np.float64, minimum=ACTION_MINIMUM, maximum=ACTION_MAXIMUM,
+        name="\t".join(ACTION_NAMES))
+    # Vertical hand speed used by the lift test (m/s); 0 keeps the height.
+    self.lift_velocity = 0.0
+    self._robot_geom_mask = None
+
+  # Accessors.
+
+  @property
+  def root_entity(self):
+    return self._arena
+
+  @property
+  def arena(self):
+    return self._arena
+
+  @property
+  def hand(self):
+    return self._hand
+
+  @property
+  def mount(self):
+    return self._mount
+
+  @property
+  def mount_kind(self):
+    return self._mount_kind
+
+  @property
+  def prop(self):
+    return self._prop
+
+  @property
+  def controller(self):
+    return self._controller
+
+  @property
+  def hand_height(self):
+    return self._hand_height
+
+  # Composer methods.
+
+  def action_spec(self, physics):
+    del physics  # Unused.
+    return self._action_spec
+
+  def initialize_episode(self, physics, random_state):
+    self.lift_velocity = 0.0
+    self._hand.reset_coupling(physics)
+    self._hand.set_finger_angles(physics, np.zeros(3))
+    self.place_hand(physics, HOME_PALM_POSITION[:2], HOME_YAW)
+    self.place_prop(physics, (0.65, 0.0), 0.0)
+
+  def before_step(self, physics, action, random_state):
+    del random_state  # Unused.
+    action = np.clip(np.asarray(action, dtype=float), ACTION_MINIMUM, ACTION_MAXIMUM)
+    self._controller.command(physics, action[0], action[1], action[2], vz=self.lift_velocity)
+    physics.bind(self._hand.actuators).ctrl = action[3:]
+
+  def before_substep(self, physics, action, random_state):
+    del action, random_state  # Unused.
+    self._controller.before_substep(physics)
+    self._hand.update_breakaway(physics)
+
+  def get_reward(self, physics):
+    del physics  # Unused: the world scores nothing; tasks do.
+    return 0.0
+
+  # Safety checks (tasks end episodes on them).
+
+  def self_collision(self, physics):
+    """True if two robot parts touch: arm links with each other or the hand."""
+    mask = self._robot_mask(physics)
+    contact = physics.data.contact
+    return bool(np.any(mask[contact.geom1] & mask[contact.geom2]))
+
+  def joint_limit_reached(self, physics):
+    """True if an arm joint is at (within 0.01 rad of) its limit, or the last
+    IK step had to hold a joint at its position or speed limit."""
+    if self._controller.status.joint_limit_reached:
+      return True
+    limits = self._mount.joint_limits
+    qpos = physics.bind(self._mount.joints).qpos
+    return bool(np.any((qpos < limits[:, 0] + 0.01) | (qpos > limits[:, 1] - 0.01)))
+
+  def target_unreachable(self):
+    """True if the last commanded hand pose was outside the mount's reach."""
+    return self._controller.status.target_unreachable
+
+  def _robot_mask(self, physics):
+    if self._robot_geom_mask is None or self._robot_geom_mask[0] is not physics.model.ptr:
+      mask = np.zeros(physics.model.ngeom, dtype=bool)
+      geoms = list(self._mount.geoms) + list(self._hand.inner_geoms) + list(self._hand.outer_geoms)
+      if self._mount.geoms:
+        mask[physics.bind(geoms).element_id] = True
+      self._robot_geom_mask = (physics.model.ptr, mask)
+    return self._robot_geom_mask[1]
+
+  # Helpers for subclasses and tests.
+
+  def place_hand(self, physics, xy, yaw, height=None):
+    """Teleports the hand to a palm position at the task height; returns the IK result."""
+    height = self._hand_height if height is None else height
+    return self._controller.reset(physics, (xy[0], xy[1], height), yaw)
+
+  def place_prop(self, physics, xy, yaw):
+    """Stands the prop upright on the ground at ``xy`` turned by ``yaw``."""
+    quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    self._prop.set_pose(physics, position=(xy[0], xy[1], self._prop.resting_height),
+                        quaternion=quat)
+    self._prop.set_velocity(physics, velocity=np.zeros(3), angular_velocity=np.zeros(3))

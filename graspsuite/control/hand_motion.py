@@ -24,8 +24,9 @@ MAX_LIFT_SPEED = 0.5  # m/s, used by the lift test only
 @dataclasses.dataclass
 class MotionStatus:
   """What the last control step could not do (flags, never exceptions)."""
-  joint_limit_reached: bool = False
-  target_unreachable: bool = False
+  joint_limit_reached: bool = False  # a joint target was held at its position limit
+  speed_limited: bool = False  # the arm could not follow at the commanded speed
+  target_unreachable: bool = False  # the commanded pose is out of reach
 
 
 class HandMotionController:
@@ -107,7 +108,7 @@ class HandMotionController:
     self._q_start = result.qpos.copy()
     self._q_end = result.qpos.copy()
     self._substep = self._substeps
-    self.status = MotionStatus(result.limit_reached, not result.reached)
+    self.status = MotionStatus(result.limit_reached, False, not result.reached)
     self._write_setpoints(physics, self._q_end, np.zeros_like(self._q_end))
     return result
 
@@ -122,13 +123,23 @@ class HandMotionController:
     target_yaw = self._target_yaw + dt * yaw_rate
     result = solver.solve(self._q_end, target_pos, target_yaw, dt=dt)
     unreachable = not result.reached
+    limit_reached = result.limit_reached
     if unreachable:
       # Out of reach: hold the last reachable target rather than let the
       # target run away from the hand.
       result = solver.solve(self._q_end, self._target_pos, self._target_yaw, dt=dt)
+      limit_reached |= result.limit_reached
+    elif result.speed_limited:
+      # The arm cannot move that fast here: the target advances only as far
+      # as the joints got, so it never runs ahead of the hand. The height
+      # stays as commanded; the yaw is unwrapped around the last target.
+      position, rotation = solver.forward(result.qpos)
+      heading = np.arctan2(rotation[1, 2], rotation[0, 2])
+      self._target_pos = np.array([position[0], position[1], target_pos[2]])
+      self._target_yaw += float(np.angle(np.exp(1j * (heading - self._target_yaw))))
     else:
       self._target_pos, self._target_yaw = target_pos, target_yaw
-    self.status = MotionStatus(result.limit_reached, unreachable)
+    self.status = MotionStatus(limit_reached, result.speed_limited, unreachable)
     self._q_start = self._q_end
     self._q_end = result.qpos
     self._substep = 0

@@ -40,7 +40,8 @@ class IKResult:
   qpos: np.ndarray
   position_error: float  # m, palm-centre residual
   rotation_error: float  # rad
-  limit_reached: bool  # a joint had to be held at its limit (or speed limit)
+  limit_reached: bool  # a joint had to be held at its position limit
+  speed_limited: bool = False  # the step was slowed to the joint speed limits
 
   @property
   def reached(self):
@@ -112,15 +113,18 @@ class ArmIK:
       clipped = np.clip(q, self._lower, self._upper)
       limited |= bool(np.any(clipped != q))
       q = clipped
+    # Reachability is judged on the full step; the speed bound only slows it.
+    pos, rot = self.forward(q)
+    position_error = float(np.linalg.norm(target_pos - pos))
+    rotation_error = float(np.linalg.norm(_rotation_error(rot, target_rot)))
+    speed_limited = False
     if dt is not None:
       step = q - q_seed
       ratio = np.max(np.abs(step) / (self._speed * dt))
       if ratio > 1.0:
         q = q_seed + step / ratio
-        limited = True
-    pos, rot = self.forward(q)
-    rot_err = np.linalg.norm(_rotation_error(rot, target_rot))
-    return IKResult(q, float(np.linalg.norm(target_pos - pos)), float(rot_err), limited)
+        speed_limited = True
+    return IKResult(q, position_error, rotation_error, limited, speed_limited)
 
 
 class FloatingIK:

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dm_control import composer, mjcf
+import numpy as np
+from dm_control import composer
 
 # Ground friction 0.5, the same as the props (MuJoCo takes the larger of two
 # geoms' frictions): wood or plastic on a wooden table.
@@ -11,12 +12,24 @@ GROUND_HALF_SIZE = 2.0  # m; the workspace spans well under 1 m around the arm.
 
 # Cameras look at the object workspace centre in front of the arm.
 WORKSPACE_CENTRE = (0.55, 0.0, 0.05)
+# Camera positions; each looks at the workspace centre.
 CAMERAS = {
-    # name: (position, xyaxes) with the view axis pointing at the workspace.
-    "front": ((1.35, 0.0, 0.55), (0, 1, 0, -0.5, 0, 1.2)),
-    "side": ((0.55, -1.0, 0.45), (1, 0, 0, 0, 0.45, 1.0)),
-    "top": ((0.55, 0.0, 1.6), (1, 0, 0, 0, 1, 0)),
+    "front": (1.15, 0.0, 0.40),
+    "side": (0.55, -0.80, 0.35),
+    "top": (0.56, 0.0, 1.25),
 }
+
+
+def look_at_xyaxes(position, target, up=(0.0, 0.0, 1.0)):
+  """MuJoCo ``xyaxes`` of a camera at ``position`` looking at ``target``."""
+  forward = np.asarray(target, dtype=float) - np.asarray(position, dtype=float)
+  forward /= np.linalg.norm(forward)
+  up = np.asarray(up, dtype=float)
+  if abs(forward @ up) > 0.999:  # Looking straight down: image top is +x.
+    up = np.array([1.0, 0.0, 0.0])
+  right = np.cross(forward, up)
+  right /= np.linalg.norm(right)
+  return tuple(np.concatenate([right, np.cross(right, forward)]))
 
 
 class GraspArena(composer.Arena):
@@ -52,8 +65,9 @@ class GraspArena(composer.Arena):
     root.worldbody.add("light", name="fill", pos=(-0.5, 0.8, 2.0), dir=(0.5, -0.4, -1),
                        castshadow=False, diffuse=(0.3, 0.3, 0.3))
     self._cameras = {
-        name: root.worldbody.add("camera", name=name, pos=pos, xyaxes=xyaxes, fovy=45)
-        for name, (pos, xyaxes) in CAMERAS.items()}
+        name: root.worldbody.add("camera", name=name, pos=pos, fovy=45,
+                                 xyaxes=look_at_xyaxes(pos, WORKSPACE_CENTRE))
+        for name, pos in CAMERAS.items()}
 
   @property
   def ground(self):

@@ -66,8 +66,13 @@ class Prop(composer.Entity):
   and half extents in the body frame) once their geoms exist.
   """
 
-  def _finish_build(self, bbox_offset, half_extents, mass):
+  def _finish_build(self, bbox_offset, half_extents, mass, collision_bottom=None):
+    """Records the bounding box; ``collision_bottom`` is the lowest point of the
+    collision shape in the body frame (default: the bottom of the box)."""
     self._bbox_offset = np.asarray(bbox_offset, dtype=float)
+    if collision_bottom is None:
+      collision_bottom = self._bbox_offset[2] - np.asarray(half_extents, dtype=float)[2]
+    self._collision_bottom = float(collision_bottom)
     self._half_extents = np.asarray(half_extents, dtype=float)
     self._mass = float(mass)
     self._centre_site = self._body.add("site", name="centre", pos=self._bbox_offset,
@@ -110,7 +115,7 @@ class Prop(composer.Entity):
   @property
   def resting_height(self):
     """Height of the body origin when the prop stands upright on the ground."""
-    return float(self._half_extents[2] - self._bbox_offset[2])
+    return -self._collision_bottom
 
   @property
   def centre_site(self):

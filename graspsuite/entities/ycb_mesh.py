@@ -83,8 +83,9 @@ class YcbMeshProp(Prop):
       raise ValueError(f"mass must be positive, got {mass}")
     visual_path, contact_paths = find_ycb_files(ycb_root, object_id)
     vertices = read_obj_vertices(visual_path)
-    for contact in contact_paths:
-      read_stl_vertices(contact)  # Fail early, with the file's name, on a bad piece.
+    # Reading every piece fails early, with the file's name, on a bad one.
+    collision_vertices = [read_stl_vertices(p) for p in contact_paths] or [vertices]
+    collision_bottom = min(v[:, 2].min() for v in collision_vertices)
     low, high = vertices.min(axis=0), vertices.max(axis=0)
     offset, half = (low + high) / 2, (high - low) / 2
 
@@ -108,7 +109,7 @@ class YcbMeshProp(Prop):
         for i, mesh in enumerate(collision_meshes)]
     self._visual_path = visual_path
     self._contact_paths = tuple(contact_paths)
-    self._finish_build(offset, half, mass)
+    self._finish_build(offset, half, mass, collision_bottom=collision_bottom)
 
   @property
   def visual_path(self):

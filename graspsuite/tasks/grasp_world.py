@@ -38,6 +38,13 @@ HOME_YAW = 0.0
 # +x; the IK's redundancy resolution pulls towards it.
 PANDA_HOME_QPOS = (0.0, 0.635, 0.0, -2.13, 0.0, 2.764, 0.0)
 
+# Where the arm can put the palm at HAND_HEIGHT, facing any yaw in
+# [-pi/2, pi/2], without a joint at its limit (tests/test_hand_motion.py
+# sweeps it): x from 0.32 m (elbow fully folded) to 0.70 m (near full reach).
+PALM_WORKSPACE_X = (0.32, 0.70)
+PALM_WORKSPACE_Y = (-0.30, 0.30)
+PALM_WORKSPACE_YAW = (-np.pi / 2, np.pi / 2)
+
 MOUNTS = ("arm", "floating")
 
 # Action layout.

@@ -1,0 +1,132 @@
+"""Low-level loop: hand velocity tracking, IK accuracy, limits and flags."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from graspsuite.tasks import grasp_world
+from tests.conftest import clear_workspace, make_world
+
+HEIGHT = grasp_world.HAND_HEIGHT
+
+
+def _run(env, task, start, yaw, action, steps):
+  """Moves the hand from ``start``; returns displacement, turn and worst errors."""
+  physics = env.physics
+  clear_workspace(task, physics)
+  task.place_hand(physics, start, yaw)
+  physics.forward()
+  palm = physics.bind(task.hand.palm_site)
+  origin = palm.xpos.copy()
+  normal = palm.xmat.reshape(3, 3)[:, 2].copy()
+  heading0 = np.arctan2(normal[1], normal[0])
+  height_drift = tilt = tracking = 0.0
+  for _ in range(steps):
+    env.step(np.asarray(action, dtype=float))
+    normal = palm.xmat.reshape(3, 3)[:, 2]
+    height_drift = max(height_drift, abs(palm.xpos[2] - HEIGHT))
+    tilt = max(tilt, np.degrees(np.arcsin(abs(normal[2]))))
+    tracking = max(tracking, np.linalg.norm(palm.xpos - task.controller.target_position))
+  turn = np.angle(np.exp(1j * (np.arctan2(normal[1], normal[0]) - heading0)))
+  return palm.xpos - origin, turn, height_drift, tilt, tracking
+
+
+@pytest.mark.parametrize("mount", ["arm", "floating"])
+def test_half_metre_per_second_for_one_second_moves_palm_half_a_metre(mount):
+  env, task = make_world(mount)
+  moved, turn, drift, tilt, _ = _run(env, task, (0.32, 0.0), 0.0, (0.5, 0, 0, 0, 0, 0), 50)
+  assert moved[0] == pytest.approx(0.5, rel=0.1)
+  assert abs(moved[1]) < 0.005 and abs(turn) < 0.01
+  assert drift < 0.005
+  assert tilt < 2.0
+  moved, _, drift, tilt, _ = _run(env, task, (0.5, -0.25), 0.0, (0, 0.5, 0, 0, 0, 0), 50)
+  assert moved[1] == pytest.approx(0.5, rel=0.1)
+  assert drift < 0.005 and tilt < 2.0
+
+
+@pytest.mark.parametrize("mount", ["arm", "floating"])
+def test_one_radian_per_second_for_one_second_turns_one_radian(mount):
+  env, task = make_world(mount)
+  moved, turn, drift, tilt, _ = _run(env, task, (0.5, 0.0), -0.5, (0, 0, 1.0, 0, 0, 0), 50)
+  assert turn == pytest.approx(1.0, rel=0.1)
+  assert np.linalg.norm(moved[:2]) < 0.005
+  assert drift < 0.005 and tilt < 2.0
+
+
+def test_ik_reaches_every_palm_pose_of_the_workspace_within_a_millimetre(arm_world):
+  env, task = arm_world
+  physics = env.physics
+  clear_workspace(task, physics)
+  grid = itertools.product(np.linspace(*grasp_world.PALM_WORKSPACE_X, 5),
+                           np.linspace(*grasp_world.PALM_WORKSPACE_Y, 5),
+                           np.linspace(*grasp_world.PALM_WORKSPACE_YAW, 5))
+  for x, y, yaw in grid:
+    result = task.place_hand(physics, (x, y), yaw)
+    assert result.reached and not result.limit_reached, (x, y, yaw)
+    assert result.position_error < 1e-3 and result.rotation_error < 1e-3
+    physics.forward()
+    assert not task.self_collision(physics), (x, y, yaw)
+    np.testing.assert_allclose(physics.bind(task.hand.palm_site).xpos, (x, y, HEIGHT), atol=1e-3)
+
+
+def test_dynamic_tracking_error_stays_under_5_mm_across_the_workspace(arm_world):
+  env, task = arm_world
+  worst = 0.0
+  # A lawnmower sweep at 0.5 m/s over the workspace, turning as it goes.
+  for y_start, vy in ((-0.28, 0.5), (0.28, -0.5)):
+    for x in (0.36, 0.5, 0.64):
+      _, _, drift, tilt, tracking = _run(env, task, (x, y_start), 0.0, (0, vy, 0.5 * vy, 0, 0, 0), 55)
+      worst = max(worst, tracking)
+      assert drift < 0.005 and tilt < 2.0
+  assert worst < 0.005
+
+
+def test_target_beyond_reach_is_flagged_and_never_raises(arm_world):
+  env, task = arm_world
+  physics = env.physics
+  clear_workspace(task, physics)
+  task.place_hand(physics, (0.6, 0.0), 0.0)
+  flagged = 0
+  for _ in range(75):  # 1.5 s at 0.5 m/s would end at x = 1.35 m
+    env.step(np.array([0.5, 0, 0, 0, 0, 0]))
+    flagged += task.target_unreachable()
+  palm_x = physics.bind(task.hand.palm_site).xpos[0]
+  assert flagged > 10
+  assert 0.75 < palm_x < 0.86  # stopped at the edge of the reach (0.855 m)
+  # And it comes back when commanded.
+  env.step(np.array([-0.5, 0, 0, 0, 0, 0]))
+  assert not task.target_unreachable()
+
+
+def test_driving_into_the_folded_elbow_raises_the_joint_limit_flag(arm_world):
+  env, task = arm_world
+  physics = env.physics
+  clear_workspace(task, physics)
+  task.place_hand(physics, (0.4, 0.0), 0.0)
+  assert not task.joint_limit_reached(physics)
+  for _ in range(25):  # towards x = 0.15: the elbow folds to its limit
+    env.step(np.array([-0.5, 0, 0, 0, 0, 0]))
+  assert task.joint_limit_reached(physics)
+  q4 = physics.bind(task.mount.joints[3]).qpos[0]
+  assert q4 >= task.mount.joint_limits[3, 0] - 0.01  # held at, not through, the limit
+
+
+def test_self_collision_is_detected(arm_world):
+  env, task = arm_world
+  physics = env.physics
+  clear_workspace(task, physics)
+  task.place_hand(physics, (0.5, 0.0), 0.0)
+  physics.forward()
+  assert not task.self_collision(physics)
+  # Joint 2 forward and the elbow folded onto the shoulder.
+  physics.bind(task.mount.joints).qpos = [-1.97, 1.66, 0.09, -2.72, 0.72, 2.91, 0.65]
+  physics.forward()
+  assert task.self_collision(physics)
+
+
+def test_floating_mount_has_no_self_collision_and_no_arm_limits(floating_world):
+  env, task = floating_world
+  env.reset()
+  assert not task.self_collision(env.physics)
+  assert not task.joint_limit_reached(env.physics)

@@ -1,0 +1,70 @@
+"""Props: catalogue, key points in the world, and the documented push response."""
+
+import numpy as np
+import pytest
+
+from graspsuite.entities import props
+from tests.conftest import make_world, step
+
+GRAVITY = 9.81
+
+
+def test_catalogue_matches_ycb_masses_and_sizes():
+  expected = {  # kg, bounding box mm (FACTS.md, Calli et al. 2015)
+      "cylinder": (0.414, (102, 102, 140)),
+      "can": (0.349, (68, 68, 102)),
+      "mustard_bottle": (0.603, (58, 96, 191)),
+      "wood_block": (0.729, (89, 90, 206)),
+  }
+  for name, (mass, size_mm) in expected.items():
+    prop = props.make_prop(name)
+    assert prop.mass == pytest.approx(mass)
+    np.testing.assert_allclose(2000 * prop.half_extents, size_mm, atol=0.5)
+
+
+def test_unknown_prop_names_the_valid_ones():
+  with pytest.raises(ValueError, match="cube, cylinder, can, mustard_bottle, wood_block"):
+    props.make_prop("teapot")
+
+
+def test_prop_key_points_follow_its_pose():
+  env, task = make_world("floating", prop="wood_block")
+  physics = env.physics
+  task.place_prop(physics, (0.55, 0.1), np.pi / 2)
+  physics.forward()
+  points = task.prop.key_points(physics)
+  # Turned a quarter about z: the 89 mm side now spans world y, 90 mm world x.
+  np.testing.assert_allclose(points.min(axis=0), [0.55 - 0.045, 0.1 - 0.0445, 0.0], atol=1e-6)
+  np.testing.assert_allclose(points.max(axis=0), [0.55 + 0.045, 0.1 + 0.0445, 0.206], atol=1e-6)
+  centre, _, half = task.prop.bounding_box(physics)
+  np.testing.assert_allclose(centre, [0.55, 0.1, 0.103], atol=1e-6)
+  np.testing.assert_allclose(half, [0.0445, 0.045, 0.103])
+
+
+def _push_estimate(force, duration, mass, mu):
+  """Slide distance of a block pushed with ``force`` for ``duration`` s."""
+  accel = force / mass - mu * GRAVITY
+  speed = accel * duration
+  return 0.5 * accel * duration ** 2 + speed ** 2 / (2 * mu * GRAVITY), speed
+
+
+@pytest.mark.parametrize("force, documented", [(5.0, 0.078), (8.0, 0.47)])
+def test_push_for_0_3_s_slides_cube_as_documented(force, documented):
+  env, task = make_world("floating")
+  physics = env.physics
+  task.place_hand(physics, (0.2, -0.5), 0.0)
+  task.place_prop(physics, (0.5, 0.0), 0.0)
+  physics.forward()
+  cube = physics.bind(task.prop.root_body)
+  start = cube.xpos.copy()
+  peak = 0.0
+  for i in range(100):  # 2 s: the cube is at rest again well before
+    cube.xfrc_applied[:3] = (force, 0.0, 0.0) if i < 15 else 0.0  # 15 steps = 0.3 s
+    step(env, np.zeros(6))
+    peak = max(peak, physics.bind(task.prop.velocity_sensor).sensordata[0])
+  moved = np.linalg.norm(cube.xpos - start)
+  estimate, speed = _push_estimate(force, 0.3, props.CUBE.mass, props.PROP_FRICTION[0])
+  assert moved == pytest.approx(estimate, rel=0.3)
+  assert moved == pytest.approx(documented, rel=0.1)
+  assert peak == pytest.approx(speed, rel=0.1)
+  assert np.linalg.norm(physics.bind(task.prop.velocity_sensor).sensordata) < 1e-3

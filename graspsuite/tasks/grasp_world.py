@@ -11,6 +11,8 @@ with |v| <= 1 m/s, |yaw rate| <= 1 rad/s and |tau| <= 2 N m, at 50 Hz over
 
 from __future__ import annotations
 
+import collections
+
 import numpy as np
 from dm_control import composer
 from dm_env import specs
@@ -64,11 +66,14 @@ class GraspWorld(composer.Task):
     ycb_root: folder with the user's YCB meshes (optional).
     breakaway: enable the Barrett TorqueSwitch model.
     hand_height: palm-centre height of the planar hand motion, m.
+    privileged_observables: enable the true hand and prop state (palm
+      position, hand yaw, finger angles, prop position and velocity), for
+      scripted controllers and debugging.
   """
 
   def __init__(self, mount: str = "arm", prop="cube", ycb_root=None, breakaway: bool = False,
                hand_height: float = HAND_HEIGHT, control_timestep: float = CONTROL_TIMESTEP,
-               physics_timestep: float = PHYSICS_TIMESTEP):
+               physics_timestep: float = PHYSICS_TIMESTEP, privileged_observables: bool = False):
     if mount not in MOUNTS:
       raise ValueError(f"unknown mount {mount!r}; valid mounts: {', '.join(MOUNTS)}")
     self._arena = GraspArena()
@@ -87,11 +92,28 @@ class GraspWorld(composer.Task):
     self._action_spec = specs.BoundedArray(
         shape=(6,), dtype=np.float64, minimum=ACTION_MINIMUM, maximum=ACTION_MAXIMUM,
         name="\t".join(ACTION_NAMES))
+    # Stable names whatever the mount: the entities' own observables carry
+    # the mount's name in their keys ("panda/barrett_hand/...").
+    hand_obs, prop_obs = self._hand.observables, self._prop.observables
+    self._task_observables = collections.OrderedDict([
+        ("privileged/palm_position", hand_obs.palm_pos),
+        ("privileged/hand_yaw", hand_obs.hand_yaw),
+        ("privileged/finger_angles", hand_obs.proximal_joint_pos),
+        ("privileged/inner_contact_forces", hand_obs.inner_contact_forces),
+        ("privileged/object_position", prop_obs.position),
+        ("privileged/object_velocity", prop_obs.linear_velocity),
+    ])
+    for observable_ in self._task_observables.values():
+      observable_.enabled = bool(privileged_observables)
     # Vertical hand speed used by the lift test (m/s); 0 keeps the height.
     self.lift_velocity = 0.0
     self._robot_geom_mask = None
 
   # Accessors.
+
+  @property
+  def task_observables(self):
+    return self._task_observables
 
   @property
   def root_entity(self):

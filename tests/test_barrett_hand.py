@@ -26,6 +26,12 @@ def test_total_mass_matches_barrett_datasheet(hand_physics):
   assert consts.TOTAL_MASS == pytest.approx(0.982, abs=1e-6)
 
 
+def test_standalone_hand_compiles_joint_ranges_in_radians(hand_physics):
+  hand, physics = hand_physics
+  np.testing.assert_allclose(physics.bind(hand.proximal_joints).range, [consts.PROXIMAL_RANGE] * 3)
+  np.testing.assert_allclose(physics.bind(hand.distal_joints).range, [consts.DISTAL_RANGE] * 3)
+
+
 def test_open_fingertips_follow_published_link_lengths(hand_physics):
   hand, physics = hand_physics
   tips = physics.bind(hand.fingertip_sites).xpos
@@ -82,6 +88,7 @@ def test_inner_touch_reads_palm_side_and_outer_reads_back_of_finger():
   for palm_up in (True, False):
     hand = BarrettHand()
     arena = mjcf.RootElement()
+    arena.compiler.angle = "radian"
     frame = arena.worldbody.attach(hand.mjcf_model)
     frame.pos = (0, 0, 0.3)
     if palm_up:

@@ -125,6 +125,28 @@ def test_self_collision_is_detected(arm_world):
   assert task.self_collision(physics)
 
 
+def test_standalone_arm_compiles_franka_joint_limits_in_radians():
+  from dm_control import mjcf  # pylint: disable=import-outside-toplevel
+  from graspsuite.entities.panda_arm import PandaArm  # pylint: disable=import-outside-toplevel
+  arm = PandaArm()
+  physics = mjcf.Physics.from_mjcf_model(arm.mjcf_model)
+  np.testing.assert_allclose(physics.bind(arm.joints).range, arm.joint_limits)
+  ids = physics.bind(arm.joints).element_id
+  np.testing.assert_allclose(physics.model.jnt_actfrcrange[ids, 1], [87, 87, 87, 87, 12, 12, 12])
+
+
+def test_arm_joint_torques_saturate_at_franka_limits(arm_world):
+  env, task = arm_world
+  env.reset()
+  physics = env.physics
+  # A set-point 1 rad away on every joint asks for far more than the limits.
+  joints = physics.bind(task.mount.joints)
+  physics.bind(task.mount.position_actuators).ctrl = joints.qpos + 1.0
+  physics.bind(task.mount.velocity_actuators).ctrl = 0.0
+  physics.step()
+  np.testing.assert_allclose(np.abs(joints.qfrc_actuator), [87, 87, 87, 87, 12, 12, 12], rtol=1e-6)
+
+
 def test_floating_mount_has_no_self_collision_and_no_arm_limits(floating_world):
   env, task = floating_world
   env.reset()

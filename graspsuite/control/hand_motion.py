@@ -67,6 +67,10 @@ class HandMotionController:
                            self._mount.joint_limits, self._mount.joint_speed_limits,
                            self._home_qpos)
     self._solver_model = physics.model.ptr
+    # Actuator indices, looked up once per compiled model (the set-points are
+    # written at every physics substep).
+    self._position_ids = np.array(physics.bind(self._mount.position_actuators).element_id)
+    self._velocity_ids = np.array(physics.bind(self._mount.velocity_actuators).element_id)
     return self._solver
 
   # Accessors.
@@ -146,7 +150,7 @@ class HandMotionController:
 
   def before_substep(self, physics):
     """Writes the interpolated set-point of the current physics substep."""
-    if self._q_end is None:
+    if self._q_end is None or self._solver_model is not physics.model.ptr:
       return
     self._substep = min(self._substep + 1, self._substeps)
     alpha = self._substep / self._substeps
@@ -157,5 +161,6 @@ class HandMotionController:
     self._write_setpoints(physics, q_ref, qd_ref)
 
   def _write_setpoints(self, physics, q_ref, qd_ref):
-    physics.bind(self._mount.position_actuators).ctrl = q_ref
-    physics.bind(self._mount.velocity_actuators).ctrl = qd_ref
+    ctrl = physics.data.ctrl
+    ctrl[self._position_ids] = q_ref
+    ctrl[self._velocity_ids] = qd_ref

@@ -54,6 +54,7 @@ class BarrettHand(composer.Entity):
       raise ValueError(f"spread must lie in [0, pi/2] rad, got {spread!r}")
     self._breakaway_enabled = bool(breakaway)
     root = mjcf.RootElement(model=name)
+    root.compiler.angle = "radian"
     self._mjcf_root = root
     root.default.geom.contype = _HAND_CONTYPE
     root.default.geom.conaffinity = _HAND_CONAFFINITY

@@ -36,6 +36,7 @@ class FloatingMount(composer.Entity):
 
   def _build(self, name: str = "floating_mount"):
     root = mjcf.RootElement(model=name)
+    root.compiler.angle = "radian"
     self._mjcf_root = root
     body = root.worldbody
     self._joints = []

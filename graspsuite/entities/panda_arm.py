@@ -36,6 +36,7 @@ class PandaArm(composer.Entity):
 
   def _build(self, name: str = "panda"):
     root = mjcf.RootElement(model=name)
+    root.compiler.angle = "radian"
     self._mjcf_root = root
     root.default.geom.rgba = _ARM_RGBA
     base = root.worldbody.add("body", name="link0")

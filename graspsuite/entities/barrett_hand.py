@@ -279,6 +279,11 @@ class BarrettHand(composer.Entity):
     physics.bind(self._proximal_joints).qvel = 0.0
     physics.bind(self._distal_joints).qvel = 0.0
 
+  def palm_yaw(self, physics):
+    """Heading of the palm normal about world z, rad, as a (1,) array."""
+    normal = physics.bind(self._palm_site).xmat.reshape(3, 3)[:, 2]
+    return np.array([math.atan2(normal[1], normal[0])])
+
   def reset_coupling(self, physics):
     """Re-engages every coupling with no offset (call at episode start)."""
     ids = self._coupling_indices(physics)
@@ -358,12 +363,7 @@ class BarrettHandObservables(composer.Observables):
   @composer.observable
   def hand_yaw(self):
     """Heading of the palm normal about world z (the paper's theta), rad."""
-    site = self._entity.palm_site
-
-    def yaw(physics):
-      normal = physics.bind(site).xmat.reshape(3, 3)[:, 2]
-      return np.array([math.atan2(normal[1], normal[0])])
-    return observable.Generic(yaw)
+    return observable.Generic(self._entity.palm_yaw)
 
   @composer.observable
   def inner_contact_forces(self):

@@ -1,0 +1,69 @@
+"""Registry and loader of the grasping tasks.
+
+    env = graspsuite.suite.load("grasp", "dynamic_regrasp", seed=0)
+
+Task kwargs (all optional): ``prop`` (cube, cylinder, can, mustard_bottle,
+wood_block), ``ycb_root`` (folder of real YCB meshes), ``test`` (none, lift,
+shake_12, shake_15, lift_and_shake), ``mount`` (arm, floating), ``noise_std``
+(key-point noise, m), ``partial_view`` (bool), ``reward_weights`` (mapping of
+term to weight), ``beta`` (train only), ``breakaway`` (bool),
+``privileged_observables`` (bool).
+"""
+
+from __future__ import annotations
+
+import inspect
+
+from dm_control import composer
+
+from graspsuite.tasks.grasp import GraspTask
+from graspsuite.tasks.perception import PerceptionSettings
+from graspsuite.tasks.scenarios import SCENARIOS
+
+DOMAINS = {"grasp": tuple(SCENARIOS)}
+ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task in tasks)
+
+TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
+               "beta", "breakaway", "privileged_observables")
+_ENVIRONMENT_DEFAULTS = {"strip_singleton_obs_buffer_dim": True, "max_reset_attempts": 10}
+
+
+def build_task(task_name, **task_kwargs):
+  """The :class:`GraspTask` of a registered scenario."""
+  unknown = sorted(set(task_kwargs) - set(TASK_KWARGS))
+  if unknown:
+    raise ValueError(f"unknown task kwargs {unknown}; valid: {', '.join(TASK_KWARGS)}")
+  perception_kwargs = {}
+  if "noise_std" in task_kwargs:
+    perception_kwargs["noise_std"] = float(task_kwargs.pop("noise_std"))
+  if "partial_view" in task_kwargs:
+    perception_kwargs["partial_view"] = bool(task_kwargs.pop("partial_view"))
+  return GraspTask(scenario=task_name, perception=PerceptionSettings(**perception_kwargs),
+                   **task_kwargs)
+
+
+def load(domain, task, seed=None, task_kwargs=None, environment_kwargs=None):
+  """A ``composer.Environment`` for ``(domain, task)``.
+
+  Args:
+    domain: "grasp".
+    task: one of ``DOMAINS[domain]``.
+    seed: seed of the environment's random state (placements, pushes, noise).
+    task_kwargs: see the module docstring.
+    environment_kwargs: passed to ``composer.Environment`` (defaults:
+      ``strip_singleton_obs_buffer_dim=True``, ``max_reset_attempts=10``).
+  """
+  if domain not in DOMAINS:
+    raise ValueError(f"unknown domain {domain!r}; valid domains: {', '.join(DOMAINS)}")
+  if task not in DOMAINS[domain]:
+    raise ValueError(f"unknown task {task!r} in domain {domain!r}; valid tasks: "
+                     f"{', '.join(DOMAINS[domain])}")
+  environment_kwargs = dict(environment_kwargs or {})
+  valid_env = set(inspect.signature(composer.Environment.__init__).parameters) - {"self", "task"}
+  unknown = sorted(set(environment_kwargs) - valid_env)
+  if unknown:
+    raise ValueError(f"unknown environment kwargs {unknown}; valid: {', '.join(sorted(valid_env))}")
+  task_object = build_task(task, **dict(task_kwargs or {}))
+  kwargs = dict(_ENVIRONMENT_DEFAULTS)
+  kwargs.update(environment_kwargs)
+  return composer.Environment(task_object, random_state=seed, **kwargs)

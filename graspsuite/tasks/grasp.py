@@ -1,0 +1,447 @@
+"""The grasping task: the paper's state, reward, episodes, disturbances and tests.
+
+One :class:`GraspTask` class serves every scenario of
+:mod:`graspsuite.tasks.scenarios`. An episode is a grasp phase of exactly 400
+control steps (8 s) and, when a test is chosen, the test phases after it:
+
+* lift: the task raises the hand 0.2 m in 1 s while the policy stays in the
+  loop, then holds for 10 s; success if the object stays up all along.
+* shake 12 N / 15 N: the lift, then 10 s with a 0.3 s push of 12 N (15 N) on
+  the object's centre at the start of every second, in a random direction.
+* lift_and_shake: lift hold, 12 N shake and 15 N shake, one after the other.
+
+"Held" means the object's centre stays at least 0.1 m (half the lift) above
+where it stood. A failed test ends the episode. Episodes end early, with
+discount 0, when an arm joint reaches its limit, the arm collides with
+itself, or the object leaves the workspace; the time limit is a truncation
+(discount 1).
+"""
+
+from __future__ import annotations
+
+import collections
+
+import numpy as np
+from dm_control import composer
+from dm_control.composer.observation import observable
+
+from graspsuite.tasks import initial_states, rewards, scenarios
+from graspsuite.tasks.grasp_world import GraspWorld
+from graspsuite.tasks.perception import PerceptionSettings, observe_key_points
+
+GRASP_STEPS = 400  # 8 s at 50 Hz (paper: 400 time steps per learning path)
+LIFT_HEIGHT = 0.2  # m
+LIFT_SPEED = 0.2  # m/s
+LIFT_STEPS = int(round(LIFT_HEIGHT / LIFT_SPEED * 50))  # 50 steps = 1 s
+HOLD_STEPS = 500  # 10 s (paper)
+HELD_HEIGHT = 0.5 * LIFT_HEIGHT  # m above the resting height while held
+# Training: probability of the normal initial state (the paper's beta; not
+# given there). 0.8 leaves one episode in ten to each special state.
+DEFAULT_BETA = 0.8
+# A stable grasp, for the recovery time: pads of F3 and of F1 or F2 touch the
+# object (opposition) and the object moves slower than this.
+STABLE_SPEED = 0.1  # m/s
+# The object may not leave this box (beyond it the arm cannot follow).
+OBJECT_BOUNDS_X = (0.25, 0.90)
+OBJECT_BOUNDS_Y = (-0.45, 0.45)
+
+_LATERAL_DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
+
+
+def _test_phases(test):
+  """[(phase name, steps, shake force)] after the grasp phase."""
+  lift = [("lift", LIFT_STEPS, 0.0)]
+  if test == scenarios.TEST_NONE:
+    return []
+  if test == scenarios.TEST_LIFT:
+    return lift + [("hold", HOLD_STEPS, 0.0)]
+  if test == scenarios.TEST_SHAKE_12:
+    return lift + [("shake_12", HOLD_STEPS, 12.0)]
+  if test == scenarios.TEST_SHAKE_15:
+    return lift + [("shake_15", HOLD_STEPS, 15.0)]
+  return lift + [("hold", HOLD_STEPS, 0.0), ("shake_12", HOLD_STEPS, 12.0),
+                 ("shake_15", HOLD_STEPS, 15.0)]
+
+
+# Which success flag each scored phase sets.
+_PHASE_RESULT = {"hold": "lift", "shake_12": "shake_12", "shake_15": "shake_15"}
+
+
+class GraspTask(GraspWorld):
+  """Reach, grasp and re-grasp with the paper's six-term reward.
+
+  Args:
+    scenario: a :class:`~graspsuite.tasks.scenarios.Scenario` or its name.
+    test: evaluation test after the grasp phase (``scenarios.TESTS``);
+      default: the scenario's.
+    perception: key-point noise and partial view of the policy state.
+    reward_weights: a :class:`~graspsuite.tasks.rewards.RewardWeights` or a
+      mapping of term name to weight (missing terms keep the paper's weight).
+    beta: training only: probability of the normal initial state.
+    **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
+  """
+
+  def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,
+               reward_weights=None, beta: float = DEFAULT_BETA, **world_kwargs):
+    if isinstance(scenario, str):
+      if scenario not in scenarios.SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
+      scenario = scenarios.SCENARIOS[scenario]
+    test = scenario.default_test if test is None else test
+    if test not in scenarios.TESTS:
+      raise ValueError(f"unknown test {test!r}; valid: {', '.join(scenarios.TESTS)}")
+    if not 0.0 <= beta <= 1.0:
+      raise ValueError(f"beta must lie in [0, 1], got {beta}")
+    super().__init__(**world_kwargs)
+    self._scenario = scenario
+    self._test = test
+    self._phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
+    self._episode_steps = sum(steps for _, steps, _ in self._phases)
+    self._perception = perception or PerceptionSettings()
+    if isinstance(reward_weights, rewards.RewardWeights):
+      self._weights = reward_weights
+    else:
+      self._weights = rewards.RewardWeights.from_mapping(reward_weights)
+    self._weight_array = self._weights.as_array()
+    self._beta = float(beta)
+    self._random = np.random.RandomState(0)
+    self._episode = 0
+    self._masks = None
+    self._perceived = None
+    self._terms = None
+    self._add_policy_observables()
+    self._reset_episode_state()
+
+  # Observables.
+
+  def _add_policy_observables(self):
+    # The paper's state S = {X_r, theta, q, d, F}, enabled by default.
+    # Own instances: the entities' observables also serve the privileged set.
+    hand = self.hand
+    policy = collections.OrderedDict([
+        ("object_position", observable.Generic(self._object_position_in_hand_frame)),
+        ("hand_yaw", observable.Generic(hand.palm_yaw)),
+        ("finger_angles", observable.MJCFFeature("qpos", hand.proximal_joints)),
+        ("fingertip_distances", observable.Generic(self._fingertip_distances)),
+        ("contact_forces", observable.MJCFFeature("sensordata", hand.inner_touch_sensors)),
+    ])
+    for item in policy.values():
+      item.enabled = True
+    privileged = collections.OrderedDict([
+        ("privileged/key_points", observable.Generic(self.prop.key_points)),
+        ("privileged/object_orientation", self.prop.observables.orientation),
+        ("privileged/contact_counts", observable.Generic(self._contact_counts)),
+        ("privileged/reward_terms", observable.Generic(self.reward_term_values)),
+    ])
+    enable_privileged = any(o.enabled for o in self.task_observables.values())
+    for item in privileged.values():
+      item.enabled = enable_privileged
+    # Policy state first, then the privileged set of the world.
+    self._task_observables = collections.OrderedDict(
+        list(policy.items()) + list(self._task_observables.items()) + list(privileged.items()))
+
+  @property
+  def policy_observation_keys(self):
+    """Keys of the paper's state, in order: X_r, theta, q, d, F."""
+    return ("object_position", "hand_yaw", "finger_angles", "fingertip_distances",
+            "contact_forces")
+
+  # Accessors.
+
+  @property
+  def scenario(self):
+    return self._scenario
+
+  @property
+  def test(self):
+    return self._test
+
+  @property
+  def perception(self):
+    return self._perception
+
+  @property
+  def reward_weights(self):
+    return self._weights
+
+  @property
+  def beta(self):
+    return self._beta
+
+  @property
+  def episode_steps(self):
+    """Control steps of a full episode (grasp phase plus test phases)."""
+    return self._episode_steps
+
+  @property
+  def phase(self):
+    return self._phases[self._phase_index][0]
+
+  @property
+  def step_count(self):
+    return self._step
+
+  @property
+  def reward_terms(self):
+    """Unweighted terms of the last reward, by name (for logging)."""
+    values = self._terms[1] if self._terms is not None else np.zeros(len(rewards.TERM_NAMES))
+    return collections.OrderedDict(zip(rewards.TERM_NAMES, values))
+
+  @property
+  def episode_metrics(self):
+    """What an evaluator reads at the end of an episode (see module docstring)."""
+    return dict(self._metrics)
+
+  @property
+  def disturbance_log(self):
+    """[(start time s, duration s, force vector N)] of this episode's pushes."""
+    return list(self._pushes)
+
+  # Episode.
+
+  def _reset_episode_state(self):
+    self._step = 0
+    self._phase_index = 0
+    self._phase_step = 0
+    self._pushes = []
+    self._failure = None
+    self._moved_out = False
+    self._stable_since = None
+    self._failure_event_time = None
+    self._rest_height = 0.0
+    self._metrics = {"scenario": self._scenario.name, "test": self._test,
+                     "initial_state": None, "terminated_by": None, "lift": None,
+                     "shake_12": None, "shake_15": None, "failure_event_time": None,
+                     "stable_grasp_time": None, "recovery_time": None, "steps": 0}
+
+  def initialize_episode(self, physics, random_state):
+    self._random = random_state
+    self._episode += 1
+    self._perceived = self._terms = None
+    self._reset_episode_state()
+    self.lift_velocity = 0.0
+    self.hand.reset_coupling(physics)
+    physics.data.xfrc_applied[:] = 0.0
+    state = self._scenario.initial_state
+    if state == scenarios.TRAINING_MIX:
+      state = (scenarios.RANDOM_PLACEMENT if random_state.uniform() < self._beta
+               else random_state.choice([scenarios.CLOSE_FINGER, scenarios.SHALLOW]))
+    initial_states.PLACERS[state](self, physics, random_state)
+    self._metrics["initial_state"] = state
+    self._rest_height = self.prop.resting_height
+    self._plan_disturbances(random_state)
+    if self._scenario.recovery_from == "start" or (
+        self._scenario.initial_state == scenarios.TRAINING_MIX and state != "random"):
+      self._failure_event_time = 0.0
+      self._metrics["failure_event_time"] = 0.0
+
+  def _plan_disturbances(self, random_state):
+    kind = self._scenario.disturbance
+    if kind == scenarios.TRAINING_PUSH:
+      start = random_state.uniform(0.0, 0.5 * GRASP_STEPS * self.control_timestep)
+      force = random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * _LATERAL_DIRECTIONS[
+          random_state.randint(4)]
+      self._pushes.append((start, scenarios.PUSH_DURATION, force))
+    elif kind == scenarios.INITIAL_PUSH:
+      angle = random_state.uniform(-np.pi, np.pi)
+      force = self._scenario.push_force * np.array([np.cos(angle), np.sin(angle), 0.0])
+      self._pushes.append((0.0, scenarios.PUSH_DURATION, force))
+    # Shake pushes of the test phases.
+    start = GRASP_STEPS * self.control_timestep
+    for name, steps, magnitude in self._phases[1:]:
+      duration = steps * self.control_timestep
+      if magnitude > 0:
+        for k in range(int(round(duration / scenarios.SHAKE_PERIOD))):
+          direction = random_state.normal(size=3)
+          direction /= np.linalg.norm(direction)
+          self._pushes.append((start + k * scenarios.SHAKE_PERIOD, scenarios.PUSH_DURATION,
+                               magnitude * direction))
+      start += duration
+
+  def before_step(self, physics, action, random_state):
+    self.lift_velocity = LIFT_SPEED if self.phase == "lift" else 0.0
+    super().before_step(physics, action, random_state)
+    self._apply_pushes(physics)
+
+  def _apply_pushes(self, physics):
+    # Forces act over whole control steps: a 0.3 s push spans 15 steps.
+    time = self._step * self.control_timestep + 1e-9
+    force = np.zeros(3)
+    for start, duration, vector in self._pushes:
+      if start <= time < start + duration:
+        force += vector
+    physics.data.xfrc_applied[self._prop_body_id(physics), :3] = force
+
+  def after_step(self, physics, random_state):
+    del random_state  # Unused.
+    self._step += 1
+    self._phase_step += 1
+    time = self._step * self.control_timestep
+    phase = self.phase
+    if phase == "grasp":
+      self._track_grasp(physics, time)
+    elif phase in _PHASE_RESULT and not self._held(physics):
+      self._metrics[_PHASE_RESULT[phase]] = False
+      self._failure = "dropped"
+    if self._failure is None:
+      self._failure = self._safety_failure(physics)
+    if self._failure is not None:
+      self._metrics["terminated_by"] = self._failure
+    elif self._phase_step >= self._phases[self._phase_index][1]:
+      if phase in _PHASE_RESULT:
+        self._metrics[_PHASE_RESULT[phase]] = True
+      if phase == "grasp":
+        self._metrics["stable_grasp_time"] = self._stable_since
+      if self._phase_index + 1 < len(self._phases):
+        self._phase_index += 1
+        self._phase_step = 0
+      else:
+        self._finish_recovery()
+    self._metrics["steps"] = self._step
+
+  def _track_grasp(self, physics, time):
+    if self._scenario.disturbance == scenarios.MOVE_OUT and not self._moved_out:
+      self._maybe_move_out(physics, time)
+    if self._stable_grasp(physics):
+      if self._stable_since is None:
+        self._stable_since = time
+    else:
+      self._stable_since = None
+
+  def _maybe_move_out(self, physics, time):
+    if time < scenarios.MOVE_OUT_EARLIEST:
+      return
+    hand_points = physics.bind(self.hand.grasp_keypoint_sites).xpos
+    points = self.prop.key_points(physics)
+    nearest = np.linalg.norm(hand_points[:, None] - points[None], axis=-1).min()
+    if nearest >= scenarios.MOVE_OUT_TRIGGER_DISTANCE:
+      return
+    normal = physics.bind(self.hand.palm_site).xmat.reshape(3, 3)[:, 2]
+    heading = np.arctan2(normal[1], normal[0]) + self._random.uniform(
+        -scenarios.MOVE_OUT_HALF_ANGLE, scenarios.MOVE_OUT_HALF_ANGLE)
+    force = scenarios.MOVE_OUT_FORCE * np.array([np.cos(heading), np.sin(heading), 0.0])
+    self._pushes.append((time, scenarios.PUSH_DURATION, force))
+    self._moved_out = True
+    self._failure_event_time = time
+    self._metrics["failure_event_time"] = time
+    self._stable_since = None
+
+  def _finish_recovery(self):
+    """Recovery time: failure event to the stable grasp that went on to pass."""
+    if self._failure_event_time is None or self._metrics["stable_grasp_time"] is None:
+      return
+    passed = [self._metrics[key] for key in ("lift", "shake_12", "shake_15")
+              if self._metrics[key] is not None]
+    if all(passed):
+      self._metrics["recovery_time"] = max(
+          0.0, self._metrics["stable_grasp_time"] - self._failure_event_time)
+
+  def _held(self, physics):
+    centre = physics.bind(self.prop.centre_site).xpos
+    resting_centre = self._rest_height + self.prop.bbox_offset[2]
+    return bool(centre[2] - resting_centre > HELD_HEIGHT or self.phase == "lift")
+
+  def _stable_grasp(self, physics):
+    inner = physics.bind(self.hand.inner_touch_sensors).sensordata
+    f3 = inner[5] + inner[6]
+    f12 = inner[1] + inner[2] + inner[3] + inner[4]
+    speed = np.linalg.norm(physics.bind(self.prop.velocity_sensor).sensordata)
+    touching = self._contact_counts(physics)[0] > 0
+    return bool(touching and f3 > 0 and f12 > 0 and speed < STABLE_SPEED)
+
+  def _safety_failure(self, physics):
+    if self.mount_kind == "arm":
+      if self.joint_limit_reached(physics):
+        return "joint_limit"
+      if self.self_collision(physics):
+        return "self_collision"
+    x, y = physics.bind(self.prop.centre_site).xpos[:2]
+    if not (OBJECT_BOUNDS_X[0] <= x <= OBJECT_BOUNDS_X[1]
+            and OBJECT_BOUNDS_Y[0] <= y <= OBJECT_BOUNDS_Y[1]):
+      return "object_left_workspace"
+    return None
+
+  def should_terminate_episode(self, physics):
+    del physics  # Unused.
+    return self._failure is not None or self._step >= self._episode_steps
+
+  def get_discount(self, physics):
+    del physics  # Unused.
+    return 0.0 if self._failure is not None else 1.0
+
+  # Reward.
+
+  def get_reward(self, physics):
+    return float(self.reward_term_values(physics) @ self._weight_array)
+
+  def reward_term_values(self, physics):
+    """The six unweighted terms of the current state, cached per step."""
+    key = (self._episode, physics.time())
+    if self._terms is None or self._terms[0] != key:
+      hand = self.hand
+      tips_and_palm = physics.bind(hand.grasp_keypoint_sites)
+      points = tips_and_palm.xpos
+      normals = tips_and_palm.xmat.reshape(-1, 3, 3)[:, :, 2]
+      inner, outer = self._contact_counts(physics)
+      values = rewards.reward_terms(
+          points, normals, physics.bind(hand.hull_sites).xpos, self.prop.key_points(physics),
+          physics.bind(self.prop.centre_site).xpos, inner, outer,
+          physics.bind(self.prop.velocity_sensor).sensordata)
+      self._terms = (key, values)
+    return self._terms[1]
+
+  # State helpers.
+
+  def _perceived_key_points(self, physics):
+    key = (self._episode, physics.time())
+    if self._perceived is None or self._perceived[0] != key:
+      palm = physics.bind(self.hand.palm_site).xpos
+      observed, _ = observe_key_points(self.prop.key_points(physics), palm, self._perception,
+                                       self._random)
+      self._perceived = (key, observed)
+    return self._perceived[1]
+
+  def _object_position_in_hand_frame(self, physics):
+    """X_r: estimated object centre relative to the palm, in the hand's yaw frame."""
+    centre = self._perceived_key_points(physics).mean(axis=0)
+    yaw = self.hand.palm_yaw(physics)[0]
+    c, s = np.cos(yaw), np.sin(yaw)
+    relative = centre - physics.bind(self.hand.palm_site).xpos
+    return np.array([c * relative[0] + s * relative[1], -s * relative[0] + c * relative[1],
+                     relative[2]])
+
+  def _fingertip_distances(self, physics):
+    """d: distance from each fingertip to its nearest observed key point."""
+    tips = physics.bind(self.hand.fingertip_sites).xpos
+    points = self._perceived_key_points(physics)
+    return np.linalg.norm(tips[:, None] - points[None], axis=-1).min(axis=1)
+
+  def _geom_masks(self, physics):
+    if self._masks is None or self._masks[0] is not physics.model.ptr:
+      def mask(geoms):
+        result = np.zeros(physics.model.ngeom, dtype=bool)
+        result[physics.bind(list(geoms)).element_id] = True
+        return result
+      robot = list(self.hand.inner_geoms) + list(self.hand.outer_geoms) + list(self.mount.geoms)
+      self._masks = (physics.model.ptr, mask(self.prop.geoms), mask(self.hand.inner_geoms),
+                     mask(self.hand.outer_geoms), mask(robot))
+    return self._masks[1:]
+
+  def _contact_counts(self, physics):
+    """(n_con, n_c): object contacts with inner pads and with outer hand parts."""
+    prop, inner, outer, _ = self._geom_masks(physics)
+    contact = physics.data.contact
+    g1, g2 = contact.geom1, contact.geom2
+    n_con = np.count_nonzero((prop[g1] & inner[g2]) | (prop[g2] & inner[g1]))
+    n_c = np.count_nonzero((prop[g1] & outer[g2]) | (prop[g2] & outer[g1]))
+    return np.array([n_con, n_c], dtype=float)
+
+  def prop_robot_contacts(self, physics):
+    """Contacts between the object and any robot geom (hand or arm)."""
+    prop, _, _, robot = self._geom_masks(physics)
+    contact = physics.data.contact
+    g1, g2 = contact.geom1, contact.geom2
+    return int(np.count_nonzero((prop[g1] & robot[g2]) | (prop[g2] & robot[g1])))
+
+  def _prop_body_id(self, physics):
+    return int(physics.bind(self.prop.root_body).element_id)

@@ -1,0 +1,69 @@
+"""What the policy sees of the object: a noisy, partial view of its key points.
+
+The paper trains on "only half of the geometry key points" with N(0, 0.02 m)
+noise on each (section Robustness on Partial Visual Observation). Here the
+visible half is the side facing the hand: the 13 of the 27 key points nearest
+to the palm along the palm-to-object direction (ties by index), chosen anew
+each control step, as a camera looking from the hand would see them. Each
+visible point gets independent Gaussian noise every step; the geometry centre
+is estimated as the mean of the visible, noisy points (it is biased towards
+the hand by the partial view, as a real estimate from a one-sided point cloud
+is; with the complete view it is unbiased).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from graspsuite.geometry import NUM_KEY_POINTS
+
+KEY_POINT_NOISE_STD = 0.02  # m (paper)
+NUM_VISIBLE_KEY_POINTS = 13  # half of 27, rounded down
+
+
+@dataclasses.dataclass(frozen=True)
+class PerceptionSettings:
+  """Observation of the object key points.
+
+  Attributes:
+    noise_std: standard deviation of the per-point position noise, m.
+    partial_view: observe only the half facing the hand (else all 27).
+    num_visible: how many key points the partial view holds.
+  """
+  noise_std: float = KEY_POINT_NOISE_STD
+  partial_view: bool = True
+  num_visible: int = NUM_VISIBLE_KEY_POINTS
+
+  def __post_init__(self):
+    if self.noise_std < 0:
+      raise ValueError(f"noise_std must be >= 0, got {self.noise_std}")
+    if not 1 <= self.num_visible <= NUM_KEY_POINTS:
+      raise ValueError(f"num_visible must lie in [1, {NUM_KEY_POINTS}], got {self.num_visible}")
+
+
+# The complete, noise-free view (the paper's reference point cloud).
+COMPLETE_VIEW = PerceptionSettings(noise_std=0.0, partial_view=False)
+
+
+def visible_indices(key_points, viewpoint, num_visible):
+  """Indices of the ``num_visible`` key points on the side facing ``viewpoint``."""
+  centre = key_points.mean(axis=0)
+  direction = centre - viewpoint
+  norm = np.linalg.norm(direction)
+  direction = direction / norm if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
+  depth = (key_points - centre) @ direction
+  return np.sort(np.argsort(depth, kind="stable")[:num_visible])
+
+
+def observe_key_points(key_points, viewpoint, settings, random_state):
+  """The observed key points (k, 3) and their indices into the 27."""
+  if settings.partial_view:
+    indices = visible_indices(key_points, viewpoint, settings.num_visible)
+  else:
+    indices = np.arange(len(key_points))
+  observed = key_points[indices]
+  if settings.noise_std > 0:
+    observed = observed + random_state.normal(0.0, settings.noise_std, size=observed.shape)
+  return observed, indices

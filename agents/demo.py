@@ -1,7 +1,8 @@
-"""Scripted demo: reach the cube, close the hand, lift it 0.2 m, hold it.
+"""Scripted demo: reach the cube, close the hand, lift it 0.2 m, hold it 10 s.
 
-Writes ``<output>/demo.mp4`` and ``<output>/results.json`` and prints one
-line of results. Run ``python -m agents.demo --help`` for the options.
+Runs the scripted baseline on ``grasp/static`` with the lift test, writes
+``<output>/demo.mp4`` (first trial) and ``<output>/results.json``, and prints
+one line of results. ``python -m agents.demo --help`` lists the options.
 """
 
 from __future__ import annotations
@@ -14,68 +15,55 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import numpy as np  # noqa: E402
-from dm_control import composer  # noqa: E402
+from tqdm import tqdm  # noqa: E402
 
 from agents.scripted import ScriptedGrasper  # noqa: E402
 from agents.video import VideoRecorder  # noqa: E402
-from graspsuite.tasks.grasp_world import GraspWorld  # noqa: E402
-
-CONTROL_HZ = 50
+from graspsuite import suite  # noqa: E402
 
 
-def run_demo(output, mount="arm", seed=0, camera="side", width=480, height=352, fps=25,
-             grasp_seconds=4.0, lift_height=0.2, hold_seconds=3.0, video=True):
-  """Runs one scripted reach-grasp-lift; returns the results dictionary."""
-  task = GraspWorld(mount=mount, privileged_observables=True)
-  env = composer.Environment(task, random_state=seed, strip_singleton_obs_buffer_dim=True)
-  rng = np.random.default_rng(seed)
-  timestep = env.reset()
-  physics = env.physics
-  # A random cube in front of the hand, and the hand at its home pose.
-  task.place_prop(physics, (rng.uniform(0.58, 0.68), rng.uniform(-0.15, 0.15)),
-                  rng.uniform(-np.pi / 4, np.pi / 4))
-  physics.forward()
-  timestep = env.step(np.zeros(6))
+def run_episode(env, recorder=None):
+  """One scripted episode; returns the task's episode metrics."""
   policy = ScriptedGrasper()
-  recorder = VideoRecorder(camera=camera, width=width, height=height, fps=fps) if video else None
-  start = time.perf_counter()
-  steps = 0
-
-  def advance(action):
-    nonlocal timestep, steps
-    timestep = env.step(action)
-    steps += 1
+  timestep = env.reset()
+  if recorder is not None:
+    recorder.observe(env.physics)
+  while not timestep.last():
+    timestep = env.step(policy(timestep.observation))
     if recorder is not None:
-      recorder.observe(physics)
+      recorder.observe(env.physics)
+  return env.task.episode_metrics
 
-  grasp_time = None
-  for i in range(int(grasp_seconds * CONTROL_HZ)):
-    advance(policy(timestep.observation))
-    if policy.phase == "close" and grasp_time is None:
-      grasp_time = (i + 1) / CONTROL_HZ
-  cube = physics.bind(task.prop.root_body)
-  height_before = float(cube.xpos[2])
-  task.lift_velocity = 0.2
-  for _ in range(int(lift_height / 0.2 * CONTROL_HZ)):
-    advance(policy(timestep.observation))
-  task.lift_velocity = 0.0
-  lifted = float(cube.xpos[2]) - height_before
-  for _ in range(int(hold_seconds * CONTROL_HZ)):
-    advance(policy(timestep.observation))
-  held = float(cube.xpos[2]) - height_before
-  wall = time.perf_counter() - start
+
+def run_demo(output, task="static", mount="arm", prop="cube", trials=1, seed=0, camera="side",
+             width=480, height=352, fps=25, video=True, progress=False):
+  """Runs ``trials`` scripted lift-test episodes; returns the results dictionary."""
+  env = suite.load("grasp", task, seed=seed, task_kwargs={
+      "test": "lift", "mount": mount, "prop": prop, "privileged_observables": True})
   output = pathlib.Path(output)
   output.mkdir(parents=True, exist_ok=True)
+  start = time.perf_counter()
+  episodes = []
+  recorder = None
+  for trial in tqdm(range(trials), desc="episodes", disable=not progress):
+    recorder = VideoRecorder(camera, width, height, fps) if video and trial == 0 else None
+    episodes.append(run_episode(env, recorder))
+    if recorder is not None:
+      video_path = recorder.save(output / "demo.mp4")
+  successes = sum(bool(e["lift"]) for e in episodes)
+  grasp_times = [e["stable_grasp_time"] for e in episodes if e["stable_grasp_time"] is not None]
   results = {
-      "mount": mount, "seed": seed, "closed_at_s": grasp_time,
-      "lift_m": round(lifted, 4), "height_after_hold_m": round(held, 4),
-      # Held: after the hold the cube is still lifted by at least half the lift.
-      "success": bool(held > 0.5 * lift_height), "control_steps": steps,
-      "sim_seconds": steps / CONTROL_HZ, "wall_seconds": round(wall, 2),
+      "task": f"grasp/{task}", "test": "lift", "mount": mount, "prop": prop, "seed": seed,
+      "trials": trials, "lift_success": successes,
+      "lift_success_rate": round(successes / trials, 3),
+      "mean_stable_grasp_time_s": round(sum(grasp_times) / len(grasp_times), 3) if grasp_times else None,
+      "control_steps": sum(e["steps"] for e in episodes),
+      "wall_seconds": round(time.perf_counter() - start, 2),
   }
-  if recorder is not None:
-    results["video"] = str(recorder.save(output / "demo.mp4"))
+  if video:
+    results["video"] = str(video_path)
+    results["video_frames"] = len(recorder.frames) if recorder is not None else None
+  results["episodes"] = episodes
   (output / "results.json").write_text(json.dumps(results, indent=2) + "\n")
   return results
 
@@ -83,7 +71,10 @@ def run_demo(output, mount="arm", seed=0, camera="side", width=480, height=352, 
 def main(argv=None):
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--output", default="outputs/demo", help="folder for demo.mp4 and results.json")
+  parser.add_argument("--task", default="static", choices=[t for _, t in suite.ALL_TASKS])
   parser.add_argument("--mount", choices=("arm", "floating"), default="arm")
+  parser.add_argument("--prop", default="cube")
+  parser.add_argument("--trials", type=int, default=1, help="episodes (video of the first only)")
   parser.add_argument("--seed", type=int, default=0)
   parser.add_argument("--camera", choices=("front", "side", "top"), default="side")
   parser.add_argument("--width", type=int, default=480)
@@ -91,10 +82,14 @@ def main(argv=None):
   parser.add_argument("--fps", type=int, default=25, help="video frame rate (divides 50)")
   parser.add_argument("--no-video", action="store_true", help="skip rendering")
   args = parser.parse_args(argv)
-  results = run_demo(args.output, mount=args.mount, seed=args.seed, camera=args.camera,
-                     width=args.width, height=args.height, fps=args.fps, video=not args.no_video)
-  print(" ".join(f"{k}={v}" for k, v in results.items()))
-  return 0 if results["success"] else 1
+  if args.trials < 1:
+    parser.error("--trials must be at least 1")
+  results = run_demo(args.output, task=args.task, mount=args.mount, prop=args.prop,
+                     trials=args.trials, seed=args.seed, camera=args.camera, width=args.width,
+                     height=args.height, fps=args.fps, video=not args.no_video,
+                     progress=args.trials > 1)
+  print(" ".join(f"{k}={v}" for k, v in results.items() if k != "episodes"))
+  return 0
 
 
 if __name__ == "__main__":

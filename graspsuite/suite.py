@@ -25,7 +25,9 @@ ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task i
 
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
                "beta", "breakaway", "privileged_observables")
-_ENVIRONMENT_DEFAULTS = {"strip_singleton_obs_buffer_dim": True, "max_reset_attempts": 10}
+# The MJCF never changes between episodes: compile it once.
+_ENVIRONMENT_DEFAULTS = {"strip_singleton_obs_buffer_dim": True, "max_reset_attempts": 10,
+                         "recompile_mjcf_every_episode": False}
 
 
 def build_task(task_name, **task_kwargs):
@@ -51,7 +53,8 @@ def load(domain, task, seed=None, task_kwargs=None, environment_kwargs=None):
     seed: seed of the environment's random state (placements, pushes, noise).
     task_kwargs: see the module docstring.
     environment_kwargs: passed to ``composer.Environment`` (defaults:
-      ``strip_singleton_obs_buffer_dim=True``, ``max_reset_attempts=10``).
+      ``strip_singleton_obs_buffer_dim=True``, ``max_reset_attempts=10``,
+      ``recompile_mjcf_every_episode=False``).
   """
   if domain not in DOMAINS:
     raise ValueError(f"unknown domain {domain!r}; valid domains: {', '.join(DOMAINS)}")

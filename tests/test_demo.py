@@ -1,4 +1,4 @@
-"""The README demo: a scripted reach, grasp and lift of the cube."""
+"""The README demo: the scripted baseline's reach, grasp, lift and hold."""
 
 import json
 
@@ -8,13 +8,11 @@ import pytest
 from agents.demo import run_demo
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_scripted_demo_lifts_and_holds_the_cube(tmp_path, seed):
-  results = run_demo(tmp_path, seed=seed, video=False)
-  assert results["closed_at_s"] is not None and results["closed_at_s"] < 3.0
-  assert results["lift_m"] > 0.15  # the hand rose 0.2 m
-  assert results["height_after_hold_m"] > 0.15
-  assert results["success"]
+def test_scripted_demo_lifts_and_holds_the_cube_in_three_trials(tmp_path):
+  results = run_demo(tmp_path, trials=3, seed=0, video=False)
+  assert results["lift_success"] == 3
+  assert 0.5 < results["mean_stable_grasp_time_s"] < 3.0
+  assert results["control_steps"] == 3 * 950  # 400 grasp + 50 lift + 500 hold
   assert json.loads((tmp_path / "results.json").read_text()) == results
 
 
@@ -24,5 +22,5 @@ def test_demo_writes_an_mp4_with_one_frame_per_two_control_steps(tmp_path):
   except Exception as error:  # pylint: disable=broad-except
     pytest.skip(f"offscreen rendering unavailable: {error}")
   frames = imageio.mimread(results["video"], memtest=False)
-  assert len(frames) == results["control_steps"] // 2
+  assert len(frames) == results["video_frames"] == (950 + 1 + 1) // 2
   assert frames[0].shape == (128, 160, 3)

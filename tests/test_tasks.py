@@ -1,0 +1,284 @@
+"""Every registered task: specs, determinism, termination, scenario events."""
+
+import numpy as np
+import pytest
+
+from agents.scripted import ScriptedGrasper
+from graspsuite import suite
+from graspsuite.tasks import grasp, initial_states, scenarios
+
+
+def _random_rollout(env, rng, max_steps=None):
+  spec = env.action_spec()
+  timestep = env.reset()
+  steps = 0
+  observations, rewards = [timestep.observation], []
+  while not timestep.last() and (max_steps is None or steps < max_steps):
+    timestep = env.step(rng.uniform(spec.minimum, spec.maximum))
+    steps += 1
+    observations.append(timestep.observation)
+    rewards.append(timestep.reward)
+  return timestep, observations, rewards
+
+
+def test_all_tasks_lists_every_scenario():
+  assert suite.ALL_TASKS == tuple(("grasp", name) for name in (
+      "train", "static", "dynamic_5n", "dynamic_8n", "close_finger_regrasp", "shallow_regrasp",
+      "dynamic_regrasp", "lift_and_shake"))
+
+
+def test_bad_names_raise_value_errors_that_list_the_valid_ones():
+  with pytest.raises(ValueError, match="valid domains: grasp"):
+    suite.load("walker", "static")
+  with pytest.raises(ValueError, match="valid tasks: train, static"):
+    suite.load("grasp", "juggle")
+  with pytest.raises(ValueError, match="valid: prop, ycb_root, test"):
+    suite.load("grasp", "static", task_kwargs={"colour": "red"})
+  with pytest.raises(ValueError, match="unknown test 'wobble'"):
+    suite.load("grasp", "static", task_kwargs={"test": "wobble"})
+  with pytest.raises(ValueError, match="unknown environment kwargs"):
+    suite.load("grasp", "static", environment_kwargs={"speed": 2})
+  with pytest.raises(ValueError, match="valid props"):
+    suite.load("grasp", "static", task_kwargs={"prop": "teapot"})
+
+
+@pytest.mark.parametrize("domain, name", suite.ALL_TASKS)
+def test_specs_match_observations_and_rewards_over_two_random_episodes(domain, name):
+  env = suite.load(domain, name, seed=0)
+  obs_spec = env.observation_spec()
+  assert set(obs_spec) == set(env.task.policy_observation_keys)
+  rng = np.random.default_rng(0)
+  for _ in range(2):
+    timestep, observations, rewards = _random_rollout(env, rng)
+    for observation in observations:
+      assert set(observation) == set(obs_spec)
+      for key, value in observation.items():
+        obs_spec[key].validate(value)
+    assert all(np.isfinite(r) and np.ndim(r) == 0 for r in rewards)
+    assert timestep.discount in (0.0, 1.0)
+    assert len(rewards) <= env.task.episode_steps
+
+
+@pytest.mark.parametrize("domain, name", suite.ALL_TASKS)
+def test_same_seed_gives_identical_rollouts(domain, name):
+  runs = []
+  for _ in range(2):
+    env = suite.load(domain, name, seed=7)
+    _, observations, rewards = _random_rollout(env, np.random.default_rng(3), max_steps=40)
+    runs.append((observations, rewards))
+  (obs_a, rew_a), (obs_b, rew_b) = runs
+  np.testing.assert_array_equal(rew_a, rew_b)
+  for a, b in zip(obs_a, obs_b):
+    for key in a:
+      np.testing.assert_array_equal(a[key], b[key])
+
+
+def test_policy_state_is_the_papers_seventeen_numbers():
+  env = suite.load("grasp", "static", seed=0)
+  sizes = {key: spec.shape for key, spec in env.observation_spec().items()}
+  assert sizes == {"object_position": (3,), "hand_yaw": (1,), "finger_angles": (3,),
+                   "fingertip_distances": (3,), "contact_forces": (7,)}
+
+
+def test_privileged_observables_are_off_unless_asked_for():
+  keys = set(suite.load("grasp", "static", task_kwargs={"privileged_observables": True})
+             .observation_spec())
+  assert {"privileged/key_points", "privileged/object_position", "privileged/reward_terms",
+          "privileged/contact_counts"} <= keys
+
+
+def test_noise_free_complete_view_gives_the_true_object_position_in_the_hand_frame():
+  env = suite.load("grasp", "static", seed=1, task_kwargs={
+      "noise_std": 0.0, "partial_view": False, "privileged_observables": True})
+  timestep = env.reset()
+  obs = timestep.observation
+  yaw = obs["privileged/hand_yaw"][0]
+  relative = obs["privileged/object_position"] - obs["privileged/palm_position"]
+  c, s = np.cos(yaw), np.sin(yaw)
+  expected = [c * relative[0] + s * relative[1], -s * relative[0] + c * relative[1], relative[2]]
+  np.testing.assert_allclose(obs["object_position"], expected, atol=1e-9)
+  tips = env.physics.bind(env.task.hand.fingertip_sites).xpos
+  points = obs["privileged/key_points"]
+  np.testing.assert_allclose(obs["fingertip_distances"],
+                             np.linalg.norm(tips[:, None] - points[None], axis=-1).min(1))
+
+
+def test_grasp_phase_is_exactly_400_steps_and_its_end_is_a_truncation():
+  env = suite.load("grasp", "static", seed=0, task_kwargs={"mount": "floating"})
+  timestep = env.reset()
+  steps = 0
+  while not timestep.last():
+    timestep = env.step(np.zeros(6))
+    steps += 1
+  assert steps == 400
+  assert timestep.discount == 1.0
+  assert env.task.episode_metrics["terminated_by"] is None
+
+
+def test_object_leaving_the_workspace_terminates_with_discount_zero():
+  env = suite.load("grasp", "static", seed=0)
+  env.reset()
+  env.task.place_prop(env.physics, (1.2, 0.0), 0.0)
+  timestep = env.step(np.zeros(6))
+  assert timestep.last() and timestep.discount == 0.0
+  assert env.task.episode_metrics["terminated_by"] == "object_left_workspace"
+
+
+def test_arm_joint_limit_terminates_with_discount_zero():
+  env = suite.load("grasp", "static", seed=0)
+  timestep = env.reset()
+  steps = 0
+  while not timestep.last():
+    timestep = env.step(np.array([-1.0, 0, 0, -2, -2, -2]))  # back into the folded elbow
+    steps += 1
+  assert steps < 100 and timestep.discount == 0.0
+  assert env.task.episode_metrics["terminated_by"] == "joint_limit"
+
+
+@pytest.mark.parametrize("name, force", [("dynamic_5n", 5.0), ("dynamic_8n", 8.0)])
+def test_dynamic_push_is_horizontal_and_lasts_0_3_s(name, force):
+  env = suite.load("grasp", name, seed=2, task_kwargs={"mount": "floating"})
+  env.reset()
+  body = env.physics.bind(env.task.prop.root_body)
+  applied = []
+  for _ in range(30):
+    if env.step(np.zeros(6)).last():  # an 8 N push may send the cube out of reach
+      break
+    applied.append(body.xfrc_applied[:3].copy())
+  applied = np.array(applied)
+  pushed = np.linalg.norm(applied, axis=1) > 0
+  # Steps 1-15 carried the push (0.3 s); the force acted from the first step.
+  assert len(applied) > 15
+  assert pushed[:15].all() and not pushed[15:].any()
+  np.testing.assert_allclose(np.linalg.norm(applied[:15], axis=1), force)
+  assert np.all(applied[:, 2] == 0.0)
+
+
+def test_training_push_is_one_lateral_push_in_the_first_half():
+  env = suite.load("grasp", "train", seed=0, task_kwargs={"mount": "floating"})
+  for _ in range(20):
+    env.reset()
+    (push,) = env.task.disturbance_log
+    start, duration, vector = push
+    assert 0.0 <= start < 4.0 and duration == pytest.approx(0.3)
+    assert np.count_nonzero(vector) == 1 and vector[2] == 0.0
+    assert 2.0 <= np.abs(vector).max() <= 8.0
+
+
+def test_training_mixes_special_initial_states_with_probability_one_minus_beta():
+  env = suite.load("grasp", "train", seed=0, task_kwargs={"mount": "floating", "beta": 0.5})
+  states = []
+  for _ in range(60):
+    env.reset()
+    states.append(env.task.episode_metrics["initial_state"])
+  special = np.mean([s != "random" for s in states])
+  assert 0.3 < special < 0.7
+  assert {"random", "close_finger", "shallow"} == set(states)
+
+
+@pytest.mark.parametrize("name", ["close_finger_regrasp", "shallow_regrasp"])
+def test_special_initial_states_are_collision_free(name):
+  env = suite.load("grasp", name, seed=0)
+  for _ in range(8):
+    env.reset()
+    physics, task = env.physics, env.task
+    assert task.prop_robot_contacts(physics) == 0
+    fingers = physics.bind(task.hand.proximal_joints).qpos
+    palm = physics.bind(task.hand.palm_site)
+    normal = palm.xmat.reshape(3, 3)[:, 2]
+    centre = physics.bind(task.prop.centre_site).xpos
+    depth = (centre - palm.xpos) @ normal
+    if name == "close_finger_regrasp":
+      assert np.all(fingers >= initial_states.CLOSED_FINGER_RANGE[0] - 1e-9)
+      # The object is in front of the closed fingers, within their opening sweep.
+      assert 0.1 < depth < 0.2
+    else:
+      tips = physics.bind(task.hand.fingertip_sites).xpos
+      tip_depth = ((tips - palm.xpos) @ normal).mean()
+      assert tip_depth <= depth <= tip_depth + task.prop.half_extents[0] + 0.01
+      lateral = np.linalg.norm(tips[[0, 2], :2] - centre[:2], axis=1)
+      assert np.all(lateral < task.prop.half_extents[0] + 0.02)
+
+
+def test_grasp_poses_over_the_object_workspace_are_reachable():
+  env = suite.load("grasp", "static", seed=0)
+  env.reset()
+  task, physics = env.task, env.physics
+  task.place_prop(physics, (0.0, 0.8), 0.0)
+  home = np.array(initial_states.HOME_PALM_XY)
+  for x in np.linspace(*initial_states.OBJECT_WORKSPACE_X, 4):
+    for y in np.linspace(*initial_states.OBJECT_WORKSPACE_Y, 5):
+      direction = np.array([x, y]) - home
+      yaw = np.arctan2(direction[1], direction[0])
+      palm = np.array([x, y]) - (0.035 + 0.006) * direction / np.linalg.norm(direction)
+      result = task.place_hand(physics, palm, yaw)
+      assert result.reached and not result.limit_reached, (x, y)
+
+
+def test_outer_touch_counts_as_collision_and_inner_touch_as_contact():
+  env = suite.load("grasp", "static", seed=0, task_kwargs={"mount": "floating"})
+  env.reset()
+  task, physics = env.task, env.physics
+  task.hand.set_finger_angles(physics, np.zeros(3))
+  task.place_hand(physics, (0.5, 0.0), 0.0)
+  # Behind F3's open finger (hand x = world y at yaw 0): the back of the link.
+  task.place_prop(physics, (0.5 - 0.035 - 0.001, -0.10), 0.0)
+  physics.forward()
+  for _ in range(5):
+    env.step(np.array([-0.1, 0, 0, -2, -2, -2]))
+  n_con, n_c = task._contact_counts(physics)  # pylint: disable=protected-access
+  assert n_c > 0 and n_con == 0
+  assert task.reward_terms["collision"] == n_c and task.reward_terms["contact"] == 0
+  # In front of the palm: the palm pad.
+  env.reset()
+  task.hand.set_finger_angles(physics, np.zeros(3))
+  task.place_hand(physics, (0.5, 0.0), 0.0)
+  task.place_prop(physics, (0.5 + 0.035 + 0.001, 0.0), 0.0)
+  physics.forward()
+  for _ in range(5):
+    env.step(np.array([0.1, 0, 0, -2, -2, -2]))
+  n_con, n_c = task._contact_counts(physics)  # pylint: disable=protected-access
+  assert n_con > 0 and n_c == 0
+  assert task.reward_terms["contact"] == n_con
+
+
+def _scripted_episode(env):
+  policy = ScriptedGrasper()
+  timestep = env.reset()
+  palm_heights = []
+  while not timestep.last():
+    timestep = env.step(policy(timestep.observation))
+    palm_heights.append(timestep.observation["privileged/palm_position"][2])
+  return env.task.episode_metrics, np.array(palm_heights)
+
+
+def test_lift_raises_the_hand_0_2_m_then_holds_it():
+  env = suite.load("grasp", "static", seed=0, task_kwargs={"test": "lift",
+                                                            "privileged_observables": True})
+  metrics, heights = _scripted_episode(env)
+  assert len(heights) == grasp.GRASP_STEPS + grasp.LIFT_STEPS + grasp.HOLD_STEPS
+  lift_start, lift_end = grasp.GRASP_STEPS, grasp.GRASP_STEPS + grasp.LIFT_STEPS
+  assert heights[lift_end - 1] - heights[lift_start - 1] == pytest.approx(0.2, abs=0.01)
+  assert np.ptp(heights[lift_end + 10:]) < 0.005
+  assert metrics["lift"] is True
+
+
+def test_dynamic_regrasp_moves_the_object_out_as_the_hand_reaches_it():
+  env = suite.load("grasp", "dynamic_regrasp", seed=0, task_kwargs={
+      "test": "lift", "privileged_observables": True})
+  metrics, _ = _scripted_episode(env)
+  (push,) = env.task.disturbance_log
+  start, duration, vector = push
+  assert metrics["failure_event_time"] == pytest.approx(start)
+  assert np.linalg.norm(vector) == pytest.approx(scenarios.MOVE_OUT_FORCE)
+  # The scripted baseline chases and grasps it again; recovery is measured from the push.
+  assert metrics["lift"] is True
+  assert metrics["recovery_time"] == pytest.approx(metrics["stable_grasp_time"] - start)
+  assert metrics["recovery_time"] > 0.5
+
+
+def test_scripted_baseline_lifts_the_cube_in_at_least_8_of_10_static_episodes():
+  env = suite.load("grasp", "static", seed=0, task_kwargs={"test": "lift",
+                                                            "privileged_observables": True})
+  successes = sum(bool(_scripted_episode(env)[0]["lift"]) for _ in range(10))
+  assert successes >= 8

@@ -77,8 +77,8 @@ class ArmIK:
     self._upper = np.asarray(joint_limits)[:, 1] - _LIMIT_MARGIN
     self._speed = np.asarray(speed_limits, dtype=float)
     self._home = np.asarray(home_qpos, dtype=float)
-    self._jacp = np.zeros((3, model.nv))
-    self._jacr = np.zeros((3, model.nv))
+    self._jac = np.zeros((6, model.nv))  # rows: translation, rotation
+    self._damping = _DLS_DAMPING ** 2 * np.eye(6)
 
   def forward(self, qpos):
     """Palm (position, rotation) at joint angles ``qpos``."""
@@ -104,12 +104,12 @@ class ArmIK:
       pos, rot = self.forward(q)
       error = np.concatenate([target_pos - pos, _rotation_error(rot, target_rot)])
       mujoco.mj_comPos(self._model, self._data)
-      mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site_id)
-      jac = np.vstack([self._jacp[:, self._dof_adr], self._jacr[:, self._dof_adr]])
-      jjt = jac @ jac.T + _DLS_DAMPING ** 2 * np.eye(6)
-      pinv = jac.T @ np.linalg.solve(jjt, np.eye(6))
-      nullspace = np.eye(len(q)) - pinv @ jac
-      q = q + pinv @ error + nullspace @ (_POSTURE_GAIN * (self._home - q))
+      mujoco.mj_jacSite(self._model, self._data, self._jac[:3], self._jac[3:], self._site_id)
+      jac = self._jac[:, self._dof_adr]
+      # J+ = J^T (J J^T + l^2 I)^-1 = ((J J^T + l^2 I)^-1 J)^T, the matrix being symmetric.
+      pinv = np.linalg.solve(jac @ jac.T + self._damping, jac).T
+      posture = _POSTURE_GAIN * (self._home - q)
+      q = q + pinv @ error + posture - pinv @ (jac @ posture)
       clipped = np.clip(q, self._lower, self._upper)
       limited |= bool(np.any(clipped != q))
       q = clipped

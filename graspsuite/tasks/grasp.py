@@ -109,6 +109,7 @@ class GraspTask(GraspWorld):
     self._masks = None
     self._perceived = None
     self._terms = None
+    self._true_points = None
     self._add_policy_observables()
     self._reset_episode_state()
 
@@ -128,7 +129,7 @@ class GraspTask(GraspWorld):
     for item in policy.values():
       item.enabled = True
     privileged = collections.OrderedDict([
-        ("privileged/key_points", observable.Generic(self.prop.key_points)),
+        ("privileged/key_points", observable.Generic(self._key_points)),
         ("privileged/object_orientation", self.prop.observables.orientation),
         ("privileged/contact_counts", observable.Generic(self._contact_counts)),
         ("privileged/reward_terms", observable.Generic(self.reward_term_values)),
@@ -188,6 +189,11 @@ class GraspTask(GraspWorld):
     return collections.OrderedDict(zip(rewards.TERM_NAMES, values))
 
   @property
+  def stable_grasp_now(self):
+    """True while the grasp phase's current stable grasp lasts (see STABLE_SPEED)."""
+    return self._stable_since is not None
+
+  @property
   def episode_metrics(self):
     """What an evaluator reads at the end of an episode (see module docstring)."""
     return dict(self._metrics)
@@ -217,7 +223,7 @@ class GraspTask(GraspWorld):
   def initialize_episode(self, physics, random_state):
     self._random = random_state
     self._episode += 1
-    self._perceived = self._terms = None
+    self._perceived = self._terms = self._true_points = None
     self._reset_episode_state()
     self.lift_velocity = 0.0
     self.hand.reset_coupling(physics)
@@ -312,7 +318,7 @@ class GraspTask(GraspWorld):
     if time < scenarios.MOVE_OUT_EARLIEST:
       return
     hand_points = physics.bind(self.hand.grasp_keypoint_sites).xpos
-    points = self.prop.key_points(physics)
+    points = self._key_points(physics)
     nearest = np.linalg.norm(hand_points[:, None] - points[None], axis=-1).min()
     if nearest >= scenarios.MOVE_OUT_TRIGGER_DISTANCE:
       return
@@ -384,7 +390,7 @@ class GraspTask(GraspWorld):
       normals = tips_and_palm.xmat.reshape(-1, 3, 3)[:, :, 2]
       inner, outer = self._contact_counts(physics)
       values = rewards.reward_terms(
-          points, normals, physics.bind(hand.hull_sites).xpos, self.prop.key_points(physics),
+          points, normals, physics.bind(hand.hull_sites).xpos, self._key_points(physics),
           physics.bind(self.prop.centre_site).xpos, inner, outer,
           physics.bind(self.prop.velocity_sensor).sensordata)
       self._terms = (key, values)
@@ -392,11 +398,18 @@ class GraspTask(GraspWorld):
 
   # State helpers.
 
+  def _key_points(self, physics):
+    """True key points of the object, computed once per step."""
+    key = (self._episode, physics.time())
+    if self._true_points is None or self._true_points[0] != key:
+      self._true_points = (key, self.prop.key_points(physics))
+    return self._true_points[1]
+
   def _perceived_key_points(self, physics):
     key = (self._episode, physics.time())
     if self._perceived is None or self._perceived[0] != key:
       palm = physics.bind(self.hand.palm_site).xpos
-      observed, _ = observe_key_points(self.prop.key_points(physics), palm, self._perception,
+      observed, _ = observe_key_points(self._key_points(physics), palm, self._perception,
                                        self._random)
       self._perceived = (key, observed)
     return self._perceived[1]

@@ -57,14 +57,23 @@ def vector_alignment(hand_points, hand_normals, object_centre):
 def points_in_hull(points, hull_vertices, tolerance=1e-9):
   """Boolean mask of ``points`` inside the convex hull of ``hull_vertices``.
 
-  A flat (degenerate) hull contains nothing.
+  A flat (degenerate) hull contains nothing. Points outside the hull's
+  bounding box are rejected first, so the hull is only built when needed
+  (while the hand is away from the object, never).
   """
+  inside = np.zeros(len(points), dtype=bool)
+  candidates = np.all((points >= hull_vertices.min(axis=0) - tolerance)
+                      & (points <= hull_vertices.max(axis=0) + tolerance), axis=1)
+  if not candidates.any():
+    return inside
   try:
     hull = ConvexHull(hull_vertices)
   except QhullError:
-    return np.zeros(len(points), dtype=bool)
+    return inside
   # Facet equations n . x + c <= 0 inside (outward normals).
-  return np.all(points @ hull.equations[:, :3].T + hull.equations[:, 3] <= tolerance, axis=1)
+  inside[candidates] = np.all(points[candidates] @ hull.equations[:, :3].T + hull.equations[:, 3]
+                              <= tolerance, axis=1)
+  return inside
 
 
 def topology(object_points, hull_vertices):

@@ -1,0 +1,43 @@
+# PPO on grasp/train, the paper's training distribution, arm mount.
+# Every field can be overridden from the command line, e.g.
+#   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
+seed: 0
+torch_threads: 1            # per process; collector workers use one each
+
+env:
+  task: train               # a task of graspsuite.suite.ALL_TASKS
+  task_kwargs:
+    mount: arm              # arm | floating
+    prop: cube
+
+collector:
+  kind: multisync           # single | multisync (see docs/performance.md)
+  workers: 2                # processes
+  envs_per_worker: 4        # environments stepped together in each process
+  frames_per_batch: 4000    # 10 grasp episodes of 400 steps
+  total_frames: 20000000
+
+normalization:
+  init_steps: 4000          # random-action steps for the observation statistics
+
+network:
+  hidden: [64, 64]          # paper: two hidden layers of 64 units
+  activation: tanh
+  initial_std: 0.6          # of the Gaussian before the tanh squashing
+
+ppo:
+  gamma: 0.99
+  lmbda: 0.95
+  clip_epsilon: 0.2
+  epochs: 10
+  minibatch_size: 500
+  lr: 3.0e-4
+  entropy_coeff: 0.0
+  critic_coeff: 0.5
+  max_grad_norm: 0.5
+  normalize_advantage: true
+
+logging:
+  output_dir: outputs/ppo_grasp
+  checkpoint_every: 5
+  tensorboard: true

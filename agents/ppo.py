@@ -1,0 +1,211 @@
+"""PPO as the paper trains it, with TorchRL's collectors, GAE and ClipPPOLoss.
+
+``train(config)`` runs the loop of Algorithm 1: collect a batch with the
+current stochastic policy, estimate advantages with GAE, then several epochs
+of clipped-objective updates of the actor and squared-error updates of the
+critic on shuffled minibatches. Every ``checkpoint_every`` iterations (and at
+the end) the run is checkpointed atomically; ``resume=True`` continues from
+the last checkpoint with the same iteration count, optimiser state and
+normaliser statistics.
+"""
+
+from __future__ import annotations
+
+import pathlib
+import time
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from torchrl.collectors import Collector, MultiSyncCollector
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+from torchrl.weight_update import SharedMemWeightSyncScheme
+from tqdm import tqdm
+
+from agents.checkpoint import load_checkpoint, save_checkpoint
+from agents.networks import build_networks, collect_normalizer_statistics
+from agents.torchrl_env import make_grasp_env
+from agents.training_log import TrainingLog, plot_learning_curve
+from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
+
+CHECKPOINT_NAME = "checkpoint.pt"
+COLLECTOR_KINDS = ("single", "multisync")
+
+
+class EpisodeTracker:
+  """Running per-environment sums of reward and reward terms across batches."""
+
+  def __init__(self):
+    self._sums = None
+
+  def update(self, data):
+    """Statistics of the episodes that ended in ``data`` ([..., time])."""
+    nxt = data["next"]
+    reward, terms = nxt["reward"], nxt["reward_terms"]
+    done, stable = nxt["done"], nxt["stable_grasp"]
+    steps = reward.shape[-2]  # [..., time, 1]: flatten workers and batched envs
+    reward, terms, done, stable = (x.reshape(-1, steps, x.shape[-1])
+                                   for x in (reward, terms, done, stable))
+    envs = reward.shape[0]
+    if self._sums is None or self._sums.shape[0] != envs:
+      self._sums = torch.zeros(envs, 2 + len(TERM_NAMES))
+    finished = []
+    for t in range(steps):
+      self._sums[:, 0] += reward[:, t, 0]
+      self._sums[:, 1] += 1
+      self._sums[:, 2:] += terms[:, t]
+      for e in torch.nonzero(done[:, t, 0]).flatten().tolist():
+        finished.append(torch.cat([self._sums[e], stable[e, t]]))
+        self._sums[e] = 0
+    return torch.stack(finished) if finished else None
+
+  def state_dict(self):
+    return {"sums": self._sums}
+
+  def load_state_dict(self, state):
+    self._sums = state["sums"]
+
+
+def _collector(config, actor, frames_left, seed):
+  env_kwargs = {"task": config.env.task, "task_kwargs": OmegaConf.to_container(config.env.task_kwargs),
+                "num_envs": int(config.collector.envs_per_worker)}
+  kind, workers = config.collector.kind, int(config.collector.workers)
+  stride = int(config.collector.envs_per_worker)  # seeds: seed + i for every environment
+  if kind not in COLLECTOR_KINDS:
+    raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
+  common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left)
+  if kind == "single":
+    return Collector(make_grasp_env, actor, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
+  return MultiSyncCollector(
+      [make_grasp_env] * workers, actor, num_workers=workers,
+      create_env_kwargs=[dict(env_kwargs, seed=seed + stride * i) for i in range(workers)],
+      cat_results="stack",
+      # Workers act with the weights of the last update_policy_weights_() only.
+      weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
+
+
+def build_agent(config, env):
+  """Actor, critic and normaliser for ``env`` from the config's network section."""
+  return build_networks(env.observation_spec["observation"].shape[-1], env.action_spec,
+                        hidden=tuple(config.network.hidden), activation=config.network.activation,
+                        initial_std=float(config.network.initial_std))
+
+
+def train(config, resume=False, progress=True):
+  """Runs PPO as configured; returns a summary dict. See agents/configs/ppo_grasp.yaml."""
+  out = pathlib.Path(config.logging.output_dir)
+  out.mkdir(parents=True, exist_ok=True)
+  torch.manual_seed(int(config.seed))
+  torch.set_num_threads(int(config.torch_threads))
+  task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  probe_env = make_grasp_env(config.env.task, seed=int(config.seed), task_kwargs=task_kwargs)
+  actor, critic, normalizer = build_agent(config, probe_env)
+  ppo = config.ppo
+  loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
+                            entropy_bonus=float(ppo.entropy_coeff) > 0,
+                            entropy_coeff=float(ppo.entropy_coeff),
+                            critic_coeff=float(ppo.critic_coeff), loss_critic_type="l2",
+                            normalize_advantage=bool(ppo.normalize_advantage))
+  advantage = GAE(gamma=float(ppo.gamma), lmbda=float(ppo.lmbda), value_network=critic,
+                  average_gae=False)
+  optimizer = torch.optim.Adam(loss_module.parameters(), lr=float(ppo.lr))
+  tracker = EpisodeTracker()
+  iteration, frames = 0, 0
+  checkpoint_path = out / CHECKPOINT_NAME
+  if resume and checkpoint_path.exists():
+    state = load_checkpoint(checkpoint_path)
+    actor.load_state_dict(state["actor"])
+    critic.load_state_dict(state["critic"])
+    optimizer.load_state_dict(state["optimizer"])
+    tracker.load_state_dict(state["tracker"])
+    torch.set_rng_state(state["torch_rng"])
+    iteration, frames = state["iteration"], state["frames"]
+  else:
+    observations = collect_normalizer_statistics(probe_env, int(config.normalization.init_steps),
+                                                 seed=int(config.seed))
+    normalizer.set_statistics(observations)
+  total_frames = int(config.collector.total_frames)
+  frames_left = max(total_frames - frames, 0)
+  summary = {"iterations": iteration, "frames": frames, "checkpoint": str(checkpoint_path)}
+  if frames_left == 0:
+    return summary
+  # A resumed run draws new episodes: its environments are seeded past the old ones.
+  collector = _collector(config, actor, frames_left, int(config.seed) + 1000 * (iteration + 1))
+  batch = int(config.collector.frames_per_batch)
+  buffer = ReplayBuffer(storage=LazyTensorStorage(batch), sampler=SamplerWithoutReplacement(),
+                        batch_size=int(ppo.minibatch_size))
+  log = TrainingLog(out, tensorboard=bool(config.logging.tensorboard))
+  updates_per_epoch = max(batch // int(ppo.minibatch_size), 1)
+
+  def checkpoint():
+    save_checkpoint(checkpoint_path, {
+        "actor": actor.state_dict(), "critic": critic.state_dict(),
+        "optimizer": optimizer.state_dict(), "tracker": tracker.state_dict(),
+        "torch_rng": torch.get_rng_state(), "iteration": iteration, "frames": frames,
+        "config": OmegaConf.to_container(config)})
+
+  bar = tqdm(total=total_frames, initial=frames, unit="frames", disable=not progress,
+             dynamic_ncols=True)
+  start = time.perf_counter()
+  try:
+    for data in collector:
+      collect_seconds = time.perf_counter() - start
+      update_start = time.perf_counter()
+      finished = tracker.update(data)
+      with torch.no_grad():
+        advantage(data)
+      buffer.empty()
+      buffer.extend(data.reshape(-1))
+      losses = []
+      for _ in range(int(ppo.epochs)):
+        for _ in range(updates_per_epoch):
+          minibatch = buffer.sample()
+          loss = loss_module(minibatch)
+          total = loss["loss_objective"] + loss["loss_critic"] + loss.get(
+              "loss_entropy", torch.zeros(()))
+          optimizer.zero_grad()
+          total.backward()
+          torch.nn.utils.clip_grad_norm_(loss_module.parameters(), float(ppo.max_grad_norm))
+          optimizer.step()
+          losses.append([loss["loss_objective"].item(), loss["loss_critic"].item(),
+                         loss.get("loss_entropy", torch.zeros(())).item()])
+      collector.update_policy_weights_()
+      update_seconds = time.perf_counter() - update_start
+      iteration += 1
+      frames += data.numel()
+      row = {"iteration": iteration, "frames": frames,
+             "fps": round(data.numel() / (collect_seconds + update_seconds), 1),
+             "collect_seconds": round(collect_seconds, 3),
+             "update_seconds": round(update_seconds, 3)}
+      mean_losses = np.mean(losses, axis=0)
+      row.update(loss_objective=mean_losses[0], loss_critic=mean_losses[1],
+                 loss_entropy=mean_losses[2])
+      if finished is not None:
+        row.update(episodes=len(finished), episode_return=finished[:, 0].mean().item(),
+                   episode_length=finished[:, 1].mean().item(),
+                   success_rate=finished[:, -1].mean().item())
+        for k, name in enumerate(TERM_NAMES):
+          row[f"term_{name}"] = finished[:, 2 + k].mean().item()
+      else:
+        row["episodes"] = 0
+      log.write(row)
+      bar.update(data.numel())
+      bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])
+      if iteration % int(config.logging.checkpoint_every) == 0:
+        checkpoint()
+      start = time.perf_counter()
+  finally:
+    bar.close()
+    collector.shutdown()
+    log.close()
+  checkpoint()
+  weights = RewardWeights.from_mapping(task_kwargs.get("reward_weights"))
+  try:
+    plot_learning_curve(log.csv_path, out / "learning_curve.png", weights)
+  except (ValueError, IndexError):
+    pass  # Too few finished episodes to draw.
+  summary.update(iterations=iteration, frames=frames)
+  return summary

@@ -1,0 +1,145 @@
+"""A TorchRL environment around graspsuite composer tasks.
+
+TorchRL's ``DMControlWrapper`` refuses composer environments and seeds them by
+writing ``task._random``, which composer tasks lack; this small ``EnvBase``
+does both properly. It returns the paper's state as one float32
+``observation`` vector (the task's policy observables, concatenated in the
+task's order), the six unweighted reward terms as ``reward_terms`` (for
+logging), and ``stable_grasp`` (1 while the hand holds the object stably).
+Failures end an episode as ``terminated``; the time limit as ``truncated``.
+
+With ``num_envs > 1`` one process steps that many independent environments
+in turn and returns stacked tensors (batch size ``[num_envs]``), so TorchRL's
+per-step overhead (policy call, tensordict handling) is paid once per batch.
+Environment ``i`` is seeded with ``seed + i``: the transitions are those of
+``num_envs`` separate single environments with those seeds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from graspsuite import suite
+from graspsuite.tasks.rewards import TERM_NAMES
+
+
+def make_grasp_env(task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu"):
+  """Module-level factory (picklable for collector workers)."""
+  return GraspEnv(task=task, seed=seed, task_kwargs=task_kwargs, num_envs=num_envs, device=device)
+
+
+class GraspEnv(EnvBase):
+  """TorchRL view of ``num_envs`` copies of ``graspsuite.suite.load("grasp", task)``."""
+
+  def __init__(self, task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu"):
+    if num_envs < 1:
+      raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+    self._num_envs = int(num_envs)
+    batch = torch.Size([num_envs]) if num_envs > 1 else torch.Size([])
+    super().__init__(device=device, batch_size=batch)
+    self._task_name = task
+    self._task_kwargs = dict(task_kwargs or {})
+    self._build(seed)
+    spec = self._envs[0].action_spec()
+    first = self._envs[0]
+    size = sum(int(np.prod(first.observation_spec()[k].shape)) for k in self._keys)
+    self.observation_spec = Composite(
+        observation=Unbounded(shape=batch + (size,), dtype=torch.float32, device=device),
+        reward_terms=Unbounded(shape=batch + (len(TERM_NAMES),), dtype=torch.float32, device=device),
+        stable_grasp=Unbounded(shape=batch + (1,), dtype=torch.float32, device=device),
+        shape=batch)
+    low = torch.tensor(spec.minimum, dtype=torch.float32).expand(batch + spec.shape)
+    high = torch.tensor(spec.maximum, dtype=torch.float32).expand(batch + spec.shape)
+    self.action_spec = Bounded(low=low.clone(), high=high.clone(), shape=batch + spec.shape,
+                               dtype=torch.float32, device=device)
+    self.reward_spec = Unbounded(shape=batch + (1,), dtype=torch.float32, device=device)
+    flag = Categorical(n=2, shape=batch + (1,), dtype=torch.bool, device=device)
+    self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(),
+                               shape=batch)
+
+  def _build(self, seed):
+    self._seed = int(seed)
+    self._envs = [suite.load("grasp", self._task_name, seed=self._seed + i,
+                             task_kwargs=self._task_kwargs) for i in range(self._num_envs)]
+    self._keys = self._envs[0].task.policy_observation_keys
+
+  @property
+  def composer_env(self):
+    """The (first) composer environment."""
+    return self._envs[0]
+
+  @property
+  def task(self):
+    return self._envs[0].task
+
+  def _observation(self, timestep):
+    return np.concatenate([np.asarray(timestep.observation[k], dtype=np.float32).reshape(-1)
+                           for k in self._keys])
+
+  @staticmethod
+  def _extras(env):
+    task = env.task
+    return np.fromiter(task.reward_terms.values(), dtype=np.float32), float(task.stable_grasp_now)
+
+  def _pack(self, rows):
+    """Stacks per-environment rows into a tensordict of the env's batch size."""
+    observation, terms, stable, reward, done, terminated = (np.stack(x) for x in zip(*rows))
+    data = {
+        "observation": torch.from_numpy(observation),
+        "reward_terms": torch.from_numpy(terms),
+        "stable_grasp": torch.from_numpy(stable.astype(np.float32)).unsqueeze(-1),
+        "done": torch.from_numpy(done).unsqueeze(-1),
+        "terminated": torch.from_numpy(terminated).unsqueeze(-1),
+        "truncated": torch.from_numpy(done & ~terminated).unsqueeze(-1),
+        "reward": torch.from_numpy(reward.astype(np.float32)).unsqueeze(-1),
+    }
+    if self._num_envs == 1:
+      data = {k: v[0] for k, v in data.items()}
+    return TensorDict(data, batch_size=self.batch_size)
+
+  def _reset(self, tensordict=None, **kwargs):
+    mask = None
+    if tensordict is not None and "_reset" in tensordict.keys():
+      mask = tensordict["_reset"].reshape(-1).tolist()
+    rows = []
+    for i, env in enumerate(self._envs):
+      if mask is None or mask[i]:
+        timestep = env.reset()
+        obs = self._observation(timestep)
+        self._last_obs[i] = obs
+        terms = np.zeros(len(TERM_NAMES), dtype=np.float32)
+        stable = 0.0
+      else:  # Not reset: keep its current observation.
+        obs = self._last_obs[i]
+        terms, stable = self._extras(env)
+      rows.append((obs, terms, stable, 0.0, False, False))
+    return self._pack(rows).exclude("reward")
+
+  def _step(self, tensordict):
+    actions = tensordict["action"].detach().cpu().numpy().astype(np.float64).reshape(
+        self._num_envs, -1)
+    rows = []
+    for i, (env, action) in enumerate(zip(self._envs, actions)):
+      timestep = env.step(action)
+      obs = self._observation(timestep)
+      self._last_obs[i] = obs
+      terms, stable = self._extras(env)
+      last = timestep.last()
+      rows.append((obs, terms, stable, timestep.reward, last, last and timestep.discount == 0.0))
+    return self._pack(rows)
+
+  @property
+  def _last_obs(self):
+    if not hasattr(self, "_obs_store"):
+      self._obs_store = [None] * self._num_envs
+    return self._obs_store
+
+  def _set_seed(self, seed):
+    # A composer environment draws everything from the random state it was
+    # built with: rebuild the environments with the new seeds.
+    self._build(0 if seed is None else seed)
+    return seed

@@ -1,0 +1,32 @@
+"""Train the paper's PPO policy from a YAML config.
+
+    python -m agents.train [--config agents/configs/ppo_grasp.yaml] [--resume] [key=value ...]
+
+Writes progress.csv, TensorBoard logs, checkpoint.pt and learning_curve.png to
+the config's logging.output_dir. ``--resume`` continues a killed run there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from agents.config import DEFAULT_CONFIG, load_config
+from agents.ppo import train
+
+
+def main(argv=None):
+  parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  parser.add_argument("--config", default=str(DEFAULT_CONFIG))
+  parser.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+  parser.add_argument("--no-progress", action="store_true")
+  parser.add_argument("overrides", nargs="*", help="dotted overrides, e.g. ppo.lr=1e-4")
+  args = parser.parse_args(argv)
+  config = load_config(args.config, args.overrides)
+  summary = train(config, resume=args.resume, progress=not args.no_progress)
+  print(json.dumps(summary))
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

@@ -1,0 +1,79 @@
+"""Per-iteration training logs: CSV, TensorBoard, and the learning-curve PNG."""
+
+from __future__ import annotations
+
+import csv
+import pathlib
+
+from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
+
+COLUMNS = (("iteration", "frames", "fps", "collect_seconds", "update_seconds", "episodes",
+            "episode_return", "episode_length", "success_rate", "loss_objective", "loss_critic",
+            "loss_entropy") + tuple(f"term_{name}" for name in TERM_NAMES))
+
+
+class TrainingLog:
+  """Appends one row per iteration to ``progress.csv`` (and TensorBoard)."""
+
+  def __init__(self, directory, tensorboard=True):
+    self.directory = pathlib.Path(directory)
+    self.directory.mkdir(parents=True, exist_ok=True)
+    self.csv_path = self.directory / "progress.csv"
+    new = not self.csv_path.exists()
+    self._file = self.csv_path.open("a", newline="")
+    self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
+    if new:
+      self._writer.writeheader()
+    self._tensorboard = None
+    if tensorboard:
+      try:
+        from torch.utils.tensorboard import SummaryWriter  # pylint: disable=import-outside-toplevel
+        self._tensorboard = SummaryWriter(str(self.directory / "tensorboard"))
+      except ImportError:
+        self._tensorboard = None
+
+  def write(self, row):
+    self._writer.writerow({key: row.get(key, "") for key in COLUMNS})
+    self._file.flush()
+    if self._tensorboard is not None:
+      for key, value in row.items():
+        if key not in ("iteration", "frames") and value not in ("", None):
+          self._tensorboard.add_scalar(f"train/{key}", float(value), int(row["frames"]))
+      self._tensorboard.flush()
+
+  def close(self):
+    self._file.close()
+    if self._tensorboard is not None:
+      self._tensorboard.close()
+
+
+def read_progress(csv_path):
+  with open(csv_path, newline="") as handle:
+    return list(csv.DictReader(handle))
+
+
+def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None):
+  """One line per weighted reward term (mean per-episode sum) and their total."""
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  rows = [r for r in read_progress(csv_path) if r["episodes"] not in ("", "0")]
+  weights = weights or RewardWeights()
+  frames = [float(r["frames"]) / 1e6 for r in rows]
+  figure, axis = plt.subplots(figsize=(7, 4.2), dpi=120)
+  axis.plot(frames, [float(r["episode_return"]) for r in rows], color="tab:blue", linewidth=2.2,
+            label="total (sum of terms)")
+  colours = ("tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink")
+  for name, colour in zip(TERM_NAMES, colours):
+    weight = getattr(weights, name)
+    axis.plot(frames, [weight * float(r[f"term_{name}"]) for r in rows], color=colour,
+              linewidth=1.2, label=f"{weight:g} x {name}")
+  axis.set_xlabel("environment frames (millions)")
+  axis.set_ylabel("per-episode reward")
+  axis.set_title("Learning curve (weighted reward terms)")
+  axis.grid(alpha=0.3)
+  axis.legend(fontsize=7, loc="upper left")
+  figure.tight_layout()
+  figure.savefig(png_path)
+  plt.close(figure)
+  return png_path

@@ -10,7 +10,10 @@ venv: $(VENV)/.installed
 $(VENV)/.installed: setup.cfg pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,ik]'
+	# torch pinned first: the CPU build where one is provided, so that the
+	# train extra's range does not pull a multi-GB CUDA build.
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[test,train,ik]'
 	touch $@
 
 # Scripted reach-close-lift demo: writes outputs/demo/demo.mp4 and results.json.

@@ -76,7 +76,8 @@ def _collector(config, actor, frames_left, seed):
   stride = int(config.collector.envs_per_worker)  # seeds: seed + i for every environment
   if kind not in COLLECTOR_KINDS:
     raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
-  common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left)
+  common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left,
+                auto_register_policy_transforms=False)
   if kind == "single":
     return Collector(make_grasp_env, actor, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
   return MultiSyncCollector(

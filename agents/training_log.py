@@ -77,3 +77,19 @@ def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None
   figure.savefig(png_path)
   plt.close(figure)
   return png_path
+
+
+def main(argv=None):
+  """Draws the learning curve of a (possibly still running or killed) run."""
+  import argparse  # pylint: disable=import-outside-toplevel
+  parser = argparse.ArgumentParser(description=main.__doc__)
+  parser.add_argument("run_dir", help="a training output folder holding progress.csv")
+  parser.add_argument("--png", default=None, help="default: RUN_DIR/learning_curve.png")
+  args = parser.parse_args(argv)
+  run = pathlib.Path(args.run_dir)
+  print(plot_learning_curve(run / "progress.csv", args.png or run / "learning_curve.png"))
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

@@ -141,7 +141,10 @@ def test_arm_joint_torques_saturate_at_franka_limits(arm_world):
   physics = env.physics
   # A set-point 1 rad away on every joint asks for far more than the limits.
   joints = physics.bind(task.mount.joints)
-  physics.bind(task.mount.position_actuators).ctrl = joints.qpos + 1.0
+  servos = physics.bind(task.mount.position_actuators)
+  # The servo set-point is the actuator's activation.
+  physics.data.act[physics.model.actuator_actadr[servos.element_id]] = joints.qpos + 1.0
+  servos.ctrl = 0.0
   physics.bind(task.mount.velocity_actuators).ctrl = 0.0
   physics.step()
   np.testing.assert_allclose(np.abs(joints.qfrc_actuator), [87, 87, 87, 87, 12, 12, 12], rtol=1e-6)

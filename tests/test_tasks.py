@@ -215,6 +215,16 @@ def test_grasp_poses_over_the_object_workspace_are_reachable():
       assert result.reached and not result.limit_reached, (x, y)
 
 
+def _push(env, speed, steps=8):
+  """Moves the hand along the palm normal; (n_con, n_c) and reward terms per step."""
+  counts, terms = [], []
+  for _ in range(steps):
+    env.step(np.array([speed, 0, 0, -2, -2, -2]))
+    counts.append(env.task._contact_counts(env.physics))  # pylint: disable=protected-access
+    terms.append(list(env.task.reward_terms.values()))
+  return np.array(counts), np.array(terms)
+
+
 def test_outer_touch_counts_as_collision_and_inner_touch_as_contact():
   env = suite.load("grasp", "static", seed=0, task_kwargs={"mount": "floating"})
   env.reset()
@@ -224,22 +234,20 @@ def test_outer_touch_counts_as_collision_and_inner_touch_as_contact():
   # Behind F3's open finger (hand x = world y at yaw 0): the back of the link.
   task.place_prop(physics, (0.5 - 0.035 - 0.001, -0.10), 0.0)
   physics.forward()
-  for _ in range(5):
-    env.step(np.array([-0.1, 0, 0, -2, -2, -2]))
-  n_con, n_c = task._contact_counts(physics)  # pylint: disable=protected-access
-  assert n_c > 0 and n_con == 0
-  assert task.reward_terms["collision"] == n_c and task.reward_terms["contact"] == 0
+  counts, terms = _push(env, -0.1)
+  # A push makes and breaks contact: look over the whole push.
+  assert counts[:, 1].max() > 0 and counts[:, 0].max() == 0
+  np.testing.assert_array_equal(terms[:, 4], counts[:, 1])  # p_collision = n_c
+  assert terms[:, 2].max() == 0
   # In front of the palm: the palm pad.
   env.reset()
   task.hand.set_finger_angles(physics, np.zeros(3))
   task.place_hand(physics, (0.5, 0.0), 0.0)
   task.place_prop(physics, (0.5 + 0.035 + 0.001, 0.0), 0.0)
   physics.forward()
-  for _ in range(5):
-    env.step(np.array([0.1, 0, 0, -2, -2, -2]))
-  n_con, n_c = task._contact_counts(physics)  # pylint: disable=protected-access
-  assert n_con > 0 and n_c == 0
-  assert task.reward_terms["contact"] == n_con
+  counts, terms = _push(env, 0.1)
+  assert counts[:, 0].max() > 0 and counts[:, 1].max() == 0
+  np.testing.assert_array_equal(terms[:, 2], counts[:, 0])  # r_contact = n_con
 
 
 def _scripted_episode(env):

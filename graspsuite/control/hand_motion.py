@@ -3,8 +3,10 @@
 At every control step the commanded hand velocity (x, y, yaw rate and an
 optional vertical speed for lifting) is integrated into a target palm pose at
 the end of the step; inverse kinematics turns that pose into joint targets.
-At every physics substep the PD servos of the mount receive the linearly
-interpolated joint set-point and the matching joint velocity (feed-forward).
+The mount's PD servos then ramp their set-points from the previous joint
+target to the new one over the control step, one increment per 2 ms physics
+step, inside MuJoCo (integrated-velocity actuators), with the matching joint
+velocity as feed-forward: no Python runs per physics step.
 """
 
 from __future__ import annotations
@@ -54,7 +56,6 @@ class HandMotionController:
     self._target_yaw = 0.0
     self._q_start = None
     self._q_end = None
-    self._substep = 0
 
   def _ensure_solver(self, physics):
     if self._solver is not None and self._solver_model is physics.model.ptr:
@@ -71,6 +72,7 @@ class HandMotionController:
     # written at every physics substep).
     self._position_ids = np.array(physics.bind(self._mount.position_actuators).element_id)
     self._velocity_ids = np.array(physics.bind(self._mount.velocity_actuators).element_id)
+    self._act_ids = physics.model.actuator_actadr[self._position_ids]
     return self._solver
 
   # Accessors.
@@ -111,7 +113,6 @@ class HandMotionController:
     self._target_yaw = float(yaw)
     self._q_start = result.qpos.copy()
     self._q_end = result.qpos.copy()
-    self._substep = self._substeps
     self.status = MotionStatus(result.limit_reached, False, not result.reached)
     self._write_setpoints(physics, self._q_end, np.zeros_like(self._q_end))
     return result
@@ -146,21 +147,11 @@ class HandMotionController:
     self.status = MotionStatus(limit_reached, result.speed_limited, unreachable)
     self._q_start = self._q_end
     self._q_end = result.qpos
-    self._substep = 0
+    self._write_setpoints(physics, self._q_start, (self._q_end - self._q_start) / dt)
 
-  def before_substep(self, physics):
-    """Writes the interpolated set-point of the current physics substep."""
-    if self._q_end is None or self._solver_model is not physics.model.ptr:
-      return
-    self._substep = min(self._substep + 1, self._substeps)
-    alpha = self._substep / self._substeps
-    q_ref = self._q_start + alpha * (self._q_end - self._q_start)
-    qd_ref = (self._q_end - self._q_start) / self._control_dt
-    if self._substep == self._substeps and np.all(self._q_start == self._q_end):
-      qd_ref = np.zeros_like(qd_ref)
-    self._write_setpoints(physics, q_ref, qd_ref)
-
-  def _write_setpoints(self, physics, q_ref, qd_ref):
+  def _write_setpoints(self, physics, q_anchor, qd_ref):
+    """Set-points start at ``q_anchor`` and move at ``qd_ref`` until the next call."""
+    physics.data.act[self._act_ids] = q_anchor
     ctrl = physics.data.ctrl
-    ctrl[self._position_ids] = q_ref
+    ctrl[self._position_ids] = qd_ref
     ctrl[self._velocity_ids] = qd_ref

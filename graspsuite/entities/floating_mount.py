@@ -56,9 +56,14 @@ class FloatingMount(composer.Entity):
       body.add("inertial", pos=(0, 0, 0), mass=_CARRIAGE_MASS, diaginertia=(1e-3, 1e-3, 1e-3))
       is_slide = kind == "slide"
       force = _SLIDE_FORCE_LIMIT if is_slide else _YAW_TORQUE_LIMIT
+      servo = dict(kp=_SLIDE_KP if is_slide else _YAW_KP, forcelimited=True,
+                   forcerange=(-force, force), ctrllimited=True,
+                   ctrlrange=(-_SPEED_LIMITS[i], _SPEED_LIMITS[i]))
+      if limits is not None:
+        servo.update(actlimited=True, actrange=limits)
+      # Position servo whose set-point integrates the commanded rate (see PandaArm).
       self._position_actuators.append(root.actuator.add(
-          "position", name=f"{axis_name}_position", joint=joint,
-          kp=_SLIDE_KP if is_slide else _YAW_KP, forcelimited=True, forcerange=(-force, force)))
+          "intvelocity", name=f"{axis_name}_position", joint=joint, **servo))
       self._velocity_actuators.append(root.actuator.add(
           "velocity", name=f"{axis_name}_velocity", joint=joint,
           kv=_SLIDE_KV if is_slide else _YAW_KV, forcelimited=True, forcerange=(-force, force),

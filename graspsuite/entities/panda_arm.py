@@ -2,9 +2,11 @@
 
 Primitive capsule links with the identified link masses, joint limits and
 torque limits of :mod:`graspsuite.entities.panda_constants`. Each joint is
-driven by a PD servo (a position actuator for the stiffness, a velocity
-actuator for the damping and the velocity feed-forward); the low-level
-controller in :mod:`graspsuite.control` writes their set-points at 500 Hz.
+driven by a PD servo: an integrated-velocity position actuator (stiffness;
+its set-point ramps at the commanded joint rate every 2 ms physics step) and
+a velocity actuator (damping and velocity feed-forward). The low-level
+controller in :mod:`graspsuite.control` anchors the set-points and writes the
+rates once per control step.
 Gravity of the links is compensated (``gravcomp``), as Franka's own
 controller does.
 """
@@ -62,9 +64,12 @@ class PandaArm(composer.Entity):
       self._geoms.append(link.add("geom", name=f"link{i + 1}_geom", type="capsule",
                                   fromto=start + end, size=(radius,),
                                   mass=consts.LINK_MASSES[i]))
+      # Position servo whose set-point (the actuator's activation) integrates
+      # the commanded joint rate: the 500 Hz set-point ramp runs inside MuJoCo.
+      speed = consts.JOINT_SPEED_LIMITS[i]
       self._position_actuators.append(root.actuator.add(
-          "position", name=f"joint{i + 1}_position", joint=joint, kp=consts.JOINT_KP[i],
-          ctrllimited=True, ctrlrange=limits))
+          "intvelocity", name=f"joint{i + 1}_position", joint=joint, kp=consts.JOINT_KP[i],
+          ctrllimited=True, ctrlrange=(-speed, speed), actlimited=True, actrange=limits))
       self._velocity_actuators.append(root.actuator.add(
           "velocity", name=f"joint{i + 1}_velocity", joint=joint, kv=consts.JOINT_KV[i],
           ctrllimited=True, ctrlrange=(-consts.JOINT_SPEED_LIMITS[i],

@@ -168,8 +168,8 @@ class GraspWorld(composer.Task):
 
   def before_substep(self, physics, action, random_state):
     del action, random_state  # Unused.
-    self._controller.before_substep(physics)
-    self._hand.update_breakaway(physics)
+    if self._hand.breakaway_enabled:
+      self._hand.update_breakaway(physics)
 
   def get_reward(self, physics):
     del physics  # Unused: the world scores nothing; tasks do.

@@ -1,0 +1,239 @@
+"""Evaluate a policy on the paper's Table I and Table III.
+
+    python -m agents.evaluate [--checkpoint PATH | --policy scripted] [--trials 100]
+
+Each trial runs a row's scenario with the full lift-and-shake protocol (grasp
+phase, lift and 10 s hold, 10 s of 12 N shaking, 10 s of 15 N shaking, one
+after the other): Lift, Shake12 and Shake15 are the shares of trials that
+pass up to that stage; Recover is the mean recovery time of the re-grasp rows'
+trials that pass all three. Table III is the mean over trials of each trial's
+peak |finger torque| and |hand velocity| commands of the grasp phase.
+Trial ``k`` of every row uses seed ``seed + k``, whatever the worker count.
+Writes ``evaluation.json`` and ``evaluation.md`` to ``--output``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import os
+import pathlib
+import time
+
+import numpy as np
+from tqdm import tqdm
+
+from graspsuite.tasks.grasp import GRASP_STEPS
+from graspsuite.tasks.scenarios import TABLE_I_ROWS
+
+UNSEEN_PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
+# The paper's Table I (Lift, Shake12, Shake15 in %, recovery in s) and Table III.
+PAPER_TABLE_I = {
+    "static": (97, 90, 69, None), "dynamic_5n": (98, 88, 74, None),
+    "dynamic_8n": (78, 78, 60, None), "close_finger_regrasp": (100, 92, 56, 0.92),
+    "shallow_regrasp": (100, 100, 91, 0.69), "dynamic_regrasp": (83, 79, 56, 1.48),
+}
+PAPER_TABLE_III = {
+    "static": (1.81, 1.01, 1.52, 0.86, 0.81, 0.72),
+    "dynamic_5n": (1.59, 0.77, 1.08, 0.75, 1.0, 0.95),
+    "dynamic_8n": (1.69, 0.78, 0.96, 0.78, 0.96, 0.81),
+    "close_finger_regrasp": (1.49, 1.91, 1.71, 0.75, 1.0, 0.91),
+    "shallow_regrasp": (1.12, 0.91, 0.99, 0.81, 0.62, 0.54),
+}
+ROW_TITLES = {
+    "static": "Static Target Grasp", "dynamic_5n": "Dynamic Grasp (5N, 0.3s)",
+    "dynamic_8n": "Dynamic Grasp (8N, 0.3s)", "close_finger_regrasp": "Close Fingers Re-grasp",
+    "shallow_regrasp": "Shallow Grasp Re-grasp", "dynamic_regrasp": "Dynamic Re-grasp",
+}
+
+_WORKER = {}
+
+
+def _worker_init(policy_kind, checkpoint, task_kwargs):
+  os.environ.setdefault("MUJOCO_GL", "egl")
+  import torch  # pylint: disable=import-outside-toplevel
+  torch.set_num_threads(1)
+  from agents.policies import make_policy  # pylint: disable=import-outside-toplevel
+  _WORKER.update(policy=make_policy(policy_kind, checkpoint), task_kwargs=task_kwargs, envs={})
+
+
+def _env_for(row, prop):
+  from graspsuite import suite  # pylint: disable=import-outside-toplevel
+  key = (row, prop)
+  if key not in _WORKER["envs"]:
+    kwargs = dict(_WORKER["task_kwargs"], test="lift_and_shake", privileged_observables=True)
+    if prop is not None:
+      kwargs["prop"] = prop
+    _WORKER["envs"][key] = suite.load("grasp", row, seed=0, task_kwargs=kwargs)
+  return _WORKER["envs"][key]
+
+
+def run_trial(row, seed, prop=None, record_actions=False):
+  """One lift-and-shake trial of ``row``; returns its record."""
+  env = _env_for(row, prop)
+  policy = _WORKER["policy"]
+  env.random_state.seed(seed)
+  policy.reset()
+  timestep = env.reset()
+  actions = []
+  while not timestep.last():
+    action = np.asarray(policy(timestep.observation), dtype=float)
+    if len(actions) < GRASP_STEPS:
+      actions.append(action)
+    timestep = env.step(action)
+  metrics = env.task.episode_metrics
+  actions = np.array(actions)
+  peaks = np.abs(actions).max(axis=0)
+  record = {"row": row, "prop": prop, "seed": seed,
+            "lift": bool(metrics["lift"]), "shake_12": bool(metrics["shake_12"]),
+            "shake_15": bool(metrics["shake_15"]), "recovery_time": metrics["recovery_time"],
+            "terminated_by": metrics["terminated_by"], "initial_state": metrics["initial_state"],
+            "peak_torques": peaks[3:].tolist(), "peak_velocities": peaks[:3].tolist()}
+  if record_actions:
+    record["actions"] = actions.tolist()
+  return record
+
+
+def _run(job):
+  return run_trial(*job)
+
+
+def summarize(records):
+  """Rates and means of a list of trial records (one row)."""
+  rates = {k: float(np.mean([r[k] for r in records])) for k in ("lift", "shake_12", "shake_15")}
+  recovered = [r["recovery_time"] for r in records if r["recovery_time"] is not None]
+  return {"trials": len(records), **rates,
+          "recovery_time": float(np.mean(recovered)) if recovered else None,
+          "recovered_trials": len(recovered),
+          "peak_torques": np.mean([r["peak_torques"] for r in records], axis=0).tolist(),
+          "peak_velocities": np.mean([r["peak_velocities"] for r in records], axis=0).tolist(),
+          "terminations": {k: sum(r["terminated_by"] == k for r in records)
+                           for k in sorted({str(r["terminated_by"]) for r in records})}}
+
+
+def _percent(x):
+  return f"{100 * x:.0f}%"
+
+
+def markdown_tables(summary, label):
+  lines = [f"### Table I: {label}", "",
+           "| | Lift | Shake12 | Shake15 | Recover [s] | paper Lift | paper Shake12 | paper Shake15 | paper Recover [s] |",
+           "|---|---|---|---|---|---|---|---|---|"]
+  for row, result in summary["rows"].items():
+    paper = PAPER_TABLE_I.get(row, (None,) * 4)
+    recover = "∅" if result["recovery_time"] is None else f"{result['recovery_time']:.2f}"
+    if row not in ("close_finger_regrasp", "shallow_regrasp", "dynamic_regrasp"):
+      recover = "∅"
+    paper_recover = "∅" if paper[3] is None else f"{paper[3]:.2f}"
+    lines.append(f"| {ROW_TITLES.get(row, row)} | {_percent(result['lift'])} | "
+                 f"{_percent(result['shake_12'])} | {_percent(result['shake_15'])} | {recover} | "
+                 f"{paper[0]}% | {paper[1]}% | {paper[2]}% | {paper_recover} |")
+  lines += ["", f"### Table III: {label} (mean of per-trial peaks of the grasp phase)", "",
+            "| | F1 base [N·m] | F2 base [N·m] | F3 base [N·m] | X [m/s] | Y [m/s] | Yaw [rad/s] |",
+            "|---|---|---|---|---|---|---|", "| Limit | 2 | 2 | 2 | 1 | 1 | 1 |"]
+  for row, result in summary["rows"].items():
+    peaks = result["peak_torques"] + result["peak_velocities"]
+    ours = " | ".join(f"{p:.2f}" for p in peaks)
+    lines.append(f"| {ROW_TITLES.get(row, row)} | {ours} |")
+    if row in PAPER_TABLE_III:
+      lines.append(f"| (paper) | " + " | ".join(f"{p:.2f}" for p in PAPER_TABLE_III[row]) + " |")
+  if summary.get("props"):
+    lines += ["", f"### Unseen objects, static task: {label}", "",
+              "| object | Lift | Shake12 | Shake15 |", "|---|---|---|---|"]
+    for prop, result in summary["props"].items():
+      lines.append(f"| {prop} | {_percent(result['lift'])} | {_percent(result['shake_12'])} | "
+                   f"{_percent(result['shake_15'])} |")
+  return "\n".join(lines) + "\n"
+
+
+def plot_actions(actions, path, control_timestep=0.02):
+  """The paper's action figure: finger torques and hand velocities of one trial."""
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  actions = np.asarray(actions)
+  time_axis = np.arange(len(actions)) * control_timestep
+  figure, (left, right) = plt.subplots(1, 2, figsize=(10, 3.6), dpi=120)
+  for k, name in enumerate(("finger 1", "finger 2", "finger 3")):
+    left.plot(time_axis, actions[:, 3 + k], label=name)
+  left.set(title="Torque command of each finger", xlabel="time [s]", ylabel="torque [N·m]",
+           ylim=(-2.1, 2.1))
+  for k, name in enumerate(("v_x [m/s]", "v_y [m/s]", "yaw rate [rad/s]")):
+    right.plot(time_axis, actions[:, k], label=name)
+  right.set(title="Hand velocity commands", xlabel="time [s]", ylim=(-1.05, 1.05))
+  for axis in (left, right):
+    axis.grid(alpha=0.3)
+    axis.legend(fontsize=8)
+  figure.tight_layout()
+  figure.savefig(path)
+  plt.close(figure)
+  return path
+
+
+def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, rows=TABLE_I_ROWS,
+             props=False, task_kwargs=None, output="outputs/evaluation", plot=True, progress=True):
+  """Runs the evaluation; returns the summary dict (also written to ``output``)."""
+  task_kwargs = dict(task_kwargs or {})
+  jobs = [(row, seed + k, None, False) for row in rows for k in range(trials)]
+  if props:
+    jobs += [("static", seed + k, prop, False) for prop in UNSEEN_PROPS for k in range(trials)]
+  if plot:
+    jobs.append(("static", seed, None, True))
+  start = time.perf_counter()
+  init = (policy, checkpoint, task_kwargs)
+  if workers > 1:
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(workers, initializer=_worker_init, initargs=init) as pool:
+      records = list(tqdm(pool.imap(_run, jobs, chunksize=1), total=len(jobs), disable=not progress,
+                          desc="trials", dynamic_ncols=True))
+  else:
+    _worker_init(*init)
+    records = [_run(job) for job in tqdm(jobs, disable=not progress, desc="trials")]
+  output = pathlib.Path(output)
+  output.mkdir(parents=True, exist_ok=True)
+  canonical = None
+  if plot:
+    canonical = records.pop()
+    plot_actions(canonical["actions"], output / "actions_static.png")
+  label = policy if policy != "trained" else f"trained ({checkpoint or 'shipped checkpoint'})"
+  summary = {"policy": label, "trials_per_row": trials, "seed": seed, "task_kwargs": task_kwargs,
+             "rows": {row: summarize([r for r in records if r["row"] == row and r["prop"] is None])
+                      for row in rows},
+             "props": {prop: summarize([r for r in records if r["prop"] == prop])
+                       for prop in UNSEEN_PROPS} if props else {},
+             "wall_seconds": round(time.perf_counter() - start, 1)}
+  (output / "evaluation.json").write_text(json.dumps({"summary": summary, "trials": records},
+                                                     indent=1) + "\n")
+  (output / "evaluation.md").write_text(markdown_tables(summary, label))
+  return summary
+
+
+def main(argv=None):
+  parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  parser.add_argument("--policy", default="trained", choices=("trained", "scripted", "random"))
+  parser.add_argument("--checkpoint", default=None, help="default: the shipped checkpoint")
+  parser.add_argument("--trials", type=int, default=100)
+  parser.add_argument("--seed", type=int, default=0)
+  parser.add_argument("--workers", type=int, default=2)
+  parser.add_argument("--mount", default="arm", choices=("arm", "floating"))
+  parser.add_argument("--rows", nargs="*", default=list(TABLE_I_ROWS), choices=list(TABLE_I_ROWS))
+  parser.add_argument("--props", action="store_true", help="also the static task on unseen props")
+  parser.add_argument("--ycb-root", default=None, help="use the real YCB meshes from this folder")
+  parser.add_argument("--no-plot", action="store_true")
+  parser.add_argument("--output", default="outputs/evaluation")
+  args = parser.parse_args(argv)
+  if args.trials < 1:
+    parser.error("--trials must be at least 1")
+  task_kwargs = {"mount": args.mount}
+  if args.ycb_root:
+    task_kwargs["ycb_root"] = args.ycb_root
+  summary = evaluate(args.policy, args.checkpoint, args.trials, args.seed, args.workers,
+                     tuple(args.rows), args.props, task_kwargs, args.output, not args.no_plot)
+  print((pathlib.Path(args.output) / "evaluation.md").read_text())
+  print(f"wrote {args.output}/evaluation.json, evaluation.md ({summary['wall_seconds']} s)")
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

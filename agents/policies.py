@@ -1,0 +1,85 @@
+"""Policies that act on composer observations: trained, scripted, random.
+
+Each is a callable ``policy(observation) -> action`` (numpy, the paper's
+6-vector) with a ``reset()`` called at the start of every episode, so that
+evaluation and rendering treat them alike.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from agents.checkpoint import load_checkpoint
+from agents.networks import build_networks
+from agents.scripted import ScriptedGrasper
+from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
+
+POLICY_OBSERVATION_KEYS = ("object_position", "hand_yaw", "finger_angles", "fingertip_distances",
+                           "contact_forces")
+# The checkpoint shipped with the repository (see docs/training.md).
+SHIPPED_CHECKPOINT = pathlib.Path(__file__).resolve().parent / "checkpoints" / "ppo_grasp.pt"
+POLICY_KINDS = ("trained", "scripted", "random")
+
+
+class TrainedPolicy:
+  """A PPO checkpoint's actor, acting deterministically (the tanh of the mean)."""
+
+  def __init__(self, checkpoint=SHIPPED_CHECKPOINT):
+    state = load_checkpoint(checkpoint)
+    network = state["config"]["network"]
+    from torchrl.data import Bounded  # pylint: disable=import-outside-toplevel
+    spec = Bounded(low=torch.tensor(ACTION_MINIMUM, dtype=torch.float32),
+                   high=torch.tensor(ACTION_MAXIMUM, dtype=torch.float32), shape=(6,),
+                   dtype=torch.float32)
+    size = state["actor"]["module.0.module.0.loc"].shape[0]
+    self.actor, _, _ = build_networks(size, spec, hidden=tuple(network["hidden"]),
+                                      activation=network["activation"],
+                                      initial_std=float(network["initial_std"]))
+    self.actor.load_state_dict(state["actor"])
+    self.actor.eval()
+    self.iteration = state["iteration"]
+    self.frames = state["frames"]
+    self.checkpoint = str(checkpoint)
+
+  def reset(self):
+    pass
+
+  def __call__(self, observation):
+    flat = np.concatenate([np.asarray(observation[k], dtype=np.float32).reshape(-1)
+                           for k in POLICY_OBSERVATION_KEYS])
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+      td = self.actor(TensorDict({"observation": torch.from_numpy(flat)}, batch_size=()))
+    return td["action"].numpy().astype(np.float64)
+
+
+class ScriptedPolicy(ScriptedGrasper):
+  """The privileged scripted baseline (needs ``privileged_observables=True``)."""
+
+
+class RandomPolicy:
+  """Uniform random actions within the action bounds."""
+
+  def __init__(self, seed=0):
+    self._rng = np.random.default_rng(seed)
+
+  def reset(self):
+    pass
+
+  def __call__(self, observation):
+    del observation  # Unused.
+    return self._rng.uniform(ACTION_MINIMUM, ACTION_MAXIMUM)
+
+
+def make_policy(kind="trained", checkpoint=None, seed=0):
+  if kind not in POLICY_KINDS:
+    raise ValueError(f"unknown policy {kind!r}; valid: {', '.join(POLICY_KINDS)}")
+  if kind == "trained":
+    return TrainedPolicy(checkpoint or SHIPPED_CHECKPOINT)
+  if kind == "scripted":
+    return ScriptedPolicy()
+  return RandomPolicy(seed)

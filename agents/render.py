@@ -1,0 +1,61 @@
+"""Render a rollout of any task with any policy offscreen to mp4.
+
+    python -m agents.render --task dynamic_regrasp --policy trained --test lift \
+        --camera side --width 480 --height 352 --fps 25 --output outputs/videos/dynamic_regrasp.mp4
+
+Set ``MUJOCO_GL`` (default egl) for the offscreen backend.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from agents.policies import POLICY_KINDS, make_policy  # noqa: E402
+from agents.video import VideoRecorder  # noqa: E402
+from graspsuite import suite  # noqa: E402
+from graspsuite.tasks.scenarios import TESTS  # noqa: E402
+
+
+def render(task="static", policy="trained", checkpoint=None, test="none", seed=0, mount="arm",
+           prop="cube", camera="side", width=480, height=352, fps=25, output="outputs/video.mp4"):
+  """Runs one episode and writes its video; returns (path, frames, episode metrics)."""
+  env = suite.load("grasp", task, seed=seed, task_kwargs={
+      "test": test, "mount": mount, "prop": prop, "privileged_observables": True})
+  actor = make_policy(policy, checkpoint, seed)
+  recorder = VideoRecorder(camera=camera, width=width, height=height, fps=fps)
+  actor.reset()
+  timestep = env.reset()
+  recorder.observe(env.physics)
+  while not timestep.last():
+    timestep = env.step(actor(timestep.observation))
+    recorder.observe(env.physics)
+  return recorder.save(output), len(recorder.frames), env.task.episode_metrics
+
+
+def main(argv=None):
+  parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  parser.add_argument("--task", default="static", choices=[t for _, t in suite.ALL_TASKS])
+  parser.add_argument("--policy", default="trained", choices=POLICY_KINDS)
+  parser.add_argument("--checkpoint", default=None, help="default: the shipped checkpoint")
+  parser.add_argument("--test", default="none", choices=TESTS)
+  parser.add_argument("--seed", type=int, default=0)
+  parser.add_argument("--mount", default="arm", choices=("arm", "floating"))
+  parser.add_argument("--prop", default="cube")
+  parser.add_argument("--camera", default="side", choices=("front", "side", "top"))
+  parser.add_argument("--width", type=int, default=480)
+  parser.add_argument("--height", type=int, default=352)
+  parser.add_argument("--fps", type=int, default=25, help="frames per second (divides 50)")
+  parser.add_argument("--output", default="outputs/video.mp4")
+  args = parser.parse_args(argv)
+  path, frames, metrics = render(args.task, args.policy, args.checkpoint, args.test, args.seed,
+                                 args.mount, args.prop, args.camera, args.width, args.height,
+                                 args.fps, args.output)
+  print(f"wrote {path} ({frames} frames); episode: {metrics}")
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

@@ -1,0 +1,59 @@
+"""Evaluation of Table I and III, the action plot, and rendering to video."""
+
+import json
+
+import imageio.v2 as imageio
+import pytest
+
+from agents.config import load_config
+from agents.evaluate import UNSEEN_PROPS, evaluate
+from agents.ppo import train
+from agents.render import render
+from graspsuite.tasks.scenarios import TABLE_I_ROWS
+from tests.test_ppo import TINY
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+  out = tmp_path_factory.mktemp("policy")
+  train(load_config(overrides=TINY + ["collector.total_frames=200", f"logging.output_dir={out}"]),
+        progress=False)
+  return out / "checkpoint.pt"
+
+
+def test_two_trials_fill_every_row_and_column_of_tables_i_and_iii(checkpoint, tmp_path):
+  summary = evaluate("trained", str(checkpoint), trials=2, workers=1, output=tmp_path,
+                     progress=False)
+  assert list(summary["rows"]) == list(TABLE_I_ROWS)
+  for result in summary["rows"].values():
+    assert result["trials"] == 2
+    for key in ("lift", "shake_12", "shake_15"):
+      assert 0.0 <= result[key] <= 1.0
+    assert len(result["peak_torques"]) == 3 and len(result["peak_velocities"]) == 3
+    assert all(0 <= p <= 2.0 for p in result["peak_torques"])
+    assert all(0 <= p <= 1.0 for p in result["peak_velocities"])
+  table = (tmp_path / "evaluation.md").read_text()
+  for title in ("Static Target Grasp", "Dynamic Grasp (8N, 0.3s)", "Dynamic Re-grasp", "Table III",
+                "| Limit | 2 | 2 | 2 | 1 | 1 | 1 |"):
+    assert title in table
+  data = json.loads((tmp_path / "evaluation.json").read_text())
+  assert len(data["trials"]) == 2 * len(TABLE_I_ROWS)
+  assert (tmp_path / "actions_static.png").stat().st_size > 10_000
+
+
+def test_scripted_baseline_row_and_unseen_props(tmp_path):
+  summary = evaluate("scripted", trials=1, workers=1, rows=("static",), props=True,
+                     output=tmp_path, plot=False, progress=False)
+  assert summary["rows"]["static"]["lift"] == 1.0
+  assert set(summary["props"]) == set(UNSEEN_PROPS)
+  assert "Unseen objects" in (tmp_path / "evaluation.md").read_text()
+
+
+def test_render_writes_the_expected_number_of_frames(tmp_path):
+  try:
+    path, frames, metrics = render("static", "random", seed=0, width=96, height=80, fps=25,
+                                   output=tmp_path / "random.mp4")
+  except Exception as error:  # pylint: disable=broad-except
+    pytest.skip(f"offscreen rendering unavailable: {error}")
+  assert frames == (metrics["steps"] + 1 + 1) // 2  # the first frame plus every second step
+  assert len(imageio.mimread(path, memtest=False)) == frames

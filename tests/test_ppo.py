@@ -1,0 +1,83 @@
+"""PPO machinery on a tiny budget: it runs, checkpoints, reloads and resumes."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from agents.checkpoint import load_checkpoint
+from agents.config import load_config
+from agents.policies import TrainedPolicy
+from agents.ppo import train
+from graspsuite import suite
+
+TINY = ["collector.kind=single", "collector.envs_per_worker=1", "collector.frames_per_batch=200",
+        "ppo.minibatch_size=100", "ppo.epochs=2", "normalization.init_steps=100",
+        "logging.tensorboard=false", "logging.checkpoint_every=1",
+        "env.task_kwargs.mount=floating"]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+  out = tmp_path_factory.mktemp("ppo")
+  config = load_config(overrides=TINY + ["collector.total_frames=400", f"logging.output_dir={out}"])
+  summary = train(config, progress=False)
+  return out, summary
+
+
+def _rows(out):
+  with open(out / "progress.csv", newline="") as handle:
+    return list(csv.DictReader(handle))
+
+
+def test_two_iterations_give_finite_losses_and_a_checkpoint(tiny_run):
+  out, summary = tiny_run
+  assert summary["iterations"] == 2 and summary["frames"] == 400
+  rows = _rows(out)
+  assert [int(r["iteration"]) for r in rows] == [1, 2]
+  for row in rows:
+    for key in ("loss_objective", "loss_critic", "fps"):
+      assert math.isfinite(float(row[key]))
+  state = load_checkpoint(out / "checkpoint.pt")
+  assert state["iteration"] == 2 and state["frames"] == 400
+  # The normaliser statistics were estimated, not left at zero mean, unit std.
+  assert not torch.allclose(state["actor"]["module.0.module.0.scale"], torch.ones(17))
+
+
+def test_reloaded_checkpoint_gives_identical_deterministic_actions(tiny_run):
+  out, _ = tiny_run
+  env = suite.load("grasp", "static", seed=3)
+  observation = env.reset().observation
+  first, second = TrainedPolicy(out / "checkpoint.pt"), TrainedPolicy(out / "checkpoint.pt")
+  np.testing.assert_array_equal(first(observation), second(observation))
+  assert np.all(np.abs(first(observation)) <= [1, 1, 1, 2, 2, 2])
+
+
+def test_resume_continues_from_the_saved_iteration(tiny_run, tmp_path):
+  out, _ = tiny_run
+  resumed_dir = tmp_path / "resumed"
+  resumed_dir.mkdir()
+  for name in ("checkpoint.pt", "progress.csv"):
+    (resumed_dir / name).write_bytes((out / name).read_bytes())
+  before = load_checkpoint(resumed_dir / "checkpoint.pt")
+  config = load_config(overrides=TINY + ["collector.total_frames=600",
+                                         f"logging.output_dir={resumed_dir}"])
+  summary = train(config, resume=True, progress=False)
+  assert summary["iterations"] == 3 and summary["frames"] == 600
+  assert [int(r["iteration"]) for r in _rows(resumed_dir)] == [1, 2, 3]
+  after = load_checkpoint(resumed_dir / "checkpoint.pt")
+  # Same normaliser statistics; the optimiser went on counting its steps.
+  torch.testing.assert_close(after["actor"]["module.0.module.0.loc"],
+                             before["actor"]["module.0.module.0.loc"])
+  steps_before = before["optimizer"]["state"][0]["step"]
+  assert after["optimizer"]["state"][0]["step"] == steps_before + 2 * 2  # 2 epochs x 2 minibatches
+
+
+def test_unknown_overrides_and_collectors_are_rejected(tmp_path):
+  with pytest.raises(ValueError, match="bad override"):
+    load_config(overrides=["ppo.learning_rate=1"])
+  config = load_config(overrides=TINY + ["collector.kind=ray", f"logging.output_dir={tmp_path}"])
+  with pytest.raises(ValueError, match="valid: single, multisync"):
+    train(config, progress=False)

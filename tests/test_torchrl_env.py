@@ -1,0 +1,59 @@
+"""The TorchRL view of the tasks: specs, and batched equals plain."""
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.envs.utils import check_env_specs
+
+from agents.torchrl_env import GraspEnv
+from graspsuite import suite
+
+
+@pytest.mark.parametrize("domain, name", suite.ALL_TASKS)
+def test_wrapper_passes_check_env_specs(domain, name):
+  del domain
+  check_env_specs(GraspEnv(name, seed=0), seed=0)
+
+
+def test_batched_env_passes_check_env_specs():
+  check_env_specs(GraspEnv("train", seed=0, num_envs=3), seed=0)
+
+
+def _actions(steps, envs):
+  rng = np.random.default_rng(11)
+  low = np.array([-1, -1, -1, -2, -2, -2.0])
+  return torch.as_tensor(rng.uniform(low, -low, size=(steps, envs, 6)), dtype=torch.float32)
+
+
+def test_batched_env_returns_the_transitions_of_separate_envs_with_the_same_seeds():
+  steps = 60
+  actions = _actions(steps, 2)
+  batched = GraspEnv("train", seed=5, num_envs=2, task_kwargs={"mount": "floating"})
+  td = batched.reset()
+  batched_obs, batched_rewards = [td["observation"].clone()], []
+  for t in range(steps):
+    td["action"] = actions[t]
+    out = batched.step(td)["next"]
+    batched_obs.append(out["observation"].clone())
+    batched_rewards.append(out["reward"].clone())
+    td = batched.reset(out.set("_reset", out["done"])) if out["done"].any() else out
+  for i in range(2):
+    single = GraspEnv("train", seed=5 + i, task_kwargs={"mount": "floating"})
+    td = single.reset()
+    np.testing.assert_array_equal(td["observation"], batched_obs[0][i])
+    for t in range(steps):
+      out = single.step(TensorDict({**td, "action": actions[t, i]}, batch_size=()))["next"]
+      np.testing.assert_array_equal(out["reward"], batched_rewards[t][i])
+      np.testing.assert_array_equal(out["observation"], batched_obs[t + 1][i])
+      td = single.reset() if out["done"].item() else out
+
+
+def test_reward_terms_and_stable_grasp_ride_along():
+  env = GraspEnv("static", seed=0)
+  rollout = env.rollout(5)
+  assert rollout["next", "reward_terms"].shape == (5, 6)
+  assert rollout["next", "stable_grasp"].shape == (5, 1)
+  weights = torch.tensor([1, 1, 2, 10, -1, -2.0])
+  np.testing.assert_allclose((rollout["next", "reward_terms"] * weights).sum(-1),
+                             rollout["next", "reward"].squeeze(-1), rtol=1e-5, atol=1e-5)

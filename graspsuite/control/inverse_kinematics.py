@@ -17,8 +17,9 @@ import numpy as np
 
 # Damping of the least-squares solve (m): keeps steps bounded near singularities.
 _DLS_DAMPING = 1e-2
-# Newton iterations per control step; a 2 cm step converges in two.
-_NEWTON_ITERATIONS = 3
+# Newton iterations per control step; a 2 cm step converges in two (the
+# residual after two is under 0.1 mm on benchmarks/ik_solvers.py's sweep).
+_NEWTON_ITERATIONS = 2
 # Null-space pull towards the home posture (1/iteration): resolves the one
 # redundant degree of freedom without fighting the pose task.
 _POSTURE_GAIN = 0.05

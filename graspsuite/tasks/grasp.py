@@ -110,6 +110,8 @@ class GraspTask(GraspWorld):
     self._perceived = None
     self._terms = None
     self._true_points = None
+    self._counts = None
+    self._index_cache = None
     self._add_policy_observables()
     self._reset_episode_state()
 
@@ -223,7 +225,7 @@ class GraspTask(GraspWorld):
   def initialize_episode(self, physics, random_state):
     self._random = random_state
     self._episode += 1
-    self._perceived = self._terms = self._true_points = None
+    self._perceived = self._terms = self._true_points = self._counts = None
     self._reset_episode_state()
     self.lift_velocity = 0.0
     self.hand.reset_coupling(physics)
@@ -348,7 +350,7 @@ class GraspTask(GraspWorld):
     return bool(centre[2] - resting_centre > HELD_HEIGHT or self.phase == "lift")
 
   def _stable_grasp(self, physics):
-    inner = physics.bind(self.hand.inner_touch_sensors).sensordata
+    inner = physics.data.sensordata[self._indices(physics)["inner_sensors"]]
     f3 = inner[5] + inner[6]
     f12 = inner[1] + inner[2] + inner[3] + inner[4]
     speed = np.linalg.norm(physics.bind(self.prop.velocity_sensor).sensordata)
@@ -442,12 +444,23 @@ class GraspTask(GraspWorld):
 
   def _contact_counts(self, physics):
     """(n_con, n_c): object contacts with inner pads and with outer hand parts."""
-    prop, inner, outer, _ = self._geom_masks(physics)
-    contact = physics.data.contact
-    g1, g2 = contact.geom1, contact.geom2
-    n_con = np.count_nonzero((prop[g1] & inner[g2]) | (prop[g2] & inner[g1]))
-    n_c = np.count_nonzero((prop[g1] & outer[g2]) | (prop[g2] & outer[g1]))
-    return np.array([n_con, n_c], dtype=float)
+    key = (self._episode, physics.time())
+    if self._counts is None or self._counts[0] != key:
+      prop, inner, outer, _ = self._geom_masks(physics)
+      contact = physics.data.contact
+      g1, g2 = contact.geom1, contact.geom2
+      n_con = np.count_nonzero((prop[g1] & inner[g2]) | (prop[g2] & inner[g1]))
+      n_c = np.count_nonzero((prop[g1] & outer[g2]) | (prop[g2] & outer[g1]))
+      self._counts = (key, np.array([n_con, n_c], dtype=float))
+    return self._counts[1]
+
+  def _indices(self, physics):
+    """Sensor addresses, looked up once per compiled model."""
+    if self._index_cache is None or self._index_cache[0] is not physics.model.ptr:
+      sensors = physics.bind(self.hand.inner_touch_sensors)
+      adr = physics.model.sensor_adr[sensors.element_id]  # touch sensors are 1-D
+      self._index_cache = (physics.model.ptr, {"inner_sensors": np.array(adr)})
+    return self._index_cache[1]
 
   def prop_robot_contacts(self, physics):
     """Contacts between the object and any robot geom (hand or arm)."""

@@ -108,6 +108,7 @@ class GraspWorld(composer.Task):
     # Vertical hand speed used by the lift test (m/s); 0 keeps the height.
     self.lift_velocity = 0.0
     self._robot_geom_mask = None
+    self._joint_cache = None
 
   # Accessors.
 
@@ -188,9 +189,13 @@ class GraspWorld(composer.Task):
     IK step had to hold a joint at its position or speed limit."""
     if self._controller.status.joint_limit_reached:
       return True
-    limits = self._mount.joint_limits
-    qpos = physics.bind(self._mount.joints).qpos
-    return bool(np.any((qpos < limits[:, 0] + 0.01) | (qpos > limits[:, 1] - 0.01)))
+    if self._joint_cache is None or self._joint_cache[0] is not physics.model.ptr:
+      limits = self._mount.joint_limits
+      self._joint_cache = (physics.model.ptr, np.array(physics.bind(self._mount.joints).qposadr),
+                           limits[:, 0] + 0.01, limits[:, 1] - 0.01)
+    _, adr, low, high = self._joint_cache
+    qpos = physics.data.qpos[adr]
+    return bool(np.any((qpos < low) | (qpos > high)))
 
   def target_unreachable(self):
     """True if the last commanded hand pose was outside the mount's reach."""

@@ -7,9 +7,9 @@ fast training. Differences from the arm are listed in docs/physics.md.
 
 from __future__ import annotations
 
-import numpy as np
-from dm_control import composer, mjcf
-from dm_control.composer.observation import observable
+from dm_control import mjcf
+
+from graspsuite.entities.mount import ServoMount
 
 # Carriage masses: 2 kg in all, about the Panda's effective end-point mass
 # near the ground in the workspace (the hand then moves with similar inertia).
@@ -31,7 +31,7 @@ _SPEED_LIMITS = (1.5, 1.5, 1.5, 2.61)
 _HAND_QUAT = (0.5, 0.5, 0.5, 0.5)
 
 
-class FloatingMount(composer.Entity):
+class FloatingMount(ServoMount):
   """A Cartesian x-y-z carriage with a yaw joint carrying the hand."""
 
   def _build(self, name: str = "floating_mount"):
@@ -39,9 +39,7 @@ class FloatingMount(composer.Entity):
     root.compiler.angle = "radian"
     self._mjcf_root = root
     body = root.worldbody
-    self._joints = []
-    self._position_actuators = []
-    self._velocity_actuators = []
+    self._init_servos()
     specs = [("x", "slide", (1, 0, 0), _SLIDE_RANGES[0]),
              ("y", "slide", (0, 1, 0), _SLIDE_RANGES[1]),
              ("z", "slide", (0, 0, 1), _SLIDE_RANGES[2]),
@@ -54,75 +52,17 @@ class FloatingMount(composer.Entity):
       joint = body.add("joint", **joint_kwargs)
       # Invisible, non-colliding mass of the carriage stage.
       body.add("inertial", pos=(0, 0, 0), mass=_CARRIAGE_MASS, diaginertia=(1e-3, 1e-3, 1e-3))
-      is_slide = kind == "slide"
-      force = _SLIDE_FORCE_LIMIT if is_slide else _YAW_TORQUE_LIMIT
-      servo = dict(kp=_SLIDE_KP if is_slide else _YAW_KP, forcelimited=True,
-                   forcerange=(-force, force), ctrllimited=True,
-                   ctrlrange=(-_SPEED_LIMITS[i], _SPEED_LIMITS[i]))
-      if limits is not None:
-        servo.update(actlimited=True, actrange=limits)
-      # Position servo whose set-point integrates the commanded rate (see PandaArm).
-      self._position_actuators.append(root.actuator.add(
-          "intvelocity", name=f"{axis_name}_position", joint=joint, **servo))
-      self._velocity_actuators.append(root.actuator.add(
-          "velocity", name=f"{axis_name}_velocity", joint=joint,
-          kv=_SLIDE_KV if is_slide else _YAW_KV, forcelimited=True, forcerange=(-force, force),
-          ctrllimited=True, ctrlrange=(-_SPEED_LIMITS[i], _SPEED_LIMITS[i])))
-      self._joints.append(joint)
-    self._base = root.worldbody
+      if kind == "slide":
+        self._add_servo(joint, axis_name, _SLIDE_KP, _SLIDE_KV, _SPEED_LIMITS[i], limits,
+                        force=_SLIDE_FORCE_LIMIT)
+      else:
+        self._add_servo(joint, axis_name, _YAW_KP, _YAW_KV, _SPEED_LIMITS[i],
+                        force=_YAW_TORQUE_LIMIT)
+    self._geoms = []  # No collision geometry: no self-collision possible.
     self._attachment_site = body.add("site", name="hand_mount", quat=_HAND_QUAT, size=(0.01,),
                                      group=4)
     self._yaw_body = body
 
-  def _build_observables(self):
-    return FloatingMountObservables(self)
-
-  @property
-  def mjcf_model(self):
-    return self._mjcf_root
-
-  @property
-  def attachment_site(self):
-    """Hand mount; the attached hand's palm normal points along world x at yaw 0."""
-    return self._attachment_site
-
-  @property
-  def joints(self):
-    """x, y, z slides and the yaw hinge."""
-    return tuple(self._joints)
-
-  @property
-  def geoms(self):
-    """The mount has no collision geometry (no self-collision possible)."""
-    return ()
-
   @property
   def yaw_body(self):
     return self._yaw_body
-
-  @property
-  def position_actuators(self):
-    return tuple(self._position_actuators)
-
-  @property
-  def velocity_actuators(self):
-    return tuple(self._velocity_actuators)
-
-  @property
-  def joint_limits(self):
-    return np.array(list(_SLIDE_RANGES) + [(-np.inf, np.inf)])
-
-  @property
-  def joint_speed_limits(self):
-    return np.array(_SPEED_LIMITS)
-
-
-class FloatingMountObservables(composer.Observables):
-
-  @composer.observable
-  def joint_pos(self):
-    return observable.MJCFFeature("qpos", self._entity.joints)
-
-  @composer.observable
-  def joint_vel(self):
-    return observable.MJCFFeature("qvel", self._entity.joints)

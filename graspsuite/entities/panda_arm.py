@@ -21,6 +21,7 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 
 from graspsuite.entities import panda_constants as consts
+from graspsuite.entities.mount import ServoMount, ServoMountObservables
 
 _ARM_RGBA = (0.92, 0.92, 0.94, 1.0)
 _JOINT_RGBA = (0.15, 0.15, 0.17, 1.0)
@@ -33,7 +34,7 @@ def dh_body_frame(a, d, alpha):
   return pos, quat
 
 
-class PandaArm(composer.Entity):
+class PandaArm(ServoMount):
   """Seven-joint Panda with a flange site for attaching the hand."""
 
   def _build(self, name: str = "panda"):
@@ -47,9 +48,7 @@ class PandaArm(composer.Entity):
     self._geoms = [base.add("geom", name="link0_geom", type="capsule", fromto=start + end,
                             size=(radius,), mass=4.0, rgba=_JOINT_RGBA)]
     self._links = []
-    self._joints = []
-    self._position_actuators = []
-    self._velocity_actuators = []
+    self._init_servos()
     parent = base
     for i, ((a, d, alpha), limits) in enumerate(zip(consts.DH, consts.JOINT_LIMITS)):
       pos, quat = dh_body_frame(a, d, alpha)
@@ -64,18 +63,10 @@ class PandaArm(composer.Entity):
       self._geoms.append(link.add("geom", name=f"link{i + 1}_geom", type="capsule",
                                   fromto=start + end, size=(radius,),
                                   mass=consts.LINK_MASSES[i]))
-      # Position servo whose set-point (the actuator's activation) integrates
-      # the commanded joint rate: the 500 Hz set-point ramp runs inside MuJoCo.
-      speed = consts.JOINT_SPEED_LIMITS[i]
-      self._position_actuators.append(root.actuator.add(
-          "intvelocity", name=f"joint{i + 1}_position", joint=joint, kp=consts.JOINT_KP[i],
-          ctrllimited=True, ctrlrange=(-speed, speed), actlimited=True, actrange=limits))
-      self._velocity_actuators.append(root.actuator.add(
-          "velocity", name=f"joint{i + 1}_velocity", joint=joint, kv=consts.JOINT_KV[i],
-          ctrllimited=True, ctrlrange=(-consts.JOINT_SPEED_LIMITS[i],
-                                       consts.JOINT_SPEED_LIMITS[i])))
+      # The joint torque limit applies to the sum of both servo actuators.
+      self._add_servo(joint, f"joint{i + 1}", consts.JOINT_KP[i], consts.JOINT_KV[i],
+                      consts.JOINT_SPEED_LIMITS[i], limits=limits)
       self._links.append(link)
-      self._joints.append(joint)
       parent = link
     # The base is welded to the world, so MuJoCo's parent-child filter does
     # not apply to it: exclude the base-shoulder pair explicitly.
@@ -96,10 +87,6 @@ class PandaArm(composer.Entity):
   # Accessors.
 
   @property
-  def mjcf_model(self):
-    return self._mjcf_root
-
-  @property
   def root_body(self):
     return self._base
 
@@ -113,45 +100,12 @@ class PandaArm(composer.Entity):
     return self._flange_site
 
   @property
-  def joints(self):
-    return tuple(self._joints)
-
-  @property
   def links(self):
     return tuple(self._links)
 
-  @property
-  def geoms(self):
-    """Link collision geoms, base first: contacts among them are self-collisions."""
-    return tuple(self._geoms)
 
-  @property
-  def position_actuators(self):
-    return tuple(self._position_actuators)
-
-  @property
-  def velocity_actuators(self):
-    return tuple(self._velocity_actuators)
-
-  @property
-  def joint_limits(self):
-    return np.array(consts.JOINT_LIMITS)
-
-  @property
-  def joint_speed_limits(self):
-    return np.array(consts.JOINT_SPEED_LIMITS)
-
-
-class PandaArmObservables(composer.Observables):
+class PandaArmObservables(ServoMountObservables):
   """Arm state; disabled unless a task enables it."""
-
-  @composer.observable
-  def joint_pos(self):
-    return observable.MJCFFeature("qpos", self._entity.joints)
-
-  @composer.observable
-  def joint_vel(self):
-    return observable.MJCFFeature("qvel", self._entity.joints)
 
   @composer.observable
   def joint_torques(self):

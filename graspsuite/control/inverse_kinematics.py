@@ -17,9 +17,10 @@ import numpy as np
 
 # Damping of the least-squares solve (m): keeps steps bounded near singularities.
 _DLS_DAMPING = 1e-2
-# Newton iterations per control step; a 2 cm step converges in two (the
-# residual after two is under 0.1 mm on benchmarks/ik_solvers.py's sweep).
-_NEWTON_ITERATIONS = 2
+# Newton iterations per control step. Warm-started from the last solution, one
+# leaves at most 0.3 mm on benchmarks/ik_solvers.py's 1 m/s sweep, and the
+# residual does not accumulate: the next step corrects it.
+_NEWTON_ITERATIONS = 1
 # Null-space pull towards the home posture (1/iteration): resolves the one
 # redundant degree of freedom without fighting the pose task.
 _POSTURE_GAIN = 0.05

@@ -130,8 +130,12 @@ class Prop(composer.Entity):
   def key_points(self, physics):
     """The 27 key points of the bounding box in the world frame, (27, 3)."""
     body = physics.bind(self._body)
-    rotation = body.xmat.reshape(3, 3)
-    centre = body.xpos + rotation @ self._bbox_offset
+    return self.key_points_at(body.xpos, body.xmat)
+
+  def key_points_at(self, body_position, body_xmat):
+    """The 27 key points for a body pose (position, row-major 3x3 rotation)."""
+    rotation = np.asarray(body_xmat).reshape(3, 3)
+    centre = body_position + rotation @ self._bbox_offset
     return geometry.box_key_points(centre, rotation, self._half_extents)
 
   def bounding_box(self, physics):

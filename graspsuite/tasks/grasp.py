@@ -319,7 +319,7 @@ class GraspTask(GraspWorld):
   def _maybe_move_out(self, physics, time):
     if time < scenarios.MOVE_OUT_EARLIEST:
       return
-    hand_points = physics.bind(self.hand.grasp_keypoint_sites).xpos
+    hand_points = physics.data.site_xpos[self._indices(physics)["grasp_sites"]]
     points = self._key_points(physics)
     nearest = np.linalg.norm(hand_points[:, None] - points[None], axis=-1).min()
     if nearest >= scenarios.MOVE_OUT_TRIGGER_DISTANCE:
@@ -345,7 +345,7 @@ class GraspTask(GraspWorld):
           0.0, self._metrics["stable_grasp_time"] - self._failure_event_time)
 
   def _held(self, physics):
-    centre = physics.bind(self.prop.centre_site).xpos
+    centre = physics.data.site_xpos[self._indices(physics)["centre_site"]]
     resting_centre = self._rest_height + self.prop.bbox_offset[2]
     return bool(centre[2] - resting_centre > HELD_HEIGHT or self.phase == "lift")
 
@@ -353,7 +353,7 @@ class GraspTask(GraspWorld):
     inner = physics.data.sensordata[self._indices(physics)["inner_sensors"]]
     f3 = inner[5] + inner[6]
     f12 = inner[1] + inner[2] + inner[3] + inner[4]
-    speed = np.linalg.norm(physics.bind(self.prop.velocity_sensor).sensordata)
+    speed = np.linalg.norm(physics.data.sensordata[self._indices(physics)["velocity"]])
     touching = self._contact_counts(physics)[0] > 0
     return bool(touching and f3 > 0 and f12 > 0 and speed < STABLE_SPEED)
 
@@ -363,7 +363,7 @@ class GraspTask(GraspWorld):
         return "joint_limit"
       if self.self_collision(physics):
         return "self_collision"
-    x, y = physics.bind(self.prop.centre_site).xpos[:2]
+    x, y = physics.data.site_xpos[self._indices(physics)["centre_site"], :2]
     if not (OBJECT_BOUNDS_X[0] <= x <= OBJECT_BOUNDS_X[1]
             and OBJECT_BOUNDS_Y[0] <= y <= OBJECT_BOUNDS_Y[1]):
       return "object_left_workspace"
@@ -386,15 +386,13 @@ class GraspTask(GraspWorld):
     """The six unweighted terms of the current state, cached per step."""
     key = (self._episode, physics.time())
     if self._terms is None or self._terms[0] != key:
-      hand = self.hand
-      tips_and_palm = physics.bind(hand.grasp_keypoint_sites)
-      points = tips_and_palm.xpos
-      normals = tips_and_palm.xmat.reshape(-1, 3, 3)[:, :, 2]
+      index, data = self._indices(physics), physics.data
+      points = data.site_xpos[index["grasp_sites"]]
+      normals = data.site_xmat[index["grasp_sites"]].reshape(-1, 3, 3)[:, :, 2]
       inner, outer = self._contact_counts(physics)
       values = rewards.reward_terms(
-          points, normals, physics.bind(hand.hull_sites).xpos, self._key_points(physics),
-          physics.bind(self.prop.centre_site).xpos, inner, outer,
-          physics.bind(self.prop.velocity_sensor).sensordata)
+          points, normals, data.site_xpos[index["hull_sites"]], self._key_points(physics),
+          data.site_xpos[index["centre_site"]], inner, outer, data.sensordata[index["velocity"]])
       self._terms = (key, values)
     return self._terms[1]
 
@@ -404,13 +402,15 @@ class GraspTask(GraspWorld):
     """True key points of the object, computed once per step."""
     key = (self._episode, physics.time())
     if self._true_points is None or self._true_points[0] != key:
-      self._true_points = (key, self.prop.key_points(physics))
+      body = self._indices(physics)["prop_body"]
+      self._true_points = (key, self.prop.key_points_at(physics.data.xpos[body],
+                                                        physics.data.xmat[body]))
     return self._true_points[1]
 
   def _perceived_key_points(self, physics):
     key = (self._episode, physics.time())
     if self._perceived is None or self._perceived[0] != key:
-      palm = physics.bind(self.hand.palm_site).xpos
+      palm = physics.data.site_xpos[self._indices(physics)["palm_site"]]
       observed, _ = observe_key_points(self._key_points(physics), palm, self._perception,
                                        self._random)
       self._perceived = (key, observed)
@@ -421,13 +421,13 @@ class GraspTask(GraspWorld):
     centre = self._perceived_key_points(physics).mean(axis=0)
     yaw = self.hand.palm_yaw(physics)[0]
     c, s = np.cos(yaw), np.sin(yaw)
-    relative = centre - physics.bind(self.hand.palm_site).xpos
+    relative = centre - physics.data.site_xpos[self._indices(physics)["palm_site"]]
     return np.array([c * relative[0] + s * relative[1], -s * relative[0] + c * relative[1],
                      relative[2]])
 
   def _fingertip_distances(self, physics):
     """d: distance from each fingertip to its nearest observed key point."""
-    tips = physics.bind(self.hand.fingertip_sites).xpos
+    tips = physics.data.site_xpos[self._indices(physics)["tip_sites"]]
     points = self._perceived_key_points(physics)
     return np.linalg.norm(tips[:, None] - points[None], axis=-1).min(axis=1)
 
@@ -455,11 +455,21 @@ class GraspTask(GraspWorld):
     return self._counts[1]
 
   def _indices(self, physics):
-    """Sensor addresses, looked up once per compiled model."""
+    """Element ids and sensor addresses, looked up once per compiled model."""
     if self._index_cache is None or self._index_cache[0] is not physics.model.ptr:
-      sensors = physics.bind(self.hand.inner_touch_sensors)
-      adr = physics.model.sensor_adr[sensors.element_id]  # touch sensors are 1-D
-      self._index_cache = (physics.model.ptr, {"inner_sensors": np.array(adr)})
+      def ids(elements):
+        return np.array(physics.bind(list(elements)).element_id)
+      hand, prop, model = self.hand, self.prop, physics.model
+      touch = ids(hand.inner_touch_sensors)
+      velocity = int(model.sensor_adr[physics.bind(prop.velocity_sensor).element_id])
+      self._index_cache = (physics.model.ptr, {
+          "inner_sensors": model.sensor_adr[touch],  # touch sensors are 1-D
+          "velocity": np.arange(velocity, velocity + 3),
+          "grasp_sites": ids(hand.grasp_keypoint_sites), "hull_sites": ids(hand.hull_sites),
+          "tip_sites": ids(hand.fingertip_sites), "palm_site": int(ids([hand.palm_site])[0]),
+          "centre_site": int(ids([prop.centre_site])[0]),
+          "prop_body": int(ids([prop.root_body])[0]),
+      })
     return self._index_cache[1]
 
   def prop_robot_contacts(self, physics):
@@ -470,4 +480,4 @@ class GraspTask(GraspWorld):
     return int(np.count_nonzero((prop[g1] & robot[g2]) | (prop[g2] & robot[g1])))
 
   def _prop_body_id(self, physics):
-    return int(physics.bind(self.prop.root_body).element_id)
+    return self._indices(physics)["prop_body"]

@@ -138,7 +138,8 @@ def train(config, resume=False, progress=True):
   batch = int(config.collector.frames_per_batch)
   buffer = ReplayBuffer(storage=LazyTensorStorage(batch), sampler=SamplerWithoutReplacement(),
                         batch_size=int(ppo.minibatch_size))
-  log = TrainingLog(out, tensorboard=bool(config.logging.tensorboard))
+  log = TrainingLog(out, tensorboard=bool(config.logging.tensorboard),
+                    resume_iteration=iteration if resume else None)
   updates_per_epoch = max(batch // int(ppo.minibatch_size), 1)
 
   def checkpoint():

@@ -15,10 +15,18 @@ COLUMNS = (("iteration", "frames", "fps", "collect_seconds", "update_seconds", "
 class TrainingLog:
   """Appends one row per iteration to ``progress.csv`` (and TensorBoard)."""
 
-  def __init__(self, directory, tensorboard=True):
+  def __init__(self, directory, tensorboard=True, resume_iteration=None):
+    """``resume_iteration``: drop rows logged after that checkpointed iteration
+    (a killed run may have logged iterations it never checkpointed)."""
     self.directory = pathlib.Path(directory)
     self.directory.mkdir(parents=True, exist_ok=True)
     self.csv_path = self.directory / "progress.csv"
+    if resume_iteration is not None and self.csv_path.exists():
+      kept = [r for r in read_progress(self.csv_path) if int(r["iteration"]) <= resume_iteration]
+      with self.csv_path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
+        writer.writeheader()
+        writer.writerows(kept)
     new = not self.csv_path.exists()
     self._file = self.csv_path.open("a", newline="")
     self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)

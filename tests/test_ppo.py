@@ -59,8 +59,11 @@ def test_resume_continues_from_the_saved_iteration(tiny_run, tmp_path):
   out, _ = tiny_run
   resumed_dir = tmp_path / "resumed"
   resumed_dir.mkdir()
-  for name in ("checkpoint.pt", "progress.csv"):
-    (resumed_dir / name).write_bytes((out / name).read_bytes())
+  (resumed_dir / "checkpoint.pt").write_bytes((out / "checkpoint.pt").read_bytes())
+  # A killed run may have logged an iteration after its last checkpoint.
+  rows = (out / "progress.csv").read_text().splitlines()
+  (resumed_dir / "progress.csv").write_text("\n".join(rows + [rows[-1].replace("2,400", "3,600", 1)])
+                                            + "\n")
   before = load_checkpoint(resumed_dir / "checkpoint.pt")
   config = load_config(overrides=TINY + ["collector.total_frames=600",
                                          f"logging.output_dir={resumed_dir}"])

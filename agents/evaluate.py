@@ -108,7 +108,7 @@ def summarize(records):
           "recovered_trials": len(recovered),
           "peak_torques": np.mean([r["peak_torques"] for r in records], axis=0).tolist(),
           "peak_velocities": np.mean([r["peak_velocities"] for r in records], axis=0).tolist(),
-          "terminations": {k: sum(r["terminated_by"] == k for r in records)
+          "terminations": {k: sum(str(r["terminated_by"]) == k for r in records)
                            for k in sorted({str(r["terminated_by"]) for r in records})}}
 
 

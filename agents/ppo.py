@@ -82,7 +82,9 @@ def _collector(config, actor, frames_left, seed):
     return Collector(make_grasp_env, actor, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
   return MultiSyncCollector(
       [make_grasp_env] * workers, actor, num_workers=workers,
-      create_env_kwargs=[dict(env_kwargs, seed=seed + stride * i) for i in range(workers)],
+      # Each worker seeds its torch generator (its policy's sampling noise) too.
+      create_env_kwargs=[dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i)
+                         for i in range(workers)],
       cat_results="stack",
       # Workers act with the weights of the last update_policy_weights_() only.
       weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)

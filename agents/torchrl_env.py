@@ -27,8 +27,16 @@ from graspsuite import suite
 from graspsuite.tasks.rewards import TERM_NAMES
 
 
-def make_grasp_env(task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu"):
-  """Module-level factory (picklable for collector workers)."""
+def make_grasp_env(task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu",
+                   torch_seed=None):
+  """Module-level factory (picklable for collector workers).
+
+  ``torch_seed`` also seeds the calling process's torch generator: a collector
+  worker builds its environment with this factory, so its policy's sampling
+  noise becomes reproducible too.
+  """
+  if torch_seed is not None:
+    torch.manual_seed(int(torch_seed))
   return GraspEnv(task=task, seed=seed, task_kwargs=task_kwargs, num_envs=num_envs, device=device)
 
 

@@ -84,3 +84,15 @@ def test_unknown_overrides_and_collectors_are_rejected(tmp_path):
   config = load_config(overrides=TINY + ["collector.kind=ray", f"logging.output_dir={tmp_path}"])
   with pytest.raises(ValueError, match="valid: single, multisync"):
     train(config, progress=False)
+
+
+def test_seeded_two_worker_runs_repeat_exactly(tmp_path):
+  losses = []
+  for run in ("a", "b"):
+    config = load_config(overrides=TINY + [
+        "collector.kind=multisync", "collector.workers=2", "collector.total_frames=800",
+        "collector.frames_per_batch=400", f"logging.output_dir={tmp_path / run}"])
+    train(config, progress=False)
+    losses.append([(r["loss_objective"], r["loss_critic"]) for r in _rows(tmp_path / run)])
+  assert len(losses[0]) == 2
+  assert losses[0] == losses[1]

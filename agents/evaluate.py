@@ -218,7 +218,8 @@ def main(argv=None):
   parser.add_argument("--workers", type=int, default=2)
   parser.add_argument("--mount", default="arm", choices=("arm", "floating"))
   parser.add_argument("--rows", nargs="*", default=list(TABLE_I_ROWS), choices=list(TABLE_I_ROWS))
-  parser.add_argument("--props", action="store_true", help="also the static task on unseen props")
+  parser.add_argument("--prop", "--props", dest="props", action="store_true",
+                      help="also the static task on the unseen props")
   parser.add_argument("--ycb-root", default=None, help="use the real YCB meshes from this folder")
   parser.add_argument("--no-plot", action="store_true")
   parser.add_argument("--output", default="outputs/evaluation")

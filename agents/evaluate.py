@@ -137,7 +137,7 @@ def markdown_tables(summary, label):
     ours = " | ".join(f"{p:.2f}" for p in peaks)
     lines.append(f"| {ROW_TITLES.get(row, row)} | {ours} |")
     if row in PAPER_TABLE_III:
-      lines.append(f"| (paper) | " + " | ".join(f"{p:.2f}" for p in PAPER_TABLE_III[row]) + " |")
+      lines.append("| (paper) | " + " | ".join(f"{p:.2f}" for p in PAPER_TABLE_III[row]) + " |")
   if summary.get("props"):
     lines += ["", f"### Unseen objects, static task: {label}", "",
               "| object | Lift | Shake12 | Shake15 |", "|---|---|---|---|"]

@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import time
 
-import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from graspsuite.control.inverse_kinematics import ArmIK, _rotation_error, palm_rotation
+from graspsuite.control.inverse_kinematics import ArmIK, palm_rotation
 from graspsuite.entities.barrett_hand import BarrettHand
 from graspsuite.entities.panda_arm import PandaArm
 from graspsuite.tasks.grasp_world import HAND_HEIGHT, PANDA_HOME_QPOS

@@ -22,7 +22,6 @@ from __future__ import annotations
 import collections
 
 import numpy as np
-from dm_control import composer
 from dm_control.composer.observation import observable
 
 from graspsuite.tasks import initial_states, rewards, scenarios

@@ -16,7 +16,6 @@ from dm_control import composer
 from graspsuite.entities import props
 from graspsuite.tasks.grasp_world import GraspWorld
 
-GRAVITY = 9.81
 CLOSE = np.array([0, 0, 0, 2.0, 2.0, 2.0])
 
 
@@ -39,10 +38,7 @@ def push(force):
     body.xfrc_applied[:3] = (force, 0.0, 0.0) if i < 15 else 0.0
     env.step(np.zeros(6))
     peak = max(peak, physics.bind(task.prop.velocity_sensor).sensordata[0])
-  mu, mass = props.PROP_FRICTION[0], props.CUBE.mass
-  accel = force / mass - mu * GRAVITY
-  speed = accel * 0.3
-  estimate = 0.5 * accel * 0.09 + speed ** 2 / (2 * mu * GRAVITY)
+  estimate, speed = props.push_slide_estimate(force, 0.3, props.CUBE.mass)
   return np.linalg.norm(body.xpos - start), peak, estimate, speed
 
 

@@ -6,8 +6,6 @@ import pytest
 from graspsuite.entities import props
 from tests.conftest import make_world, step
 
-GRAVITY = 9.81
-
 
 def test_catalogue_matches_ycb_masses_and_sizes():
   expected = {  # kg, bounding box mm (FACTS.md, Calli et al. 2015)
@@ -41,13 +39,6 @@ def test_prop_key_points_follow_its_pose():
   np.testing.assert_allclose(half, [0.0445, 0.045, 0.103])
 
 
-def _push_estimate(force, duration, mass, mu):
-  """Slide distance of a block pushed with ``force`` for ``duration`` s."""
-  accel = force / mass - mu * GRAVITY
-  speed = accel * duration
-  return 0.5 * accel * duration ** 2 + speed ** 2 / (2 * mu * GRAVITY), speed
-
-
 @pytest.mark.parametrize("force, documented", [(5.0, 0.078), (8.0, 0.47)])
 def test_push_for_0_3_s_slides_cube_as_documented(force, documented):
   env, task = make_world("floating")
@@ -63,7 +54,7 @@ def test_push_for_0_3_s_slides_cube_as_documented(force, documented):
     step(env, np.zeros(6))
     peak = max(peak, physics.bind(task.prop.velocity_sensor).sensordata[0])
   moved = np.linalg.norm(cube.xpos - start)
-  estimate, speed = _push_estimate(force, 0.3, props.CUBE.mass, props.PROP_FRICTION[0])
+  estimate, speed = props.push_slide_estimate(force, 0.3, props.CUBE.mass)
   assert moved == pytest.approx(estimate, rel=0.3)
   assert moved == pytest.approx(documented, rel=0.1)
   assert peak == pytest.approx(speed, rel=0.1)

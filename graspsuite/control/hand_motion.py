@@ -39,15 +39,14 @@ class HandMotionController:
       :class:`~graspsuite.entities.floating_mount.FloatingMount`.
     palm_site: the hand's palm-centre site.
     home_qpos: arm posture the redundancy resolution pulls towards (arm only).
-    control_timestep, physics_timestep: seconds.
+    control_timestep: seconds between commands (the set-points ramp over it).
   """
 
-  def __init__(self, mount, palm_site, control_timestep, physics_timestep, home_qpos=None):
+  def __init__(self, mount, palm_site, control_timestep, home_qpos=None):
     self._mount = mount
     self._palm_site = palm_site
     self._home_qpos = home_qpos
     self._control_dt = float(control_timestep)
-    self._substeps = int(round(control_timestep / physics_timestep))
     self._is_floating = hasattr(mount, "yaw_body")
     self._solver = None
     self._solver_model = None

@@ -16,6 +16,15 @@ from graspsuite import geometry
 
 # Object-ground friction 0.5: wood or hard plastic on a wooden table (0.3-0.6).
 PROP_FRICTION = (0.5, 0.005, 0.0001)
+GRAVITY = 9.81  # m/s^2
+
+
+def push_slide_estimate(force, duration, mass, friction=PROP_FRICTION[0]):
+  """(slide distance m, peak speed m/s) of a block pushed along the ground:
+  the push beats Coulomb friction for ``duration`` s, then friction stops it."""
+  accel = force / mass - friction * GRAVITY
+  speed = accel * duration
+  return 0.5 * accel * duration ** 2 + speed ** 2 / (2 * friction * GRAVITY), speed
 
 
 @dataclasses.dataclass(frozen=True)

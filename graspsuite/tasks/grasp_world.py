@@ -87,7 +87,7 @@ class GraspWorld(composer.Task):
     self._hand_height = float(hand_height)
     self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics_timestep)
     self._controller = HandMotionController(
-        self._mount, self._hand.palm_site, control_timestep, physics_timestep,
+        self._mount, self._hand.palm_site, control_timestep,
         home_qpos=PANDA_HOME_QPOS if mount == "arm" else None)
     self._action_spec = specs.BoundedArray(
         shape=(6,), dtype=np.float64, minimum=ACTION_MINIMUM, maximum=ACTION_MAXIMUM,

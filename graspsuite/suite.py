@@ -16,6 +16,7 @@ import inspect
 
 from dm_control import composer
 
+from graspsuite.environment import GraspEnvironment
 from graspsuite.tasks.grasp import GraspTask
 from graspsuite.tasks.perception import PerceptionSettings
 from graspsuite.tasks.scenarios import SCENARIOS
@@ -45,14 +46,17 @@ def build_task(task_name, **task_kwargs):
 
 
 def load(domain, task, seed=None, task_kwargs=None, environment_kwargs=None):
-  """A ``composer.Environment`` for ``(domain, task)``.
+  """A :class:`~graspsuite.environment.GraspEnvironment` (a ``composer.Environment``
+  that steps a control step's physics substeps in one MuJoCo call) for ``(domain, task)``.
 
   Args:
     domain: "grasp".
     task: one of ``DOMAINS[domain]``.
     seed: seed of the environment's random state (placements, pushes, noise).
     task_kwargs: see the module docstring.
-    environment_kwargs: passed to ``composer.Environment`` (defaults:
+    environment_kwargs: passed to ``composer.Environment``, plus
+      ``single_call_substeps`` (default True; False runs composer's own
+      per-substep loop, same trajectories, slower) (defaults:
       ``strip_singleton_obs_buffer_dim=True``, ``max_reset_attempts=10``,
       ``recompile_mjcf_every_episode=False``).
   """
@@ -62,11 +66,12 @@ def load(domain, task, seed=None, task_kwargs=None, environment_kwargs=None):
     raise ValueError(f"unknown task {task!r} in domain {domain!r}; valid tasks: "
                      f"{', '.join(DOMAINS[domain])}")
   environment_kwargs = dict(environment_kwargs or {})
-  valid_env = set(inspect.signature(composer.Environment.__init__).parameters) - {"self", "task"}
+  valid_env = (set(inspect.signature(composer.Environment.__init__).parameters)
+               | {"single_call_substeps"}) - {"self", "task"}
   unknown = sorted(set(environment_kwargs) - valid_env)
   if unknown:
     raise ValueError(f"unknown environment kwargs {unknown}; valid: {', '.join(sorted(valid_env))}")
   task_object = build_task(task, **dict(task_kwargs or {}))
   kwargs = dict(_ENVIRONMENT_DEFAULTS)
   kwargs.update(environment_kwargs)
-  return composer.Environment(task_object, random_state=seed, **kwargs)
+  return GraspEnvironment(task_object, random_state=seed, **kwargs)

@@ -53,6 +53,7 @@ class BarrettHand(composer.Entity):
     if not 0.0 <= spread <= math.pi / 2:
       raise ValueError(f"spread must lie in [0, pi/2] rad, got {spread!r}")
     self._breakaway_enabled = bool(breakaway)
+    self._palm_site_cache = None
     root = mjcf.RootElement(model=name)
     root.compiler.angle = "radian"
     self._mjcf_root = root
@@ -281,8 +282,16 @@ class BarrettHand(composer.Entity):
 
   def palm_yaw(self, physics):
     """Heading of the palm normal about world z, rad, as a (1,) array."""
-    normal = physics.bind(self._palm_site).xmat.reshape(3, 3)[:, 2]
-    return np.array([math.atan2(normal[1], normal[0])])
+    # Row-major site frame: the normal (local z) is elements 2, 5, 8. Read
+    # from mjData directly (a bound read would re-run mj_forward whenever a
+    # bound write marked the physics dirty).
+    xmat = physics.data.site_xmat[self._palm_site_id(physics)]
+    return np.array([math.atan2(xmat[5], xmat[2])])
+
+  def _palm_site_id(self, physics):
+    if self._palm_site_cache is None or self._palm_site_cache[0] is not physics.model.ptr:
+      self._palm_site_cache = (physics.model.ptr, int(physics.bind(self._palm_site).element_id))
+    return self._palm_site_cache[1]
 
   def reset_coupling(self, physics):
     """Re-engages every coupling with no offset (call at episode start)."""

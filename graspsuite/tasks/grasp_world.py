@@ -109,6 +109,7 @@ class GraspWorld(composer.Task):
     self.lift_velocity = 0.0
     self._robot_geom_mask = None
     self._joint_cache = None
+    self._hand_actuator_cache = None
 
   # Accessors.
 
@@ -165,7 +166,22 @@ class GraspWorld(composer.Task):
     del random_state  # Unused.
     action = np.clip(np.asarray(action, dtype=float), ACTION_MINIMUM, ACTION_MAXIMUM)
     self._controller.command(physics, action[0], action[1], action[2], vz=self.lift_velocity)
-    physics.bind(self._hand.actuators).ctrl = action[3:]
+    # Through mjData and ids looked up once: a bound write would mark the
+    # physics dirty and make the next bound read re-run mj_forward.
+    physics.data.ctrl[self._hand_actuator_ids(physics)] = action[3:]
+
+  def _hand_actuator_ids(self, physics):
+    if self._hand_actuator_cache is None or self._hand_actuator_cache[0] is not physics.model.ptr:
+      self._hand_actuator_cache = (physics.model.ptr,
+                                   np.array(physics.bind(self._hand.actuators).element_id))
+    return self._hand_actuator_cache[1]
+
+  @property
+  def substep_hooks_needed(self):
+    """Only the breakaway clutch acts between physics substeps; without it a
+    control step's substeps can run in one MuJoCo call
+    (:class:`graspsuite.environment.GraspEnvironment`)."""
+    return self._hand.breakaway_enabled
 
   def before_substep(self, physics, action, random_state):
     del action, random_state  # Unused.

@@ -1,0 +1,115 @@
+"""The composer environment of the suite: all physics substeps of a control
+step in one MuJoCo call.
+
+``composer.Environment.step`` runs a Python loop over the substeps of a
+control step (ten 2 ms steps per 20 ms action here): per substep it calls the
+substep hooks, steps the physics inside an invalid-state check and advances
+the observation updater. With this suite's light physics (one hand, one prop,
+~14 us per substep) that loop costs more than the physics itself.
+
+:class:`GraspEnvironment` keeps composer's semantics and takes a fast path
+when nothing can observe the intermediate substeps: the task declares that it
+needs no substep hooks (``task.substep_hooks_needed`` is False), no entity or
+extra substep hook is registered, and no observable is scheduled before the
+last substep (the default for observables with ``update_interval=1`` and a
+buffer of one). It then calls ``physics.step(n_sub_steps)``, one
+``mj_step`` call for the whole control step, and fast-forwards the updater's
+step counter. Otherwise it falls back to composer's loop. Both paths give
+bitwise identical trajectories (``tests/test_environment.py``).
+"""
+
+from __future__ import annotations
+
+import dm_env
+from absl import logging
+from dm_control import composer
+from dm_control.rl import control
+
+
+class GraspEnvironment(composer.Environment):
+  """``composer.Environment`` with a single-call physics step per control step."""
+
+  def __init__(self, task, *args, single_call_substeps=True, **kwargs):
+    """Args as ``composer.Environment``; ``single_call_substeps=False`` forces
+    composer's per-substep loop (for comparison and debugging)."""
+    super().__init__(task, *args, **kwargs)
+    self._single_call_substeps = bool(single_call_substeps)
+
+  @property
+  def single_call_substeps(self):
+    return self._single_call_substeps
+
+  def _substeps_unobserved(self):
+    """True if no hook or observable needs the intermediate substeps."""
+    if getattr(self._task, "substep_hooks_needed", True):
+      return False
+    hooks = self._hooks
+    # pylint: disable=protected-access
+    for hook in (hooks._before_substep, hooks._after_substep):
+      if hook.entity_hooks or hook.extra_hooks:
+        return False
+    updater = self._observation_updater
+    last = updater._step_counter + self._n_sub_steps
+    for enabled in updater._enabled_list:
+      schedule = enabled.update_schedule
+      if schedule and schedule[0][0] < last:
+        return False
+    # pylint: enable=protected-access
+    return True
+
+  def step(self, action):
+    if self._reset_next_step or not self._single_call_substeps:
+      return super().step(action)
+    self._hooks.before_step(self._physics_proxy, action, self._random_state)
+    updater = self._observation_updater
+    updater.prepare_for_next_control_step()
+    if not self._substeps_unobserved():
+      return self._finish_step_with_substep_loop(action)
+    try:
+      self._physics.step(self._n_sub_steps)
+      physics_is_divergent = False
+    except control.PhysicsError as error:
+      if not self._raise_exception_on_physics_error:
+        logging.warning(error)
+        physics_is_divergent = True
+      else:
+        raise
+    updater._step_counter += self._n_sub_steps - 1  # pylint: disable=protected-access
+    return self._finish_step(physics_is_divergent)
+
+  def _finish_step_with_substep_loop(self, action):
+    """composer's substep loop, after ``before_step`` has run."""
+    updater = self._observation_updater
+    try:
+      for i in range(self._n_sub_steps):
+        self._substep(action)
+        if i < self._n_sub_steps - 1:
+          updater.update()
+      physics_is_divergent = False
+    except control.PhysicsError as error:
+      if not self._raise_exception_on_physics_error:
+        logging.warning(error)
+        physics_is_divergent = True
+      else:
+        raise
+    return self._finish_step(physics_is_divergent)
+
+  def _finish_step(self, physics_is_divergent):
+    """After-step hooks, the last observation update, reward and step type,
+    exactly as ``composer.Environment.step``."""
+    self._hooks.after_step(self._physics_proxy, self._random_state)
+    self._observation_updater.update()
+    if not physics_is_divergent:
+      reward = self._task.get_reward(self._physics_proxy)
+      discount = self._task.get_discount(self._physics_proxy)
+      terminating = (self._task.should_terminate_episode(self._physics_proxy)
+                     or self._physics.time() >= self._time_limit)
+    else:
+      reward = 0.0
+      discount = 0.0
+      terminating = True
+    observation = self._observation_updater.get_observation()
+    if not terminating:
+      return dm_env.TimeStep(dm_env.StepType.MID, reward, discount, observation)
+    self._reset_next_step = True
+    return dm_env.TimeStep(dm_env.StepType.LAST, reward, discount, observation)

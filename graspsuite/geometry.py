@@ -1,9 +1,10 @@
-"""Pure-numpy geometry shared by entities and tasks (no MuJoCo here)."""
+"""Geometry shared by entities and tasks (NumPy and a compiled kernel; no MuJoCo here)."""
 
 from __future__ import annotations
 
 import itertools
 
+import numba
 import numpy as np
 
 # The 27 geometry key points of a box in units of its half extents: every
@@ -11,6 +12,7 @@ import numpy as np
 # zero the 12 edge centres, two zeros the 6 face centres, and (0, 0, 0) the centre.
 KEY_POINT_GRID = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=3)))
 NUM_KEY_POINTS = len(KEY_POINT_GRID)  # 27
+_GRID = KEY_POINT_GRID.copy()  # frozen into the compiled kernel
 
 
 def box_key_points(centre, rotation, half_extents):
@@ -22,9 +24,30 @@ def box_key_points(centre, rotation, half_extents):
       or anything reshapeable to it (MuJoCo's row-major ``xmat``).
     half_extents: (3,) half sizes along the box axes.
   """
-  rotation = np.asarray(rotation, dtype=float).reshape(3, 3)
-  local = KEY_POINT_GRID * np.asarray(half_extents, dtype=float)
-  return np.asarray(centre, dtype=float) + local @ rotation.T
+  return offset_box_key_points(np.asarray(centre, dtype=float),
+                               np.ascontiguousarray(rotation, dtype=float).reshape(3, 3),
+                               np.zeros(3), np.asarray(half_extents, dtype=float))
+
+
+@numba.njit(cache=True)
+def offset_box_key_points(origin, rotation, offset, half_extents):
+  """Key points (27, 3) of a box centred at ``origin + rotation @ offset``.
+
+  ``rotation``: (3, 3) box frame (a body's rotation); ``offset``: the box
+  centre in that frame (a prop's bounding-box offset). Compiled: this runs
+  every control step.
+  """
+  centre = np.empty(3)
+  for i in range(3):
+    centre[i] = origin[i] + (rotation[i, 0] * offset[0] + rotation[i, 1] * offset[1]
+                             + rotation[i, 2] * offset[2])
+  points = np.empty((_GRID.shape[0], 3))
+  for p in range(_GRID.shape[0]):
+    lx, ly, lz = (_GRID[p, 0] * half_extents[0], _GRID[p, 1] * half_extents[1],
+                  _GRID[p, 2] * half_extents[2])
+    for i in range(3):
+      points[p, i] = centre[i] + rotation[i, 0] * lx + rotation[i, 1] * ly + rotation[i, 2] * lz
+  return points
 
 
 def key_point_kind(index):

@@ -85,3 +85,11 @@ def test_breakaway_and_per_substep_observables_take_composer_loop():
   yaws = env.step(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])).observation["hand_yaw"]
   assert yaws.shape == (10, 1) and np.all(np.diff(yaws[:, 0]) > 0)
   _assert_identical(fast, slow)
+
+
+@pytest.mark.parametrize("action", [np.full(6, np.nan), np.zeros(5), np.zeros((2, 6))])
+def test_bad_actions_raise_a_clear_error(action):
+  env = suite.load("grasp", "static", seed=0)
+  env.reset()
+  with pytest.raises(ValueError, match="6 finite numbers"):
+    env.step(action)

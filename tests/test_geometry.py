@@ -2,6 +2,7 @@
 
 import collections
 
+import mujoco
 import numpy as np
 
 from graspsuite import geometry
@@ -28,3 +29,15 @@ def test_key_points_of_a_turned_box_at_a_known_pose():
   np.testing.assert_allclose(points.mean(axis=0), centre, atol=1e-12)
   centre_index = [i for i in range(27) if geometry.key_point_kind(i) == "centre"][0]
   np.testing.assert_allclose(points[centre_index], centre)
+
+
+def test_offset_box_key_points_match_the_rotated_grid():
+  rng = np.random.default_rng(0)
+  quaternion = rng.normal(size=4)
+  rotation = np.empty(9)
+  mujoco.mju_quat2Mat(rotation, quaternion / np.linalg.norm(quaternion))
+  rotation = rotation.reshape(3, 3)
+  origin, offset, half = rng.normal(size=3), np.array([0.0, 0.01, 0.02]), np.array([0.1, 0.2, 0.3])
+  expected = origin + rotation @ offset + (geometry.KEY_POINT_GRID * half) @ rotation.T
+  np.testing.assert_allclose(geometry.offset_box_key_points(origin, rotation, offset, half),
+                             expected, atol=1e-14)

@@ -2,9 +2,11 @@
 
 import itertools
 
+import mujoco
 import numpy as np
 import pytest
 
+from graspsuite.control import inverse_kinematics
 from graspsuite.tasks import grasp_world
 from tests.conftest import clear_workspace, make_world
 
@@ -155,3 +157,25 @@ def test_floating_mount_has_no_self_collision_and_no_arm_limits(floating_world):
   env.reset()
   assert not task.self_collision(env.physics)
   assert not task.joint_limit_reached(env.physics)
+
+
+def test_rotation_error_is_the_axis_angle_of_the_relative_rotation():
+  rng = np.random.default_rng(0)
+  for _ in range(200):
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angle = rng.uniform(0.0, np.pi - 1e-3)
+    current = np.empty(9)
+    mujoco.mju_quat2Mat(current, _random_quaternion(rng))
+    current = current.reshape(3, 3)
+    turn = np.empty(9)
+    mujoco.mju_quat2Mat(turn, np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis]))
+    target = turn.reshape(3, 3) @ current
+    np.testing.assert_allclose(inverse_kinematics._rotation_error(current, target),  # pylint: disable=protected-access
+                               angle * axis, atol=1e-9)
+
+
+def _random_quaternion(rng):
+  quaternion = rng.normal(size=4)
+  return quaternion / np.linalg.norm(quaternion)
+

@@ -42,3 +42,15 @@ def test_bad_settings_raise():
     perception.PerceptionSettings(noise_std=-1)
   with pytest.raises(ValueError, match="num_visible"):
     perception.PerceptionSettings(num_visible=30)
+
+
+def test_visible_indices_match_a_numpy_stable_sort_on_turned_boxes():
+  rng = np.random.default_rng(0)
+  for _ in range(300):
+    rotation = geometry.yaw_rotation(rng.uniform(-np.pi, np.pi))
+    points = geometry.box_key_points(np.array([0.6, 0.0, 0.035]), rotation, np.full(3, 0.035))
+    viewpoint = np.array([0.36, rng.uniform(-0.2, 0.2), 0.045])
+    centre = points.mean(axis=0)
+    direction = (centre - viewpoint) / np.linalg.norm(centre - viewpoint)
+    expected = np.sort(np.argsort((points - centre) @ direction, kind="stable")[:13])
+    np.testing.assert_array_equal(perception.visible_indices(points, viewpoint, 13), expected)

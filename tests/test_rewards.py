@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull, QhullError
 
 from graspsuite import geometry
 from graspsuite.tasks import rewards
@@ -65,3 +66,55 @@ def test_reward_terms_collect_counts_and_speed():
   np.testing.assert_allclose(terms, [np.exp(-4 * np.sqrt(0.75)), 1.0, 5, 0.5, 2, 0.5])
   assert float(terms @ rewards.RewardWeights().as_array()) == pytest.approx(
       np.exp(-4 * np.sqrt(0.75)) + 1 + 10 + 5 - 2 - 1)
+
+
+def _scipy_inside(points, vertices, tolerance=1e-9):
+  """Reference: Qhull's facet equations of a freshly built hull."""
+  try:
+    hull = ConvexHull(vertices)
+  except QhullError:
+    return np.zeros(len(points), dtype=bool)
+  return np.all(points @ hull.equations[:, :3].T + hull.equations[:, 3] <= tolerance, axis=1)
+
+
+def test_reused_facets_match_a_fresh_hull_on_a_moving_vertex_set():
+  # 13 vertices (four of them coplanar, like the palm corners) drift a little
+  # every step, as the hand's hull does; 27 probes per step.
+  rng = np.random.default_rng(0)
+  vertices = rng.normal(size=(13, 3)) * 0.05
+  test = rewards.ConvexHullTest()
+  inside_total = 0
+  steps = 1500
+  for _ in range(steps):
+    vertices = vertices + rng.normal(size=vertices.shape) * 0.002
+    vertices[:4, 2] = 0.0
+    probes = rng.normal(size=(27, 3)) * 0.04
+    inside = test.contains(probes, vertices)
+    np.testing.assert_array_equal(inside, _scipy_inside(probes, vertices))
+    inside_total += inside.sum()
+  assert inside_total > 5000  # the probes do fall inside, often
+  # The triangulation was reused on most steps and rebuilt when it went stale.
+  assert 0 < test.rebuilds < steps / 2
+
+
+def test_hull_test_skips_the_hull_when_no_point_is_in_its_bounding_box():
+  test = rewards.ConvexHullTest()
+  far = np.full((27, 3), 5.0)
+  assert not test.contains(far, UNIT_CUBE_HULL).any()
+  assert test.rebuilds == 0
+  assert test.contains(np.full((1, 3), 0.5), UNIT_CUBE_HULL).all()
+  assert test.rebuilds == 1
+
+
+def test_nearest_distances_and_alignment_match_numpy():
+  rng = np.random.default_rng(1)
+  points, targets = rng.normal(size=(4, 3)), rng.normal(size=(27, 3))
+  expected = np.linalg.norm(points[:, None] - targets[None], axis=-1).min(axis=1)
+  np.testing.assert_allclose(rewards.nearest_distances(points, targets), expected, rtol=1e-12)
+  assert rewards.dist_tips(points, targets) == pytest.approx(np.exp(-expected.sum()), rel=1e-12)
+  normals = rng.normal(size=(4, 3))
+  centre = rng.normal(size=3)
+  towards = centre - points
+  towards /= np.linalg.norm(towards, axis=1, keepdims=True)
+  assert rewards.vector_alignment(points, normals, centre) == pytest.approx(
+      np.mean(np.sum(towards * normals, axis=1)), rel=1e-12)

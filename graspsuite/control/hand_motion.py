@@ -12,6 +12,7 @@ velocity as feed-forward: no Python runs per physics step.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -118,12 +119,14 @@ class HandMotionController:
 
   def command(self, physics, vx, vy, yaw_rate, vz=0.0):
     """Integrates one control step of hand velocity into new joint targets."""
-    vx, vy = np.clip((vx, vy), -MAX_HAND_SPEED, MAX_HAND_SPEED)
-    yaw_rate = float(np.clip(yaw_rate, -MAX_YAW_RATE, MAX_YAW_RATE))
-    vz = float(np.clip(vz, -MAX_LIFT_SPEED, MAX_LIFT_SPEED))
+    vx = min(max(float(vx), -MAX_HAND_SPEED), MAX_HAND_SPEED)
+    vy = min(max(float(vy), -MAX_HAND_SPEED), MAX_HAND_SPEED)
+    yaw_rate = min(max(float(yaw_rate), -MAX_YAW_RATE), MAX_YAW_RATE)
+    vz = min(max(float(vz), -MAX_LIFT_SPEED), MAX_LIFT_SPEED)
     solver = self._ensure_solver(physics)
     dt = self._control_dt
-    target_pos = self._target_pos + dt * np.array([vx, vy, vz])
+    x, y, z = self._target_pos
+    target_pos = np.array([x + dt * vx, y + dt * vy, z + dt * vz])
     target_yaw = self._target_yaw + dt * yaw_rate
     result = solver.solve(self._q_end, target_pos, target_yaw, dt=dt)
     unreachable = not result.reached
@@ -138,9 +141,10 @@ class HandMotionController:
       # as the joints got, so it never runs ahead of the hand. The height
       # stays as commanded; the yaw is unwrapped around the last target.
       position, rotation = solver.forward(result.qpos)
-      heading = np.arctan2(rotation[1, 2], rotation[0, 2])
+      heading = math.atan2(rotation[1, 2], rotation[0, 2])
       self._target_pos = np.array([position[0], position[1], target_pos[2]])
-      self._target_yaw += float(np.angle(np.exp(1j * (heading - self._target_yaw))))
+      turn = heading - self._target_yaw
+      self._target_yaw += math.atan2(math.sin(turn), math.cos(turn))
     else:
       self._target_pos, self._target_yaw = target_pos, target_yaw
     self.status = MotionStatus(limit_reached, result.speed_limited, unreachable)

@@ -11,8 +11,10 @@ the new pose target (deterministic, independent of contact dynamics).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
+import numba
 import numpy as np
 
 # Damping of the least-squares solve (m): keeps steps bounded near singularities.
@@ -53,18 +55,130 @@ class IKResult:
 
 def _rotation_error(current, target):
   """World-frame axis-angle vector that turns rotation ``current`` into ``target``."""
-  quat = np.empty(4)
-  mujoco.mju_mat2Quat(quat, (target @ current.T).reshape(-1))
-  if quat[0] < 0:
-    quat = -quat
-  sin_half = np.linalg.norm(quat[1:])
-  if sin_half < 1e-12:
-    return np.zeros(3)
-  return quat[1:] * (2.0 * np.arctan2(sin_half, quat[0]) / sin_half)
+  return _rotation_error_kernel(np.ascontiguousarray(current, dtype=float).reshape(3, 3),
+                                np.ascontiguousarray(target, dtype=float).reshape(3, 3))
+
+
+@numba.njit(cache=True)
+def _rotation_error_kernel(current, target):
+  relative = np.empty((3, 3))
+  for i in range(3):
+    for j in range(3):
+      relative[i, j] = (target[i, 0] * current[j, 0] + target[i, 1] * current[j, 1]
+                        + target[i, 2] * current[j, 2])
+  # Quaternion of the relative rotation (Shepperd's method), then the
+  # axis-angle of the shorter way round.
+  trace = relative[0, 0] + relative[1, 1] + relative[2, 2]
+  if trace > 0.0:
+    root = math.sqrt(trace + 1.0) * 2.0
+    w = 0.25 * root
+    x = (relative[2, 1] - relative[1, 2]) / root
+    y = (relative[0, 2] - relative[2, 0]) / root
+    z = (relative[1, 0] - relative[0, 1]) / root
+  elif relative[0, 0] > relative[1, 1] and relative[0, 0] > relative[2, 2]:
+    root = math.sqrt(1.0 + relative[0, 0] - relative[1, 1] - relative[2, 2]) * 2.0
+    w = (relative[2, 1] - relative[1, 2]) / root
+    x = 0.25 * root
+    y = (relative[0, 1] + relative[1, 0]) / root
+    z = (relative[0, 2] + relative[2, 0]) / root
+  elif relative[1, 1] > relative[2, 2]:
+    root = math.sqrt(1.0 + relative[1, 1] - relative[0, 0] - relative[2, 2]) * 2.0
+    w = (relative[0, 2] - relative[2, 0]) / root
+    x = (relative[0, 1] + relative[1, 0]) / root
+    y = 0.25 * root
+    z = (relative[1, 2] + relative[2, 1]) / root
+  else:
+    root = math.sqrt(1.0 + relative[2, 2] - relative[0, 0] - relative[1, 1]) * 2.0
+    w = (relative[1, 0] - relative[0, 1]) / root
+    x = (relative[0, 2] + relative[2, 0]) / root
+    y = (relative[1, 2] + relative[2, 1]) / root
+    z = 0.25 * root
+  if w < 0.0:
+    w, x, y, z = -w, -x, -y, -z
+  out = np.zeros(3)
+  sin_half = math.sqrt(x * x + y * y + z * z)
+  if sin_half >= 1e-12:
+    scale = 2.0 * math.atan2(sin_half, w) / sin_half
+    out[0], out[1], out[2] = x * scale, y * scale, z * scale
+  return out
+
+
+@numba.njit(cache=True)
+def _pose_error(site_pos, site_xmat, target_pos, target_rot):
+  """(6,) palm position error and world-frame rotation error."""
+  error = np.empty(6)
+  error[:3] = target_pos - site_pos
+  error[3:] = _rotation_error_kernel(site_xmat.reshape(3, 3), target_rot)
+  return error
+
+
+@numba.njit(cache=True)
+def _dls_step(jac, error, q, home, lower, upper, damping, posture_gain):
+  """One damped least-squares step with a null-space posture pull.
+
+  Solves ``(J J^T + l^2 I) y = e - J p`` by Cholesky and returns
+  ``clip(q + J^T y + p)`` and whether the clip changed it; ``p`` is the pull
+  towards ``home``. ``jac``: (6, n) over the arm's joints.
+  """
+  rows, cols = jac.shape
+  posture = posture_gain * (home - q)
+  # Plain loops: at 6 x 7 they beat a BLAS call.
+  normal = np.empty((rows, rows))
+  rhs = np.empty(rows)
+  for i in range(rows):
+    total = error[i]
+    for k in range(cols):
+      total -= jac[i, k] * posture[k]
+    rhs[i] = total
+    for j in range(i + 1):
+      total = 0.0
+      for k in range(cols):
+        total += jac[i, k] * jac[j, k]
+      normal[i, j] = total
+    normal[i, i] += damping
+  # In-place Cholesky factor (lower triangle: only it was filled) and the two
+  # triangular solves.
+  for i in range(rows):
+    for j in range(i + 1):
+      total = normal[i, j]
+      for k in range(j):
+        total -= normal[i, k] * normal[j, k]
+      normal[i, j] = math.sqrt(total) if i == j else total / normal[j, j]
+  y = np.empty(rows)
+  for i in range(rows):
+    total = rhs[i]
+    for k in range(i):
+      total -= normal[i, k] * y[k]
+    y[i] = total / normal[i, i]
+  for i in range(rows - 1, -1, -1):
+    total = y[i]
+    for k in range(i + 1, rows):
+      total -= normal[k, i] * y[k]
+    y[i] = total / normal[i, i]
+  result = q + posture
+  for k in range(cols):
+    for i in range(rows):
+      result[k] += jac[i, k] * y[i]
+  limited = False
+  for i in range(cols):
+    if result[i] < lower[i]:
+      result[i] = lower[i]
+      limited = True
+    elif result[i] > upper[i]:
+      result[i] = upper[i]
+      limited = True
+  return result, limited
 
 
 class ArmIK:
-  """Damped least-squares IK of a palm site over an arm's joints."""
+  """Damped least-squares IK of a palm site over an arm's joints.
+
+  One step solves ``(J J^T + l^2 I) y = e - J p`` and moves the joints by
+  ``J^T y + p``: the damped pseudo-inverse applied to the pose error ``e``
+  plus the posture pull ``p`` projected onto the task's null space. MuJoCo
+  computes the kinematics and the Jacobian; the small linear algebra is
+  compiled (numba), as NumPy's per-call overhead dominates at 6 x 7.
+  """
 
   def __init__(self, physics, joints, palm_site, joint_limits, speed_limits, home_qpos):
     model = physics.model.ptr
@@ -72,22 +186,30 @@ class ArmIK:
     self._data = mujoco.MjData(model)
     self._data.qpos[:] = model.qpos0
     bound = physics.bind(joints)
-    self._qpos_adr = np.array(bound.qposadr, dtype=int)
-    self._dof_adr = np.array(bound.dofadr, dtype=int)
+    self._qpos_adr = _as_index(bound.qposadr)
+    self._dof_adr = _as_index(bound.dofadr)
     self._site_id = int(physics.bind(palm_site).element_id)
-    self._lower = np.asarray(joint_limits)[:, 0] + _LIMIT_MARGIN
-    self._upper = np.asarray(joint_limits)[:, 1] - _LIMIT_MARGIN
-    self._speed = np.asarray(speed_limits, dtype=float)
+    self._lower = np.asarray(joint_limits, dtype=float)[:, 0] + _LIMIT_MARGIN
+    self._upper = np.asarray(joint_limits, dtype=float)[:, 1] - _LIMIT_MARGIN
+    self._inverse_speed = 1.0 / np.asarray(speed_limits, dtype=float)
     self._home = np.asarray(home_qpos, dtype=float)
     self._jac = np.zeros((6, model.nv))  # rows: translation, rotation
-    self._damping = _DLS_DAMPING ** 2 * np.eye(6)
+    self._damping = _DLS_DAMPING ** 2
 
   def forward(self, qpos):
     """Palm (position, rotation) at joint angles ``qpos``."""
-    self._data.qpos[self._qpos_adr] = qpos
-    mujoco.mj_kinematics(self._model, self._data)
+    self._kinematics(qpos)
     return (self._data.site_xpos[self._site_id].copy(),
             self._data.site_xmat[self._site_id].reshape(3, 3).copy())
+
+  def _kinematics(self, qpos):
+    self._data.qpos[self._qpos_adr] = qpos
+    mujoco.mj_kinematics(self._model, self._data)
+
+  def _pose_error(self, target_pos, target_rot):
+    """Pose error (6,) of the palm at the last ``_kinematics``."""
+    data, site = self._data, self._site_id
+    return _pose_error(data.site_xpos[site], data.site_xmat[site], target_pos, target_rot)
 
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     """Joint angles that put the palm at ``target_pos`` with heading ``target_yaw``.
@@ -100,33 +222,40 @@ class ArmIK:
         limits over ``dt`` seconds.
     """
     target_rot = palm_rotation(target_yaw)
-    q = np.array(q_seed, dtype=float)
+    target_pos = np.asarray(target_pos, dtype=float)
+    q_seed = np.asarray(q_seed, dtype=float)
+    q = q_seed
     limited = False
     for _ in range(_NEWTON_ITERATIONS):
-      pos, rot = self.forward(q)
-      error = np.concatenate([target_pos - pos, _rotation_error(rot, target_rot)])
+      self._kinematics(q)
+      error = self._pose_error(target_pos, target_rot)
       mujoco.mj_comPos(self._model, self._data)
       mujoco.mj_jacSite(self._model, self._data, self._jac[:3], self._jac[3:], self._site_id)
-      jac = self._jac[:, self._dof_adr]
-      # J+ = J^T (J J^T + l^2 I)^-1 = ((J J^T + l^2 I)^-1 J)^T, the matrix being symmetric.
-      pinv = np.linalg.solve(jac @ jac.T + self._damping, jac).T
-      posture = _POSTURE_GAIN * (self._home - q)
-      q = q + pinv @ error + posture - pinv @ (jac @ posture)
-      clipped = np.clip(q, self._lower, self._upper)
-      limited |= bool(np.any(clipped != q))
-      q = clipped
+      q, clipped = _dls_step(self._jac[:, self._dof_adr], error, q, self._home, self._lower,
+                             self._upper, self._damping, _POSTURE_GAIN)
+      limited = limited or clipped
     # Reachability is judged on the full step; the speed bound only slows it.
-    pos, rot = self.forward(q)
-    position_error = float(np.linalg.norm(target_pos - pos))
-    rotation_error = float(np.linalg.norm(_rotation_error(rot, target_rot)))
+    self._kinematics(q)
+    error = self._pose_error(target_pos, target_rot)
+    position_error = math.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
+    rotation_error = math.sqrt(error[3] ** 2 + error[4] ** 2 + error[5] ** 2)
     speed_limited = False
     if dt is not None:
       step = q - q_seed
-      ratio = np.max(np.abs(step) / (self._speed * dt))
+      ratio = float((np.abs(step) * self._inverse_speed).max()) / dt
       if ratio > 1.0:
         q = q_seed + step / ratio
         speed_limited = True
     return IKResult(q, position_error, rotation_error, limited, speed_limited)
+
+
+def _as_index(addresses):
+  """A slice if the addresses are consecutive (a view, no copy), else an index array."""
+  addresses = np.asarray(addresses, dtype=int).reshape(-1)
+  if addresses.size and np.array_equal(addresses, np.arange(addresses[0],
+                                                            addresses[0] + addresses.size)):
+    return slice(int(addresses[0]), int(addresses[0]) + addresses.size)
+  return addresses
 
 
 class FloatingIK:

@@ -143,9 +143,10 @@ class Prop(composer.Entity):
 
   def key_points_at(self, body_position, body_xmat):
     """The 27 key points for a body pose (position, row-major 3x3 rotation)."""
-    rotation = np.asarray(body_xmat).reshape(3, 3)
-    centre = body_position + rotation @ self._bbox_offset
-    return geometry.box_key_points(centre, rotation, self._half_extents)
+    return geometry.offset_box_key_points(
+        np.asarray(body_position, dtype=float),
+        np.ascontiguousarray(body_xmat, dtype=float).reshape(3, 3), self._bbox_offset,
+        self._half_extents)
 
   def bounding_box(self, physics):
     """(centre, rotation, half_extents) of the bounding box in the world frame."""

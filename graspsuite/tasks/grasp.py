@@ -20,11 +20,13 @@ itself, or the object leaves the workspace; the time limit is a truncation
 from __future__ import annotations
 
 import collections
+import math
 
 import numpy as np
 from dm_control.composer.observation import observable
 
 from graspsuite.tasks import initial_states, rewards, scenarios
+from graspsuite.tasks.contacts import count_contacts, geom_mask
 from graspsuite.tasks.grasp_world import GraspWorld
 from graspsuite.tasks.perception import PerceptionSettings, observe_key_points
 
@@ -108,6 +110,7 @@ class GraspTask(GraspWorld):
     self._masks = None
     self._perceived = None
     self._terms = None
+    self._hull_test = rewards.ConvexHullTest()  # keeps the hand hull's facets between steps
     self._true_points = None
     self._counts = None
     self._index_cache = None
@@ -349,10 +352,12 @@ class GraspTask(GraspWorld):
     return bool(centre[2] - resting_centre > HELD_HEIGHT or self.phase == "lift")
 
   def _stable_grasp(self, physics):
-    inner = physics.data.sensordata[self._indices(physics)["inner_sensors"]]
+    index, sensordata = self._indices(physics), physics.data.sensordata
+    inner = sensordata[index["inner_sensors"]].tolist()
     f3 = inner[5] + inner[6]
     f12 = inner[1] + inner[2] + inner[3] + inner[4]
-    speed = np.linalg.norm(physics.data.sensordata[self._indices(physics)["velocity"]])
+    vx, vy, vz = sensordata[index["velocity"]].tolist()
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
     touching = self._contact_counts(physics)[0] > 0
     return bool(touching and f3 > 0 and f12 > 0 and speed < STABLE_SPEED)
 
@@ -362,7 +367,7 @@ class GraspTask(GraspWorld):
         return "joint_limit"
       if self.self_collision(physics):
         return "self_collision"
-    x, y = physics.data.site_xpos[self._indices(physics)["centre_site"], :2]
+    x, y, _ = physics.data.site_xpos[self._indices(physics)["centre_site"]].tolist()
     if not (OBJECT_BOUNDS_X[0] <= x <= OBJECT_BOUNDS_X[1]
             and OBJECT_BOUNDS_Y[0] <= y <= OBJECT_BOUNDS_Y[1]):
       return "object_left_workspace"
@@ -391,7 +396,8 @@ class GraspTask(GraspWorld):
       inner, outer = self._contact_counts(physics)
       values = rewards.reward_terms(
           points, normals, data.site_xpos[index["hull_sites"]], self._key_points(physics),
-          data.site_xpos[index["centre_site"]], inner, outer, data.sensordata[index["velocity"]])
+          data.site_xpos[index["centre_site"]], inner, outer, data.sensordata[index["velocity"]],
+          self._hull_test)
       self._terms = (key, values)
     return self._terms[1]
 
@@ -419,26 +425,22 @@ class GraspTask(GraspWorld):
     """X_r: estimated object centre relative to the palm, in the hand's yaw frame."""
     centre = self._perceived_key_points(physics).mean(axis=0)
     yaw = self.hand.palm_yaw(physics)[0]
-    c, s = np.cos(yaw), np.sin(yaw)
-    relative = centre - physics.data.site_xpos[self._indices(physics)["palm_site"]]
-    return np.array([c * relative[0] + s * relative[1], -s * relative[0] + c * relative[1],
-                     relative[2]])
+    c, s = math.cos(yaw), math.sin(yaw)
+    palm = physics.data.site_xpos[self._indices(physics)["palm_site"]]
+    dx, dy, dz = centre[0] - palm[0], centre[1] - palm[1], centre[2] - palm[2]
+    return np.array([c * dx + s * dy, -s * dx + c * dy, dz])
 
   def _fingertip_distances(self, physics):
     """d: distance from each fingertip to its nearest observed key point."""
     tips = physics.data.site_xpos[self._indices(physics)["tip_sites"]]
-    points = self._perceived_key_points(physics)
-    return np.linalg.norm(tips[:, None] - points[None], axis=-1).min(axis=1)
+    return rewards.nearest_distances(tips, self._perceived_key_points(physics))
 
   def _geom_masks(self, physics):
     if self._masks is None or self._masks[0] is not physics.model.ptr:
-      def mask(geoms):
-        result = np.zeros(physics.model.ngeom, dtype=bool)
-        result[physics.bind(list(geoms)).element_id] = True
-        return result
       robot = list(self.hand.inner_geoms) + list(self.hand.outer_geoms) + list(self.mount.geoms)
-      self._masks = (physics.model.ptr, mask(self.prop.geoms), mask(self.hand.inner_geoms),
-                     mask(self.hand.outer_geoms), mask(robot))
+      self._masks = (physics.model.ptr, geom_mask(physics, self.prop.geoms),
+                     geom_mask(physics, self.hand.inner_geoms),
+                     geom_mask(physics, self.hand.outer_geoms), geom_mask(physics, robot))
     return self._masks[1:]
 
   def _contact_counts(self, physics):
@@ -446,11 +448,8 @@ class GraspTask(GraspWorld):
     key = (self._episode, physics.time())
     if self._counts is None or self._counts[0] != key:
       prop, inner, outer, _ = self._geom_masks(physics)
-      contact = physics.data.contact
-      g1, g2 = contact.geom1, contact.geom2
-      n_con = np.count_nonzero((prop[g1] & inner[g2]) | (prop[g2] & inner[g1]))
-      n_c = np.count_nonzero((prop[g1] & outer[g2]) | (prop[g2] & outer[g1]))
-      self._counts = (key, np.array([n_con, n_c], dtype=float))
+      self._counts = (key, np.array([count_contacts(physics, prop, inner),
+                                     count_contacts(physics, prop, outer)], dtype=float))
     return self._counts[1]
 
   def _indices(self, physics):
@@ -474,9 +473,7 @@ class GraspTask(GraspWorld):
   def prop_robot_contacts(self, physics):
     """Contacts between the object and any robot geom (hand or arm)."""
     prop, _, _, robot = self._geom_masks(physics)
-    contact = physics.data.contact
-    g1, g2 = contact.geom1, contact.geom2
-    return int(np.count_nonzero((prop[g1] & robot[g2]) | (prop[g2] & robot[g1])))
+    return count_contacts(physics, prop, robot)
 
   def _prop_body_id(self, physics):
     return self._indices(physics)["prop_body"]

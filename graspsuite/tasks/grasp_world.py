@@ -24,6 +24,7 @@ from graspsuite.entities.barrett_hand import BarrettHand
 from graspsuite.entities.floating_mount import FloatingMount
 from graspsuite.entities.panda_arm import PandaArm
 from graspsuite.entities.props import Prop, make_prop
+from graspsuite.tasks.contacts import count_contacts, geom_mask
 
 CONTROL_TIMESTEP = 0.02  # 50 Hz high-level loop (paper)
 PHYSICS_TIMESTEP = 0.002  # 500 Hz low-level loop (paper)
@@ -164,8 +165,13 @@ class GraspWorld(composer.Task):
 
   def before_step(self, physics, action, random_state):
     del random_state  # Unused.
-    action = np.clip(np.asarray(action, dtype=float), ACTION_MINIMUM, ACTION_MAXIMUM)
-    self._controller.command(physics, action[0], action[1], action[2], vz=self.lift_velocity)
+    action = np.asarray(action, dtype=float)
+    if action.shape != ACTION_MINIMUM.shape or not np.isfinite(action).all():
+      raise ValueError(f"action must be {len(ACTION_NAMES)} finite numbers "
+                       f"({', '.join(ACTION_NAMES)}), got {action!r}")
+    action = np.minimum(np.maximum(action, ACTION_MINIMUM), ACTION_MAXIMUM)
+    vx, vy, yaw_rate = action[:3].tolist()
+    self._controller.command(physics, vx, vy, yaw_rate, vz=self.lift_velocity)
     # Through mjData and ids looked up once: a bound write would mark the
     # physics dirty and make the next bound read re-run mj_forward.
     physics.data.ctrl[self._hand_actuator_ids(physics)] = action[3:]
@@ -197,8 +203,7 @@ class GraspWorld(composer.Task):
   def self_collision(self, physics):
     """True if two robot parts touch: arm links with each other or the hand."""
     mask = self._robot_mask(physics)
-    contact = physics.data.contact
-    return bool(np.any(mask[contact.geom1] & mask[contact.geom2]))
+    return count_contacts(physics, mask, mask) > 0
 
   def joint_limit_reached(self, physics):
     """True if an arm joint is at (within 0.01 rad of) its limit, or the last
@@ -220,9 +225,9 @@ class GraspWorld(composer.Task):
   def _robot_mask(self, physics):
     if self._robot_geom_mask is None or self._robot_geom_mask[0] is not physics.model.ptr:
       mask = np.zeros(physics.model.ngeom, dtype=bool)
-      geoms = list(self._mount.geoms) + list(self._hand.inner_geoms) + list(self._hand.outer_geoms)
-      if self._mount.geoms:
-        mask[physics.bind(geoms).element_id] = True
+      if self._mount.geoms:  # a floating mount has no links to collide
+        geoms = list(self._mount.geoms) + list(self._hand.inner_geoms) + list(self._hand.outer_geoms)
+        mask = geom_mask(physics, geoms)
       self._robot_geom_mask = (physics.model.ptr, mask)
     return self._robot_geom_mask[1]
 

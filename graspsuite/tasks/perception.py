@@ -14,7 +14,9 @@ is; with the complete view it is unbiased).
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import numba
 import numpy as np
 
 from graspsuite.geometry import NUM_KEY_POINTS
@@ -47,20 +49,29 @@ class PerceptionSettings:
 COMPLETE_VIEW = PerceptionSettings(noise_std=0.0, partial_view=False)
 
 
+@numba.njit(cache=True)
 def visible_indices(key_points, viewpoint, num_visible):
-  """Indices of the ``num_visible`` key points on the side facing ``viewpoint``."""
-  centre = key_points.mean(axis=0)
+  """Indices of the ``num_visible`` key points on the side facing ``viewpoint``
+  (ascending; ties by index)."""
+  centre = np.empty(3)
+  for axis in range(3):
+    centre[axis] = key_points[:, axis].mean()
   direction = centre - viewpoint
-  norm = np.linalg.norm(direction)
-  direction = direction / norm if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
+  norm = math.sqrt(direction[0] ** 2 + direction[1] ** 2 + direction[2] ** 2)
+  if norm > 1e-9:
+    direction /= norm
+  else:
+    direction[:] = 0.0
+    direction[0] = 1.0
   depth = (key_points - centre) @ direction
-  return np.sort(np.argsort(depth, kind="stable")[:num_visible])
+  return np.sort(np.argsort(depth, kind="mergesort")[:num_visible])
 
 
 def observe_key_points(key_points, viewpoint, settings, random_state):
   """The observed key points (k, 3) and their indices into the 27."""
   if settings.partial_view:
-    indices = visible_indices(key_points, viewpoint, settings.num_visible)
+    indices = visible_indices(np.ascontiguousarray(key_points, dtype=float),
+                              np.ascontiguousarray(viewpoint, dtype=float), settings.num_visible)
   else:
     indices = np.arange(len(key_points))
   observed = key_points[indices]

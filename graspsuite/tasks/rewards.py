@@ -4,14 +4,17 @@
         + w5 p_collision + w6 p_objVel,   (w1..w6) = (1, 1, 2, 10, -1, -2)
 
 The functions take plain arrays so that each term can be checked on
-constructed states; :class:`~graspsuite.tasks.grasp.GraspTask` feeds them
+constructed states; the per-point loops are compiled (numba), as NumPy's
+per-call overhead dominates at these sizes (4 hand points, 27 key points); :class:`~graspsuite.tasks.grasp.GraspTask` feeds them
 from the simulation every control step.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import numba
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
@@ -41,54 +44,172 @@ class RewardWeights:
     return cls(**{name: float(value) for name, value in mapping.items()})
 
 
+@numba.njit(cache=True)
+def nearest_distances(points, targets):
+  """Distance from each of ``points`` (n, 3) to its nearest of ``targets`` (m, 3)."""
+  out = np.empty(points.shape[0])
+  for i in range(points.shape[0]):
+    best = np.inf
+    for j in range(targets.shape[0]):
+      dx = points[i, 0] - targets[j, 0]
+      dy = points[i, 1] - targets[j, 1]
+      dz = points[i, 2] - targets[j, 2]
+      best = min(best, dx * dx + dy * dy + dz * dz)
+    out[i] = math.sqrt(best)
+  return out
+
+
+@numba.njit(cache=True)
 def dist_tips(hand_points, object_points):
   """exp(-sum_i min_j |X_i - Y_j|) over the 4 hand key points X and object key points Y."""
-  distances = np.linalg.norm(hand_points[:, None, :] - object_points[None, :, :], axis=-1)
-  return float(np.exp(-distances.min(axis=1).sum()))
+  return math.exp(-nearest_distances(hand_points, object_points).sum())
 
 
+@numba.njit(cache=True)
 def vector_alignment(hand_points, hand_normals, object_centre):
   """mean_i U_i . N_i, U_i the unit vector from hand key point i to the object centre."""
-  towards = object_centre - hand_points
-  towards /= np.maximum(np.linalg.norm(towards, axis=1, keepdims=True), 1e-9)
-  return float(np.mean(np.sum(towards * hand_normals, axis=1)))
+  total = 0.0
+  for i in range(hand_points.shape[0]):
+    ux = object_centre[0] - hand_points[i, 0]
+    uy = object_centre[1] - hand_points[i, 1]
+    uz = object_centre[2] - hand_points[i, 2]
+    length = max(math.sqrt(ux * ux + uy * uy + uz * uz), 1e-9)
+    total += (ux * hand_normals[i, 0] + uy * hand_normals[i, 1] + uz * hand_normals[i, 2]) / length
+  return total / hand_points.shape[0]
+
+
+# Outcomes of _facet_test.
+_NO_CANDIDATE, _FACETS_HOLD, _FACETS_STALE = 0, 1, 2
+
+
+@numba.njit(cache=True)
+def _facet_test(points, vertices, facets, tolerance, inside):
+  """Fills ``inside`` from the hull faces ``facets`` (k, 3 vertex indices, outward).
+
+  Returns _NO_CANDIDATE if no point lies in the vertices' bounding box (the
+  faces are not looked at), _FACETS_STALE if a face collapsed or a vertex
+  lies outside a face's plane (the triangulation no longer bounds the hull),
+  else _FACETS_HOLD.
+  """
+  inside[:] = False
+  low = np.empty(3)
+  high = np.empty(3)
+  for axis in range(3):
+    low[axis] = vertices[:, axis].min() - tolerance
+    high[axis] = vertices[:, axis].max() + tolerance
+  candidate = np.zeros(points.shape[0], dtype=np.bool_)
+  any_candidate = False
+  for p in range(points.shape[0]):
+    candidate[p] = (low[0] <= points[p, 0] <= high[0] and low[1] <= points[p, 1] <= high[1]
+                    and low[2] <= points[p, 2] <= high[2])
+    any_candidate = any_candidate or candidate[p]
+  if not any_candidate:
+    return _NO_CANDIDATE
+  if facets.shape[0] < 4:
+    return _FACETS_STALE
+  planes = np.empty((facets.shape[0], 4))
+  for f in range(facets.shape[0]):
+    a, b, c = facets[f, 0], facets[f, 1], facets[f, 2]
+    ux, uy, uz = (vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1],
+                  vertices[b, 2] - vertices[a, 2])
+    vx, vy, vz = (vertices[c, 0] - vertices[a, 0], vertices[c, 1] - vertices[a, 1],
+                  vertices[c, 2] - vertices[a, 2])
+    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    length = math.sqrt(nx * nx + ny * ny + nz * nz)
+    if length <= 1e-12:
+      return _FACETS_STALE
+    nx, ny, nz = nx / length, ny / length, nz / length
+    offset = -(nx * vertices[a, 0] + ny * vertices[a, 1] + nz * vertices[a, 2])
+    for v in range(vertices.shape[0]):
+      if nx * vertices[v, 0] + ny * vertices[v, 1] + nz * vertices[v, 2] + offset > tolerance:
+        return _FACETS_STALE
+    planes[f, 0], planes[f, 1], planes[f, 2], planes[f, 3] = nx, ny, nz, offset
+  for p in range(points.shape[0]):
+    if candidate[p]:
+      inside[p] = True
+      for f in range(facets.shape[0]):
+        if (planes[f, 0] * points[p, 0] + planes[f, 1] * points[p, 1]
+            + planes[f, 2] * points[p, 2] + planes[f, 3]) > tolerance:
+          inside[p] = False
+          break
+  return _FACETS_HOLD
+
+
+class ConvexHullTest:
+  """Point-in-convex-hull tests for a moving vertex set, reusing the facets.
+
+  The hand's hull changes shape every step, but its facet structure (which
+  vertex triples form the faces) changes only now and then, when a finger
+  moves far enough. The test keeps the last triangulation from Qhull and, at
+  each call, recomputes the face planes (half-spaces) from the current
+  vertices and checks that every vertex still lies inside all of them: a
+  closed triangulated surface whose every face plane supports the vertex set
+  bounds the set's convex hull, so the half-spaces are exact. When the check
+  fails the hull is rebuilt. A flat (degenerate) hull contains nothing.
+  Points outside the vertices' bounding box are rejected first, so nothing
+  else runs while the hand is away from the object.
+  """
+
+  def __init__(self, tolerance=1e-9):
+    self._tolerance = float(tolerance)
+    self._facets = np.zeros((0, 3), dtype=np.int64)
+    self.rebuilds = 0  # Qhull constructions so far (for tests and benchmarks)
+
+  def contains(self, points, vertices):
+    """Boolean mask of ``points`` (n, 3) inside the hull of ``vertices`` (m, 3)."""
+    points = np.ascontiguousarray(points, dtype=float)
+    vertices = np.ascontiguousarray(vertices, dtype=float)
+    inside = np.zeros(len(points), dtype=bool)
+    outcome = _facet_test(points, vertices, self._facets, self._tolerance, inside)
+    if outcome != _FACETS_STALE:
+      return inside
+    self._facets = self._triangulate(vertices)
+    if self._facets.shape[0] == 0:
+      return inside  # flat hull
+    _facet_test(points, vertices, self._facets, self._tolerance, inside)
+    return inside
+
+  def _triangulate(self, vertices):
+    """Qhull's triangulation, every triangle ordered so its normal points out."""
+    try:
+      hull = ConvexHull(vertices)
+    except QhullError:
+      return np.zeros((0, 3), dtype=np.int64)
+    self.rebuilds += 1
+    facets = hull.simplices.astype(np.int64)
+    first, second, third = (vertices[index] for index in facets.T)
+    inward = np.einsum("ij,ij->i", np.cross(second - first, third - first),
+                       hull.equations[:, :3]) < 0
+    facets[inward] = facets[inward][:, [0, 2, 1]]
+    return np.ascontiguousarray(facets)
 
 
 def points_in_hull(points, hull_vertices, tolerance=1e-9):
-  """Boolean mask of ``points`` inside the convex hull of ``hull_vertices``.
+  """Boolean mask of ``points`` inside the convex hull of ``hull_vertices``
+  (one-off; :class:`ConvexHullTest` reuses facets across calls)."""
+  return ConvexHullTest(tolerance).contains(points, hull_vertices)
 
-  A flat (degenerate) hull contains nothing. Points outside the hull's
-  bounding box are rejected first, so the hull is only built when needed
-  (while the hand is away from the object, never).
+
+def topology(object_points, hull_vertices, hull_test=None):
+  """n_in / N_p: the share of object key points inside the hand's convex hull.
+
+  ``hull_test``: a :class:`ConvexHullTest` to reuse across steps (else a new one).
   """
-  inside = np.zeros(len(points), dtype=bool)
-  candidates = np.all((points >= hull_vertices.min(axis=0) - tolerance)
-                      & (points <= hull_vertices.max(axis=0) + tolerance), axis=1)
-  if not candidates.any():
-    return inside
-  try:
-    hull = ConvexHull(hull_vertices)
-  except QhullError:
-    return inside
-  # Facet equations n . x + c <= 0 inside (outward normals).
-  inside[candidates] = np.all(points[candidates] @ hull.equations[:, :3].T + hull.equations[:, 3]
-                              <= tolerance, axis=1)
-  return inside
-
-
-def topology(object_points, hull_vertices):
-  """n_in / N_p: the share of object key points inside the hand's convex hull."""
-  return float(np.count_nonzero(points_in_hull(object_points, hull_vertices)) / len(object_points))
+  hull_test = ConvexHullTest() if hull_test is None else hull_test
+  inside = hull_test.contains(object_points, hull_vertices)
+  return float(np.count_nonzero(inside) / len(object_points))
 
 
 def reward_terms(hand_points, hand_normals, hull_vertices, object_points, object_centre,
-                 inner_contacts, outer_contacts, object_velocity):
+                 inner_contacts, outer_contacts, object_velocity, hull_test=None):
   """All six unweighted terms, in :data:`TERM_NAMES` order, as an array."""
+  hand_points = np.ascontiguousarray(hand_points, dtype=float)
   return np.array([
-      dist_tips(hand_points, object_points),
-      vector_alignment(hand_points, hand_normals, object_centre),
+      dist_tips(hand_points, np.ascontiguousarray(object_points, dtype=float)),
+      vector_alignment(hand_points, np.ascontiguousarray(hand_normals, dtype=float),
+                       np.ascontiguousarray(object_centre, dtype=float)),
       float(inner_contacts),
-      topology(object_points, hull_vertices),
+      topology(object_points, hull_vertices, hull_test),
       float(outer_contacts),
-      float(np.linalg.norm(object_velocity)),
+      math.sqrt(float(object_velocity @ object_velocity)),
   ])

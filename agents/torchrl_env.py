@@ -53,10 +53,9 @@ class GraspEnv(EnvBase):
     self._task_kwargs = dict(task_kwargs or {})
     self._build(seed)
     spec = self._envs[0].action_spec()
-    first = self._envs[0]
-    size = sum(int(np.prod(first.observation_spec()[k].shape)) for k in self._keys)
     self.observation_spec = Composite(
-        observation=Unbounded(shape=batch + (size,), dtype=torch.float32, device=device),
+        observation=Unbounded(shape=batch + (self._observation_size,), dtype=torch.float32,
+                              device=device),
         reward_terms=Unbounded(shape=batch + (len(TERM_NAMES),), dtype=torch.float32, device=device),
         stable_grasp=Unbounded(shape=batch + (1,), dtype=torch.float32, device=device),
         shape=batch)
@@ -74,6 +73,11 @@ class GraspEnv(EnvBase):
     self._envs = [suite.load("grasp", self._task_name, seed=self._seed + i,
                              task_kwargs=self._task_kwargs) for i in range(self._num_envs)]
     self._keys = self._envs[0].task.policy_observation_keys
+    shapes = self._envs[0].observation_spec()
+    sizes = [int(np.prod(shapes[key].shape)) for key in self._keys]
+    ends = np.cumsum(sizes).tolist()
+    self._slices = list(zip([0] + ends[:-1], ends))
+    self._observation_size = ends[-1]
 
   @property
   def composer_env(self):
@@ -84,26 +88,30 @@ class GraspEnv(EnvBase):
   def task(self):
     return self._envs[0].task
 
-  def _observation(self, timestep):
-    return np.concatenate([np.asarray(timestep.observation[k], dtype=np.float32).reshape(-1)
-                           for k in self._keys])
+  def _write_observation(self, timestep, row):
+    """The policy observables of ``timestep``, concatenated into ``row``."""
+    observation = timestep.observation
+    for key, (start, stop) in zip(self._keys, self._slices):
+      row[start:stop] = np.ravel(observation[key])
 
-  @staticmethod
-  def _extras(env):
-    task = env.task
-    return np.fromiter(task.reward_terms.values(), dtype=np.float32), float(task.stable_grasp_now)
+  def _new_arrays(self):
+    """Fresh per-step arrays (the returned tensors share their memory)."""
+    n = self._num_envs
+    return (np.empty((n, self._observation_size), dtype=np.float32),
+            np.empty((n, len(TERM_NAMES)), dtype=np.float32),
+            np.zeros((n, 1), dtype=np.float32), np.zeros((n, 1), dtype=np.float32),
+            np.zeros((n, 1), dtype=bool), np.zeros((n, 1), dtype=bool))
 
-  def _pack(self, rows):
-    """Stacks per-environment rows into a tensordict of the env's batch size."""
-    observation, terms, stable, reward, done, terminated = (np.stack(x) for x in zip(*rows))
+  def _pack(self, observation, terms, stable, reward, done, terminated):
+    """Wraps the per-step arrays in a tensordict of the env's batch size."""
     data = {
         "observation": torch.from_numpy(observation),
         "reward_terms": torch.from_numpy(terms),
-        "stable_grasp": torch.from_numpy(stable.astype(np.float32)).unsqueeze(-1),
-        "done": torch.from_numpy(done).unsqueeze(-1),
-        "terminated": torch.from_numpy(terminated).unsqueeze(-1),
-        "truncated": torch.from_numpy(done & ~terminated).unsqueeze(-1),
-        "reward": torch.from_numpy(reward.astype(np.float32)).unsqueeze(-1),
+        "stable_grasp": torch.from_numpy(stable),
+        "done": torch.from_numpy(done),
+        "terminated": torch.from_numpy(terminated),
+        "truncated": torch.from_numpy(done & ~terminated),
+        "reward": torch.from_numpy(reward),
     }
     if self._num_envs == 1:
       data = {k: v[0] for k, v in data.items()}
@@ -113,37 +121,39 @@ class GraspEnv(EnvBase):
     mask = None
     if tensordict is not None and "_reset" in tensordict.keys():
       mask = tensordict["_reset"].reshape(-1).tolist()
-    rows = []
+    observation, terms, stable, reward, done, terminated = self._new_arrays()
     for i, env in enumerate(self._envs):
       if mask is None or mask[i]:
-        timestep = env.reset()
-        obs = self._observation(timestep)
-        self._last_obs[i] = obs
-        terms = np.zeros(len(TERM_NAMES), dtype=np.float32)
-        stable = 0.0
+        self._write_observation(env.reset(), self._last_obs[i])
+        terms[i] = 0.0
       else:  # Not reset: keep its current observation.
-        obs = self._last_obs[i]
-        terms, stable = self._extras(env)
-      rows.append((obs, terms, stable, 0.0, False, False))
-    return self._pack(rows).exclude("reward")
+        terms[i] = env.task.reward_term_array
+        stable[i] = float(env.task.stable_grasp_now)
+      observation[i] = self._last_obs[i]
+    return self._pack(observation, terms, stable, reward, done, terminated).exclude("reward")
 
   def _step(self, tensordict):
     actions = tensordict["action"].detach().cpu().numpy().astype(np.float64).reshape(
         self._num_envs, -1)
-    rows = []
+    observation, terms, stable, reward, done, terminated = self._new_arrays()
     for i, (env, action) in enumerate(zip(self._envs, actions)):
       timestep = env.step(action)
-      obs = self._observation(timestep)
-      self._last_obs[i] = obs
-      terms, stable = self._extras(env)
-      last = timestep.last()
-      rows.append((obs, terms, stable, timestep.reward, last, last and timestep.discount == 0.0))
-    return self._pack(rows)
+      self._write_observation(timestep, observation[i])
+      task = env.task
+      terms[i] = task.reward_term_array
+      stable[i] = float(task.stable_grasp_now)
+      reward[i] = timestep.reward
+      if timestep.last():
+        done[i] = True
+        terminated[i] = timestep.discount == 0.0
+    self._last_obs[:] = observation
+    return self._pack(observation, terms, stable, reward, done, terminated)
 
   @property
   def _last_obs(self):
-    if not hasattr(self, "_obs_store"):
-      self._obs_store = [None] * self._num_envs
+    """The latest observation of each environment, (num_envs, size) float32."""
+    if getattr(self, "_obs_store", None) is None or len(self._obs_store) != self._num_envs:
+      self._obs_store = np.zeros((self._num_envs, self._observation_size), dtype=np.float32)
     return self._obs_store
 
   def _set_seed(self, seed):

@@ -7,8 +7,9 @@ Measured in one run, on grasp/train (arm mount unless --mount floating):
 * single: TorchRL ``Collector`` over one environment;
 * parallel: TorchRL's default scale-out, one ``Collector`` over ``ParallelEnv(2)``;
 * multisync: ``MultiSyncCollector`` with two worker processes, one env each;
-* multisync x4 / x8: the same with four (eight) environments stepped
-  together per worker (``GraspEnv(num_envs=4)``; x4 is the training default).
+* multisync x4 / x8 / x16: the same with 4, 8 or 16 environments stepped
+  together per worker (``GraspEnv(num_envs=N)``), 4000 frames per batch as in
+  the training config (x8 is the training default).
 
 Prints frames/s and each set-up's ratio to the raw loop. Then one PPO
 iteration split into collection and update time.
@@ -82,14 +83,14 @@ def main():
       [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=batch, total_frames=total,
       create_env_kwargs=[dict(kwargs, seed=i) for i in range(2)], cat_results="stack",
       weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}), args.frames)
-  for per_worker in (4, 8):
+  for per_worker in (4, 8, 16):
     rates[f"multisync(2)x{per_worker}"] = collector_rate(MultiSyncCollector(
-        [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=per_worker * batch,
-        total_frames=per_worker * total,
+        [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=4 * batch,
+        total_frames=5 * 4 * batch,
         create_env_kwargs=[dict(kwargs, seed=per_worker * i, num_envs=per_worker)
                            for i in range(2)],
         cat_results="stack",
-        weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}), args.frames * 2)
+        weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}), 3 * 4 * batch)
   print(f"grasp/train, mount={args.mount}, {args.frames} frames each, 2 cores")
   for name, rate in rates.items():
     print(f"{name:14s} {rate:8.0f} frames/s   ratio to raw {rate / rates['raw']:.2f}")

@@ -40,6 +40,8 @@ class _NullTask(composer.Task):
   machinery leaves of the raw physics on this model (the ceiling for any
   task written on composer)."""
 
+  substep_hooks_needed = False  # one mj_step call per control step, as the grasp tasks
+
   def __init__(self, world):
     self._world = world
     self.set_timesteps(control_timestep=world.control_timestep,

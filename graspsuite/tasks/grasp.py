@@ -193,6 +193,14 @@ class GraspTask(GraspWorld):
     return collections.OrderedDict(zip(rewards.TERM_NAMES, values))
 
   @property
+  def reward_term_array(self):
+    """The same terms as an array in :data:`~graspsuite.tasks.rewards.TERM_NAMES`
+    order (a fresh copy)."""
+    if self._terms is None:
+      return np.zeros(len(rewards.TERM_NAMES))
+    return self._terms[1].copy()
+
+  @property
   def stable_grasp_now(self):
     """True while the grasp phase's current stable grasp lasts (see STABLE_SPEED)."""
     return self._stable_since is not None

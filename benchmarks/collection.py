@@ -4,26 +4,32 @@ Measured in one run, on grasp/train (arm mount unless --mount floating):
 
 * raw: one environment stepped in a plain Python loop with random actions
   (the composer environment, no TorchRL);
+* raw x2 processes: two raw loops side by side (the two-core ceiling);
 * single: TorchRL ``Collector`` over one environment;
 * parallel: TorchRL's default scale-out, one ``Collector`` over ``ParallelEnv(2)``;
 * multisync: ``MultiSyncCollector`` with two worker processes, one env each;
-* multisync x4 / x8 / x16: the same with 4, 8 or 16 environments stepped
+* multisync x4 / x8 / x16 / x32: the same with 4 to 32 environments stepped
   together per worker (``GraspEnv(num_envs=N)``), 4000 frames per batch as in
-  the training config (x8 is the training default).
+  the training config (x16 is the training default).
 
-Prints frames/s and each set-up's ratio to the raw loop. Then one PPO
-iteration split into collection and update time.
+The machine is shared and its speed drifts within a run, so every set-up is
+measured ``--repeats`` times in round-robin order, each measurement against
+the mean of raw loops run just before and just after it; printed are the
+median frames/s and the median (min-max) ratio to the raw loop. Then one
+PPO iteration of the default config, split into collection and update time.
 
-    python benchmarks/collection.py [--frames 4000] [--mount arm]
+    python benchmarks/collection.py [--frames 4000] [--mount arm] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import time
 
 import numpy as np
 import torch
+import tqdm
 from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.envs import ParallelEnv
 from torchrl.weight_update import SharedMemWeightSyncScheme
@@ -46,6 +52,25 @@ def raw_rate(task_kwargs, frames):
   return frames / (time.perf_counter() - start)
 
 
+def _raw_rate_worker(task_kwargs, frames, queue):
+  queue.put(raw_rate(task_kwargs, frames))
+
+
+def side_by_side_raw_rate(task_kwargs, frames):
+  """Aggregate frames/s of two raw loops in two processes: this machine's
+  ceiling for any two-process set-up."""
+  context = multiprocessing.get_context("spawn")
+  queue = context.Queue()
+  workers = [context.Process(target=_raw_rate_worker, args=(task_kwargs, frames, queue))
+             for _ in range(2)]
+  for worker in workers:
+    worker.start()
+  rates = [queue.get() for _ in workers]
+  for worker in workers:
+    worker.join()
+  return sum(rates)
+
+
 def collector_rate(collector, frames):
   """frames/s over the batches after the first (start-up excluded)."""
   iterator = iter(collector)
@@ -65,6 +90,7 @@ def main():
   parser = argparse.ArgumentParser()
   parser.add_argument("--frames", type=int, default=4000)
   parser.add_argument("--mount", default="arm", choices=("arm", "floating"))
+  parser.add_argument("--repeats", type=int, default=3, help="rounds over all set-ups")
   args = parser.parse_args()
   torch.set_num_threads(1)
   kwargs = {"task": "train", "task_kwargs": {"mount": args.mount}}
@@ -72,28 +98,52 @@ def main():
   actor, _, _ = build_networks(probe.observation_spec["observation"].shape[-1], probe.action_spec)
   batch = 1000
   total = args.frames + 2 * batch
-  rates = {"raw": raw_rate(kwargs["task_kwargs"], args.frames)}
-  rates["single"] = collector_rate(Collector(make_grasp_env, actor, frames_per_batch=batch,
-                                             total_frames=total,
-                                             create_env_kwargs=dict(kwargs, seed=0)), args.frames)
-  parallel = ParallelEnv(2, make_grasp_env, create_env_kwargs=[dict(kwargs, seed=i) for i in range(2)])
-  rates["parallel(2)"] = collector_rate(Collector(parallel, actor, frames_per_batch=batch,
-                                                  total_frames=total), args.frames)
-  rates["multisync(2)"] = collector_rate(MultiSyncCollector(
-      [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=batch, total_frames=total,
-      create_env_kwargs=[dict(kwargs, seed=i) for i in range(2)], cat_results="stack",
-      weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}), args.frames)
-  for per_worker in (4, 8, 16):
-    rates[f"multisync(2)x{per_worker}"] = collector_rate(MultiSyncCollector(
+
+  def sync():
+    """A fresh weight-sync scheme (one per collector)."""
+    return {"policy": SharedMemWeightSyncScheme(atomic=True)}
+
+  def multisync(per_worker):
+    """Two workers, ``per_worker`` environments each, the training batch size."""
+    return MultiSyncCollector(
         [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=4 * batch,
         total_frames=5 * 4 * batch,
         create_env_kwargs=[dict(kwargs, seed=per_worker * i, num_envs=per_worker)
                            for i in range(2)],
-        cat_results="stack",
-        weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}), 3 * 4 * batch)
-  print(f"grasp/train, mount={args.mount}, {args.frames} frames each, 2 cores")
-  for name, rate in rates.items():
-    print(f"{name:14s} {rate:8.0f} frames/s   ratio to raw {rate / rates['raw']:.2f}")
+        cat_results="stack", weight_sync_schemes=sync())
+
+  setups = {
+      "single": (lambda: Collector(make_grasp_env, actor, frames_per_batch=batch,
+                                   total_frames=total, create_env_kwargs=dict(kwargs, seed=0)),
+                 args.frames),
+      "parallel(2)": (lambda: Collector(
+          ParallelEnv(2, make_grasp_env, create_env_kwargs=[dict(kwargs, seed=i) for i in range(2)]),
+          actor, frames_per_batch=batch, total_frames=total), args.frames),
+      "multisync(2)": (lambda: MultiSyncCollector(
+          [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=batch, total_frames=total,
+          create_env_kwargs=[dict(kwargs, seed=i) for i in range(2)], cat_results="stack",
+          weight_sync_schemes=sync()), args.frames),
+  }
+  for per_worker in (4, 8, 16, 32):
+    setups[f"multisync(2)x{per_worker}"] = (lambda n=per_worker: multisync(n), 3 * 4 * batch)
+  rows = [("raw x2 processes", lambda: side_by_side_raw_rate(kwargs["task_kwargs"], args.frames))]
+  rows += [(name, lambda make=make, frames=frames: collector_rate(make(), frames))
+           for name, (make, frames) in setups.items()]
+  ratios = {name: [] for name, _ in rows}
+  rates = {name: [] for name, _ in rows}
+  for _ in tqdm.trange(args.repeats, desc="rounds"):
+    for name, measure in rows:  # round robin: drift hits every set-up alike
+      before = raw_rate(kwargs["task_kwargs"], args.frames)
+      rate = measure()
+      raw = 0.5 * (before + raw_rate(kwargs["task_kwargs"], args.frames))
+      rates[name].append(rate)
+      ratios[name].append(rate / raw)
+  print(f"grasp/train, mount={args.mount}, 2 cores, {args.repeats} rounds; each measurement's "
+        "raw rate is the mean of raw loops just before and just after it")
+  print(f"{'set-up':18s} {'frames/s':>9s} {'ratio to raw: median':>21s} {'(min-max)':>12s}")
+  for name, _ in rows:
+    print(f"{name:18s} {np.median(rates[name]):9.0f} {np.median(ratios[name]):21.2f} "
+          f"  ({min(ratios[name]):.2f}-{max(ratios[name]):.2f})")
   # One PPO iteration of the default config, split into collection and update.
   from agents.ppo import train  # pylint: disable=import-outside-toplevel
   import tempfile  # pylint: disable=import-outside-toplevel

@@ -272,6 +272,10 @@ class FloatingIK:
     self._offset = rot.T @ (physics.bind(palm_site).xpos - bound_yaw.xpos)
     self._origin = bound_yaw.xpos - physics.bind(joints).qpos[:3]
     self._limits = np.asarray(joint_limits, dtype=float)
+    # Plain floats for the per-step solve (NumPy's per-call cost dominates at 3 numbers).
+    self._offset_tuple = tuple(float(v) for v in self._offset)
+    self._origin_tuple = tuple(float(v) for v in self._origin)
+    self._rails = [(float(low), float(high)) for low, high in self._limits[:3]]
 
   def forward(self, qpos):
     pos = self._origin + qpos[:3] + _yaw_matrix(qpos[3]) @ self._offset
@@ -279,12 +283,19 @@ class FloatingIK:
 
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     del q_seed, dt  # Closed form; the servos bound the speed.
-    xyz = np.asarray(target_pos) - self._origin - _yaw_matrix(target_yaw) @ self._offset
-    clipped = np.clip(xyz, self._limits[:3, 0], self._limits[:3, 1])
-    q = np.concatenate([clipped, [target_yaw]])
-    pos, _ = self.forward(q)
-    return IKResult(q, float(np.linalg.norm(target_pos - pos)), 0.0,
-                    bool(np.any(clipped != xyz)))
+    c, s = math.cos(target_yaw), math.sin(target_yaw)
+    ox, oy, oz = self._offset_tuple
+    tx, ty, tz = (float(v) for v in target_pos)
+    # Slide joints = target - origin - R_z(yaw) offset, clipped to the rails.
+    wanted = (tx - self._origin_tuple[0] - (c * ox - s * oy),
+              ty - self._origin_tuple[1] - (s * ox + c * oy),
+              tz - self._origin_tuple[2] - oz)
+    clipped = [min(max(value, low), high)
+               for value, (low, high) in zip(wanted, self._rails)]
+    # The palm misses the target by exactly what the clip removed.
+    error = math.sqrt(sum((w - k) ** 2 for w, k in zip(wanted, clipped)))
+    q = np.array(clipped + [float(target_yaw)])
+    return IKResult(q, error, 0.0, clipped != list(wanted))
 
 
 def _yaw_matrix(yaw):

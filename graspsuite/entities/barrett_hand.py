@@ -54,6 +54,7 @@ class BarrettHand(composer.Entity):
       raise ValueError(f"spread must lie in [0, pi/2] rad, got {spread!r}")
     self._breakaway_enabled = bool(breakaway)
     self._palm_site_cache = None
+    self._breakaway_cache = None
     root = mjcf.RootElement(model=name)
     root.compiler.angle = "radian"
     self._mjcf_root = root
@@ -310,31 +311,53 @@ class BarrettHand(composer.Entity):
     """
     if not self._breakaway_enabled:
       return
-    ids = self._coupling_indices(physics)
-    torque = physics.bind(self._actuators).ctrl
-    q_prox = physics.bind(self._proximal_joints).qpos
-    qd_prox = physics.bind(self._proximal_joints).qvel
-    distal = physics.bind(self._distal_joints)
+    # Through mjData and ids looked up once: a bound write (qfrc_applied)
+    # would mark the physics dirty and make the next bound read re-run
+    # mj_forward at every substep.
+    index = self._breakaway_indices(physics)
+    data, model = physics.data, physics.model
+    ids = index["couplings"]
+    torque = data.ctrl[index["actuators"]]
+    q_prox = data.qpos[index["proximal_qpos"]]
+    qd_prox = data.qvel[index["proximal_dof"]]
+    # Touch on each proximal link, inner pad plus outer shell.
+    touching = (data.sensordata[index["proximal_inner"]]
+                + data.sensordata[index["proximal_outer"]]) > 0.0
     for i, eq_id in enumerate(ids):
-      engaged = bool(physics.data.eq_active[eq_id])
-      if engaged:
+      if data.eq_active[eq_id]:
         stalled = (torque[i] >= consts.BREAKAWAY_TORQUE_FRACTION * consts.MAX_FINGER_TORQUE
                    and abs(qd_prox[i]) < consts.BREAKAWAY_STALL_SPEED
                    and q_prox[i] < consts.PROXIMAL_RANGE[1] - 0.05
-                   and self._proximal_touching(physics, i))
+                   and touching[i])
         if stalled:
-          physics.data.eq_active[eq_id] = 0
+          data.eq_active[eq_id] = 0
       elif torque[i] <= 0.0:
-        physics.model.eq_data[eq_id, 0] = distal.qpos[i] - consts.DISTAL_COUPLING * q_prox[i]
-        physics.data.eq_active[eq_id] = 1
-    released = physics.data.eq_active[ids] == 0
-    distal.qfrc_applied = np.where(released, consts.DISTAL_COUPLING * torque, 0.0)
+        model.eq_data[eq_id, 0] = (data.qpos[index["distal_qpos"][i]]
+                                   - consts.DISTAL_COUPLING * q_prox[i])
+        data.eq_active[eq_id] = 1
+    released = data.eq_active[ids] == 0
+    data.qfrc_applied[index["distal_dof"]] = np.where(released, consts.DISTAL_COUPLING * torque,
+                                                      0.0)
 
-  def _proximal_touching(self, physics, finger_index):
-    # Sensors: palm, then (proximal pad, distal pad) per finger.
-    inner = physics.bind(self._inner_touch_sensors[1 + 2 * finger_index]).sensordata[0]
-    outer = physics.bind(self._outer_touch_sensors[2 * finger_index]).sensordata[0]
-    return inner + outer > 0.0
+  def _breakaway_indices(self, physics):
+    if self._breakaway_cache is None or self._breakaway_cache[0] is not physics.model.ptr:
+      def ids(elements):
+        return np.array(physics.bind(list(elements)).element_id)
+      sensor_adr = physics.model.sensor_adr
+      # Sensors: palm, then (proximal pad, distal pad) per finger (inner);
+      # (proximal, distal) shell per finger (outer). Touch sensors are 1-D.
+      inner = ids(self._inner_touch_sensors[1 + 2 * i] for i in range(3))
+      outer = ids(self._outer_touch_sensors[2 * i] for i in range(3))
+      self._breakaway_cache = (physics.model.ptr, {
+          "couplings": self._coupling_indices(physics),
+          "actuators": ids(self._actuators),
+          "proximal_qpos": np.array(physics.bind(self._proximal_joints).qposadr),
+          "proximal_dof": np.array(physics.bind(self._proximal_joints).dofadr),
+          "distal_qpos": np.array(physics.bind(self._distal_joints).qposadr),
+          "distal_dof": np.array(physics.bind(self._distal_joints).dofadr),
+          "proximal_inner": sensor_adr[inner], "proximal_outer": sensor_adr[outer],
+      })
+    return self._breakaway_cache[1]
 
   def _coupling_indices(self, physics):
     if self._coupling_ids is None or self._coupling_ids[0] is not physics.model.ptr:

@@ -10,7 +10,7 @@ Measured in one run, on grasp/train (arm mount unless --mount floating):
 * multisync: ``MultiSyncCollector`` with two worker processes, one env each;
 * multisync x4 / x8 / x16 / x32: the same with 4 to 32 environments stepped
   together per worker (``GraspEnv(num_envs=N)``), 4000 frames per batch as in
-  the training config (x16 is the training default).
+  the training config (x8 is the training default).
 
 The machine is shared and its speed drifts within a run, so every set-up is
 measured ``--repeats`` times in round-robin order, each measurement against

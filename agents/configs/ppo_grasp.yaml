@@ -13,7 +13,7 @@ env:
 collector:
   kind: multisync           # single | multisync (see docs/performance.md)
   workers: 2                # processes
-  envs_per_worker: 16       # environments stepped together in each process
+  envs_per_worker: 8        # environments stepped together in each process
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   total_frames: 20000000
 

@@ -78,6 +78,8 @@ class GraspEnv(EnvBase):
     ends = np.cumsum(sizes).tolist()
     self._slices = list(zip([0] + ends[:-1], ends))
     self._observation_size = ends[-1]
+    # The latest observation of each environment (kept for partial resets).
+    self._last_obs = np.zeros((self._num_envs, self._observation_size), dtype=np.float32)
 
   @property
   def composer_env(self):
@@ -148,13 +150,6 @@ class GraspEnv(EnvBase):
         terminated[i] = timestep.discount == 0.0
     self._last_obs[:] = observation
     return self._pack(observation, terms, stable, reward, done, terminated)
-
-  @property
-  def _last_obs(self):
-    """The latest observation of each environment, (num_envs, size) float32."""
-    if getattr(self, "_obs_store", None) is None or len(self._obs_store) != self._num_envs:
-      self._obs_store = np.zeros((self._num_envs, self._observation_size), dtype=np.float32)
-    return self._obs_store
 
   def _set_seed(self, seed):
     # A composer environment draws everything from the random state it was

@@ -63,36 +63,34 @@ class GraspEnvironment(composer.Environment):
     self._hooks.before_step(self._physics_proxy, action, self._random_state)
     updater = self._observation_updater
     updater.prepare_for_next_control_step()
-    if not self._substeps_unobserved():
-      return self._finish_step_with_substep_loop(action)
-    try:
-      self._physics.step(self._n_sub_steps)
-      physics_is_divergent = False
-    except control.PhysicsError as error:
-      if not self._raise_exception_on_physics_error:
-        logging.warning(error)
-        physics_is_divergent = True
-      else:
-        raise
-    updater._step_counter += self._n_sub_steps - 1  # pylint: disable=protected-access
+    if self._substeps_unobserved():
+      physics_is_divergent = self._advance_physics(self._single_call)
+      updater._step_counter += self._n_sub_steps - 1  # pylint: disable=protected-access
+    else:
+      physics_is_divergent = self._advance_physics(lambda: self._substep_loop(action))
     return self._finish_step(physics_is_divergent)
 
-  def _finish_step_with_substep_loop(self, action):
+  def _single_call(self):
+    self._physics.step(self._n_sub_steps)
+
+  def _substep_loop(self, action):
     """composer's substep loop, after ``before_step`` has run."""
-    updater = self._observation_updater
+    for i in range(self._n_sub_steps):
+      self._substep(action)
+      if i < self._n_sub_steps - 1:
+        self._observation_updater.update()
+
+  def _advance_physics(self, advance):
+    """Runs ``advance``; returns True if the physics diverged (and composer
+    is set not to raise), as ``composer.Environment.step`` handles it."""
     try:
-      for i in range(self._n_sub_steps):
-        self._substep(action)
-        if i < self._n_sub_steps - 1:
-          updater.update()
-      physics_is_divergent = False
+      advance()
     except control.PhysicsError as error:
-      if not self._raise_exception_on_physics_error:
-        logging.warning(error)
-        physics_is_divergent = True
-      else:
+      if self._raise_exception_on_physics_error:
         raise
-    return self._finish_step(physics_is_divergent)
+      logging.warning(error)
+      return True
+    return False
 
   def _finish_step(self, physics_is_divergent):
     """After-step hooks, the last observation update, reward and step type,

@@ -12,7 +12,6 @@ import numpy as np
 # zero the 12 edge centres, two zeros the 6 face centres, and (0, 0, 0) the centre.
 KEY_POINT_GRID = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=3)))
 NUM_KEY_POINTS = len(KEY_POINT_GRID)  # 27
-_GRID = KEY_POINT_GRID.copy()  # frozen into the compiled kernel
 
 
 def box_key_points(centre, rotation, half_extents):
@@ -35,16 +34,17 @@ def offset_box_key_points(origin, rotation, offset, half_extents):
 
   ``rotation``: (3, 3) box frame (a body's rotation); ``offset``: the box
   centre in that frame (a prop's bounding-box offset). Compiled: this runs
-  every control step.
+  every control step (numba freezes :data:`KEY_POINT_GRID` into it).
   """
   centre = np.empty(3)
   for i in range(3):
     centre[i] = origin[i] + (rotation[i, 0] * offset[0] + rotation[i, 1] * offset[1]
                              + rotation[i, 2] * offset[2])
-  points = np.empty((_GRID.shape[0], 3))
-  for p in range(_GRID.shape[0]):
-    lx, ly, lz = (_GRID[p, 0] * half_extents[0], _GRID[p, 1] * half_extents[1],
-                  _GRID[p, 2] * half_extents[2])
+  grid = KEY_POINT_GRID
+  points = np.empty((grid.shape[0], 3))
+  for p in range(grid.shape[0]):
+    lx, ly, lz = (grid[p, 0] * half_extents[0], grid[p, 1] * half_extents[1],
+                  grid[p, 2] * half_extents[2])
     for i in range(3):
       points[p, i] = centre[i] + rotation[i, 0] * lx + rotation[i, 1] * ly + rotation[i, 2] * lz
   return points

@@ -104,7 +104,7 @@ def _rotation_error_kernel(current, target):
 
 
 @numba.njit(cache=True)
-def _pose_error(site_pos, site_xmat, target_pos, target_rot):
+def _pose_error_kernel(site_pos, site_xmat, target_pos, target_rot):
   """(6,) palm position error and world-frame rotation error."""
   error = np.empty(6)
   error[:3] = target_pos - site_pos
@@ -209,7 +209,7 @@ class ArmIK:
   def _pose_error(self, target_pos, target_rot):
     """Pose error (6,) of the palm at the last ``_kinematics``."""
     data, site = self._data, self._site_id
-    return _pose_error(data.site_xpos[site], data.site_xmat[site], target_pos, target_rot)
+    return _pose_error_kernel(data.site_xpos[site], data.site_xmat[site], target_pos, target_rot)
 
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     """Joint angles that put the palm at ``target_pos`` with heading ``target_yaw``.

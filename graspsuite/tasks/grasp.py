@@ -189,8 +189,7 @@ class GraspTask(GraspWorld):
   @property
   def reward_terms(self):
     """Unweighted terms of the last reward, by name (for logging)."""
-    values = self._terms[1] if self._terms is not None else np.zeros(len(rewards.TERM_NAMES))
-    return collections.OrderedDict(zip(rewards.TERM_NAMES, values))
+    return collections.OrderedDict(zip(rewards.TERM_NAMES, self.reward_term_array))
 
   @property
   def reward_term_array(self):

@@ -5,8 +5,9 @@
 
 The functions take plain arrays so that each term can be checked on
 constructed states; the per-point loops are compiled (numba), as NumPy's
-per-call overhead dominates at these sizes (4 hand points, 27 key points); :class:`~graspsuite.tasks.grasp.GraspTask` feeds them
-from the simulation every control step.
+per-call overhead dominates at these sizes (4 hand points, 27 key points).
+:class:`~graspsuite.tasks.grasp.GraspTask` feeds them from the simulation
+every control step.
 """
 
 from __future__ import annotations

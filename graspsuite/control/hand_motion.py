@@ -13,15 +13,24 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 
 import numpy as np
 
 from graspsuite.control.inverse_kinematics import ArmIK, FloatingIK
+from graspsuite.per_model import PerModel
 
 # Hand speed bounds of the seed paper (section State and Action Space).
 MAX_HAND_SPEED = 1.0  # m/s along x and y
 MAX_YAW_RATE = 1.0  # rad/s
 MAX_LIFT_SPEED = 0.5  # m/s, used by the lift test only
+
+
+class _ModelParts(typing.NamedTuple):
+  solver: ArmIK | FloatingIK
+  act_ids: np.ndarray        # activation (integrated set-point) of each position servo
+  position_ids: np.ndarray   # position servos
+  velocity_ids: np.ndarray   # velocity servos
 
 
 @dataclasses.dataclass
@@ -49,31 +58,26 @@ class HandMotionController:
     self._home_qpos = home_qpos
     self._control_dt = float(control_timestep)
     self._is_floating = hasattr(mount, "yaw_body")
-    self._solver = None
-    self._solver_model = None
+    self._model_parts = PerModel(self._build_model_parts)
     self.status = MotionStatus()
     self._target_pos = np.zeros(3)
     self._target_yaw = 0.0
     self._q_start = None
     self._q_end = None
 
-  def _ensure_solver(self, physics):
-    if self._solver is not None and self._solver_model is physics.model.ptr:
-      return self._solver
+  def _build_model_parts(self, physics):
+    """The IK solver and the servo actuator indices of the compiled model
+    (the set-points are written at every control step)."""
     if self._is_floating:
-      self._solver = FloatingIK(physics, self._mount.joints, self._palm_site,
-                                self._mount.yaw_body, self._mount.joint_limits)
+      solver = FloatingIK(physics, self._mount.joints, self._palm_site, self._mount.yaw_body,
+                          self._mount.joint_limits)
     else:
-      self._solver = ArmIK(physics, self._mount.joints, self._palm_site,
-                           self._mount.joint_limits, self._mount.joint_speed_limits,
-                           self._home_qpos)
-    self._solver_model = physics.model.ptr
-    # Actuator indices, looked up once per compiled model (the set-points are
-    # written at every physics substep).
-    self._position_ids = np.array(physics.bind(self._mount.position_actuators).element_id)
-    self._velocity_ids = np.array(physics.bind(self._mount.velocity_actuators).element_id)
-    self._act_ids = physics.model.actuator_actadr[self._position_ids]
-    return self._solver
+      solver = ArmIK(physics, self._mount.joints, self._palm_site, self._mount.joint_limits,
+                     self._mount.joint_speed_limits, self._home_qpos)
+    position_ids = np.array(physics.bind(self._mount.position_actuators).element_id)
+    velocity_ids = np.array(physics.bind(self._mount.velocity_actuators).element_id)
+    return _ModelParts(solver, physics.model.actuator_actadr[position_ids], position_ids,
+                       velocity_ids)
 
   # Accessors.
 
@@ -100,7 +104,7 @@ class HandMotionController:
     joints = physics.bind(self._mount.joints)
     if q_seed is None:
       q_seed = self._home_qpos if self._home_qpos is not None else joints.qpos.copy()
-    solver = self._ensure_solver(physics)
+    solver = self._model_parts(physics).solver
     result = solver.solve(np.asarray(q_seed, dtype=float), np.asarray(palm_position, dtype=float),
                           float(yaw))
     if not self._is_floating:
@@ -123,7 +127,7 @@ class HandMotionController:
     vy = min(max(float(vy), -MAX_HAND_SPEED), MAX_HAND_SPEED)
     yaw_rate = min(max(float(yaw_rate), -MAX_YAW_RATE), MAX_YAW_RATE)
     vz = min(max(float(vz), -MAX_LIFT_SPEED), MAX_LIFT_SPEED)
-    solver = self._ensure_solver(physics)
+    solver = self._model_parts(physics).solver
     dt = self._control_dt
     x, y, z = self._target_pos
     target_pos = np.array([x + dt * vx, y + dt * vy, z + dt * vz])
@@ -154,7 +158,8 @@ class HandMotionController:
 
   def _write_setpoints(self, physics, q_anchor, qd_ref):
     """Set-points start at ``q_anchor`` and move at ``qd_ref`` until the next call."""
-    physics.data.act[self._act_ids] = q_anchor
+    parts = self._model_parts(physics)
+    physics.data.act[parts.act_ids] = q_anchor
     ctrl = physics.data.ctrl
-    ctrl[self._position_ids] = qd_ref
-    ctrl[self._velocity_ids] = qd_ref
+    ctrl[parts.position_ids] = qd_ref
+    ctrl[parts.velocity_ids] = qd_ref

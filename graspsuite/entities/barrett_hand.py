@@ -18,6 +18,7 @@ from dm_control import composer, mjcf
 from dm_control.composer.observation import observable
 
 from graspsuite.entities import barrett_constants as consts
+from graspsuite.per_model import PerModel
 
 # Collision bits: hand geoms collide with everything of bit 1 (props, ground,
 # arm) but not with each other (neighbouring links of a real hand touch at
@@ -53,8 +54,9 @@ class BarrettHand(composer.Entity):
     if not 0.0 <= spread <= math.pi / 2:
       raise ValueError(f"spread must lie in [0, pi/2] rad, got {spread!r}")
     self._breakaway_enabled = bool(breakaway)
-    self._palm_site_cache = None
-    self._breakaway_cache = None
+    self._palm_site_id = PerModel(
+        lambda physics: int(physics.bind(self._palm_site).element_id))
+    self._breakaway_indices = PerModel(self._lookup_breakaway_indices)
     root = mjcf.RootElement(model=name)
     root.compiler.angle = "radian"
     self._mjcf_root = root
@@ -127,7 +129,7 @@ class BarrettHand(composer.Entity):
         root.sensor.add("touch", name=f"{site.name}_force", site=site) for site in outer_sites]
     self._hull_sites = (self._fingertip_sites + self._proximal_joint_sites
                         + self._distal_joint_sites + self._palm_corner_sites)
-    self._coupling_ids = None
+    self._coupling_indices = PerModel(self._lookup_coupling_indices)
 
   def _add_finger(self, mount, finger, pos, quat):
     """Adds one finger; its frame has the link along +x and the inner side +z."""
@@ -289,11 +291,6 @@ class BarrettHand(composer.Entity):
     xmat = physics.data.site_xmat[self._palm_site_id(physics)]
     return np.array([math.atan2(xmat[5], xmat[2])])
 
-  def _palm_site_id(self, physics):
-    if self._palm_site_cache is None or self._palm_site_cache[0] is not physics.model.ptr:
-      self._palm_site_cache = (physics.model.ptr, int(physics.bind(self._palm_site).element_id))
-    return self._palm_site_cache[1]
-
   def reset_coupling(self, physics):
     """Re-engages every coupling with no offset (call at episode start)."""
     ids = self._coupling_indices(physics)
@@ -339,32 +336,27 @@ class BarrettHand(composer.Entity):
     data.qfrc_applied[index["distal_dof"]] = np.where(released, consts.DISTAL_COUPLING * torque,
                                                       0.0)
 
-  def _breakaway_indices(self, physics):
-    if self._breakaway_cache is None or self._breakaway_cache[0] is not physics.model.ptr:
-      def ids(elements):
-        return np.array(physics.bind(list(elements)).element_id)
-      sensor_adr = physics.model.sensor_adr
-      # Sensors: palm, then (proximal pad, distal pad) per finger (inner);
-      # (proximal, distal) shell per finger (outer). Touch sensors are 1-D.
-      inner = ids(self._inner_touch_sensors[1 + 2 * i] for i in range(3))
-      outer = ids(self._outer_touch_sensors[2 * i] for i in range(3))
-      self._breakaway_cache = (physics.model.ptr, {
-          "couplings": self._coupling_indices(physics),
-          "actuators": ids(self._actuators),
-          "proximal_qpos": np.array(physics.bind(self._proximal_joints).qposadr),
-          "proximal_dof": np.array(physics.bind(self._proximal_joints).dofadr),
-          "distal_qpos": np.array(physics.bind(self._distal_joints).qposadr),
-          "distal_dof": np.array(physics.bind(self._distal_joints).dofadr),
-          "proximal_inner": sensor_adr[inner], "proximal_outer": sensor_adr[outer],
-      })
-    return self._breakaway_cache[1]
+  def _lookup_breakaway_indices(self, physics):
+    def ids(elements):
+      return np.array(physics.bind(list(elements)).element_id)
+    sensor_adr = physics.model.sensor_adr
+    # Sensors: palm, then (proximal pad, distal pad) per finger (inner);
+    # (proximal, distal) shell per finger (outer). Touch sensors are 1-D.
+    inner = ids(self._inner_touch_sensors[1 + 2 * i] for i in range(3))
+    outer = ids(self._outer_touch_sensors[2 * i] for i in range(3))
+    return {
+        "couplings": self._coupling_indices(physics),
+        "actuators": ids(self._actuators),
+        "proximal_qpos": np.array(physics.bind(self._proximal_joints).qposadr),
+        "proximal_dof": np.array(physics.bind(self._proximal_joints).dofadr),
+        "distal_qpos": np.array(physics.bind(self._distal_joints).qposadr),
+        "distal_dof": np.array(physics.bind(self._distal_joints).dofadr),
+        "proximal_inner": sensor_adr[inner], "proximal_outer": sensor_adr[outer],
+    }
 
-  def _coupling_indices(self, physics):
-    if self._coupling_ids is None or self._coupling_ids[0] is not physics.model.ptr:
-      ids = np.array([physics.model.name2id(eq.full_identifier, "equality")
-                      for eq in self._couplings])
-      self._coupling_ids = (physics.model.ptr, ids)
-    return self._coupling_ids[1]
+  def _lookup_coupling_indices(self, physics):
+    return np.array([physics.model.name2id(eq.full_identifier, "equality")
+                     for eq in self._couplings])
 
 
 class BarrettHandObservables(composer.Observables):

@@ -25,6 +25,7 @@ import math
 import numpy as np
 from dm_control.composer.observation import observable
 
+from graspsuite.per_model import PerModel
 from graspsuite.tasks import initial_states, rewards, scenarios
 from graspsuite.tasks.contacts import count_contacts, geom_mask
 from graspsuite.tasks.grasp_world import GraspWorld
@@ -107,13 +108,13 @@ class GraspTask(GraspWorld):
     self._beta = float(beta)
     self._random = np.random.RandomState(0)
     self._episode = 0
-    self._masks = None
+    self._geom_masks = PerModel(self._lookup_geom_masks)
     self._perceived = None
     self._terms = None
     self._hull_test = rewards.ConvexHullTest()  # keeps the hand hull's facets between steps
     self._true_points = None
     self._counts = None
-    self._index_cache = None
+    self._indices = PerModel(self._lookup_indices)
     self._add_policy_observables()
     self._reset_episode_state()
 
@@ -442,13 +443,11 @@ class GraspTask(GraspWorld):
     tips = physics.data.site_xpos[self._indices(physics)["tip_sites"]]
     return rewards.nearest_distances(tips, self._perceived_key_points(physics))
 
-  def _geom_masks(self, physics):
-    if self._masks is None or self._masks[0] is not physics.model.ptr:
-      robot = list(self.hand.inner_geoms) + list(self.hand.outer_geoms) + list(self.mount.geoms)
-      self._masks = (physics.model.ptr, geom_mask(physics, self.prop.geoms),
-                     geom_mask(physics, self.hand.inner_geoms),
-                     geom_mask(physics, self.hand.outer_geoms), geom_mask(physics, robot))
-    return self._masks[1:]
+  def _lookup_geom_masks(self, physics):
+    """(prop, inner pads, outer hand parts, whole robot) geom masks."""
+    robot = list(self.hand.inner_geoms) + list(self.hand.outer_geoms) + list(self.mount.geoms)
+    return (geom_mask(physics, self.prop.geoms), geom_mask(physics, self.hand.inner_geoms),
+            geom_mask(physics, self.hand.outer_geoms), geom_mask(physics, robot))
 
   def _contact_counts(self, physics):
     """(n_con, n_c): object contacts with inner pads and with outer hand parts."""
@@ -459,23 +458,21 @@ class GraspTask(GraspWorld):
                                      count_contacts(physics, prop, outer)], dtype=float))
     return self._counts[1]
 
-  def _indices(self, physics):
-    """Element ids and sensor addresses, looked up once per compiled model."""
-    if self._index_cache is None or self._index_cache[0] is not physics.model.ptr:
-      def ids(elements):
-        return np.array(physics.bind(list(elements)).element_id)
-      hand, prop, model = self.hand, self.prop, physics.model
-      touch = ids(hand.inner_touch_sensors)
-      velocity = int(model.sensor_adr[physics.bind(prop.velocity_sensor).element_id])
-      self._index_cache = (physics.model.ptr, {
-          "inner_sensors": model.sensor_adr[touch],  # touch sensors are 1-D
-          "velocity": np.arange(velocity, velocity + 3),
-          "grasp_sites": ids(hand.grasp_keypoint_sites), "hull_sites": ids(hand.hull_sites),
-          "tip_sites": ids(hand.fingertip_sites), "palm_site": int(ids([hand.palm_site])[0]),
-          "centre_site": int(ids([prop.centre_site])[0]),
-          "prop_body": int(ids([prop.root_body])[0]),
-      })
-    return self._index_cache[1]
+  def _lookup_indices(self, physics):
+    """Element ids and sensor addresses of the compiled model."""
+    def ids(elements):
+      return np.array(physics.bind(list(elements)).element_id)
+    hand, prop, model = self.hand, self.prop, physics.model
+    touch = ids(hand.inner_touch_sensors)
+    velocity = int(model.sensor_adr[physics.bind(prop.velocity_sensor).element_id])
+    return {
+        "inner_sensors": model.sensor_adr[touch],  # touch sensors are 1-D
+        "velocity": np.arange(velocity, velocity + 3),
+        "grasp_sites": ids(hand.grasp_keypoint_sites), "hull_sites": ids(hand.hull_sites),
+        "tip_sites": ids(hand.fingertip_sites), "palm_site": int(ids([hand.palm_site])[0]),
+        "centre_site": int(ids([prop.centre_site])[0]),
+        "prop_body": int(ids([prop.root_body])[0]),
+    }
 
   def prop_robot_contacts(self, physics):
     """Contacts between the object and any robot geom (hand or arm)."""

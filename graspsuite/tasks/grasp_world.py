@@ -25,6 +25,7 @@ from graspsuite.entities.floating_mount import FloatingMount
 from graspsuite.entities.panda_arm import PandaArm
 from graspsuite.entities.props import Prop, make_prop
 from graspsuite.tasks.contacts import count_contacts, geom_mask
+from graspsuite.per_model import PerModel
 
 CONTROL_TIMESTEP = 0.02  # 50 Hz high-level loop (paper)
 PHYSICS_TIMESTEP = 0.002  # 500 Hz low-level loop (paper)
@@ -108,9 +109,10 @@ class GraspWorld(composer.Task):
       observable_.enabled = bool(privileged_observables)
     # Vertical hand speed used by the lift test (m/s); 0 keeps the height.
     self.lift_velocity = 0.0
-    self._robot_geom_mask = None
-    self._joint_cache = None
-    self._hand_actuator_cache = None
+    self._robot_mask = PerModel(self._lookup_robot_mask)
+    self._joint_bounds = PerModel(self._lookup_joint_bounds)
+    self._hand_actuator_ids = PerModel(
+        lambda physics: np.array(physics.bind(self._hand.actuators).element_id))
 
   # Accessors.
 
@@ -176,12 +178,6 @@ class GraspWorld(composer.Task):
     # physics dirty and make the next bound read re-run mj_forward.
     physics.data.ctrl[self._hand_actuator_ids(physics)] = action[3:]
 
-  def _hand_actuator_ids(self, physics):
-    if self._hand_actuator_cache is None or self._hand_actuator_cache[0] is not physics.model.ptr:
-      self._hand_actuator_cache = (physics.model.ptr,
-                                   np.array(physics.bind(self._hand.actuators).element_id))
-    return self._hand_actuator_cache[1]
-
   @property
   def substep_hooks_needed(self):
     """Only the breakaway clutch acts between physics substeps; without it a
@@ -210,26 +206,25 @@ class GraspWorld(composer.Task):
     IK step had to hold a joint at its position or speed limit."""
     if self._controller.status.joint_limit_reached:
       return True
-    if self._joint_cache is None or self._joint_cache[0] is not physics.model.ptr:
-      limits = self._mount.joint_limits
-      self._joint_cache = (physics.model.ptr, np.array(physics.bind(self._mount.joints).qposadr),
-                           limits[:, 0] + 0.01, limits[:, 1] - 0.01)
-    _, adr, low, high = self._joint_cache
-    qpos = physics.data.qpos[adr]
-    return bool(np.any((qpos < low) | (qpos > high)))
+    adr, low, high = self._joint_bounds(physics)
+    qpos = physics.data.qpos[adr].tolist()
+    return any(q < lo or q > hi for q, lo, hi in zip(qpos, low, high))
+
+  def _lookup_joint_bounds(self, physics):
+    """(qpos addresses, lower, upper) of the mount joints, 0.01 rad inside the limits."""
+    limits = self._mount.joint_limits
+    return (np.array(physics.bind(self._mount.joints).qposadr),
+            (limits[:, 0] + 0.01).tolist(), (limits[:, 1] - 0.01).tolist())
 
   def target_unreachable(self):
     """True if the last commanded hand pose was outside the mount's reach."""
     return self._controller.status.target_unreachable
 
-  def _robot_mask(self, physics):
-    if self._robot_geom_mask is None or self._robot_geom_mask[0] is not physics.model.ptr:
-      mask = np.zeros(physics.model.ngeom, dtype=bool)
-      if self._mount.geoms:  # a floating mount has no links to collide
-        geoms = list(self._mount.geoms) + list(self._hand.inner_geoms) + list(self._hand.outer_geoms)
-        mask = geom_mask(physics, geoms)
-      self._robot_geom_mask = (physics.model.ptr, mask)
-    return self._robot_geom_mask[1]
+  def _lookup_robot_mask(self, physics):
+    if not self._mount.geoms:  # a floating mount has no links to collide
+      return np.zeros(physics.model.ngeom, dtype=bool)
+    geoms = list(self._mount.geoms) + list(self._hand.inner_geoms) + list(self._hand.outer_geoms)
+    return geom_mask(physics, geoms)
 
   # Helpers for subclasses and tests.
 

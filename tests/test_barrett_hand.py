@@ -72,8 +72,9 @@ def test_finger_torque_commands_are_clipped_to_two_newton_metres(floating_world)
   env, task = floating_world
   env.reset()
   physics = env.physics
-  # Bypass the task's own clip: write beyond-limit controls to the actuators.
-  physics.bind(task.hand.actuators).ctrl = [5.0, -7.0, 2.5]
+  # Bypass the task's own clip: command beyond-limit torques to the actuators.
+  task.hand.set_finger_torques(physics, [5.0, -7.0, 2.5])
+  np.testing.assert_array_equal(physics.bind(task.hand.actuators).ctrl, [5.0, -7.0, 2.5])
   physics.step()
   np.testing.assert_allclose(physics.bind(task.hand.actuators).force, [2.0, -2.0, 2.0])
   # Through the environment: an out-of-range action is clipped the same way.

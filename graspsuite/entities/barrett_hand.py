@@ -57,6 +57,8 @@ class BarrettHand(composer.Entity):
     self._palm_site_id = PerModel(
         lambda physics: int(physics.bind(self._palm_site).element_id))
     self._breakaway_indices = PerModel(self._lookup_breakaway_indices)
+    self._actuator_ids = PerModel(
+        lambda physics: np.array(physics.bind(self._actuators).element_id))
     root = mjcf.RootElement(model=name)
     root.compiler.angle = "radian"
     self._mjcf_root = root
@@ -283,6 +285,12 @@ class BarrettHand(composer.Entity):
     physics.bind(self._proximal_joints).qvel = 0.0
     physics.bind(self._distal_joints).qvel = 0.0
 
+  def set_finger_torques(self, physics, torques):
+    """Commands the three finger base torques, N m (the actuators clip them)."""
+    # Through mjData: a bound write would mark the physics dirty and make the
+    # next bound read re-run mj_forward.
+    physics.data.ctrl[self._actuator_ids(physics)] = torques
+
   def palm_yaw(self, physics):
     """Heading of the palm normal about world z, rad, as a (1,) array."""
     # Row-major site frame: the normal (local z) is elements 2, 5, 8. Read
@@ -346,7 +354,7 @@ class BarrettHand(composer.Entity):
     outer = ids(self._outer_touch_sensors[2 * i] for i in range(3))
     return {
         "couplings": self._coupling_indices(physics),
-        "actuators": ids(self._actuators),
+        "actuators": self._actuator_ids(physics),
         "proximal_qpos": np.array(physics.bind(self._proximal_joints).qposadr),
         "proximal_dof": np.array(physics.bind(self._proximal_joints).dofadr),
         "distal_qpos": np.array(physics.bind(self._distal_joints).qposadr),

@@ -111,8 +111,6 @@ class GraspWorld(composer.Task):
     self.lift_velocity = 0.0
     self._robot_mask = PerModel(self._lookup_robot_mask)
     self._joint_bounds = PerModel(self._lookup_joint_bounds)
-    self._hand_actuator_ids = PerModel(
-        lambda physics: np.array(physics.bind(self._hand.actuators).element_id))
 
   # Accessors.
 
@@ -174,9 +172,7 @@ class GraspWorld(composer.Task):
     action = np.minimum(np.maximum(action, ACTION_MINIMUM), ACTION_MAXIMUM)
     vx, vy, yaw_rate = action[:3].tolist()
     self._controller.command(physics, vx, vy, yaw_rate, vz=self.lift_velocity)
-    # Through mjData and ids looked up once: a bound write would mark the
-    # physics dirty and make the next bound read re-run mj_forward.
-    physics.data.ctrl[self._hand_actuator_ids(physics)] = action[3:]
+    self._hand.set_finger_torques(physics, action[3:])
 
   @property
   def substep_hooks_needed(self):

@@ -6,6 +6,7 @@ from dm_control import mjcf
 
 from graspsuite.entities import barrett_constants as consts
 from graspsuite.entities.barrett_hand import BarrettHand
+from graspsuite.tasks import physics_probes
 from tests.conftest import clear_workspace, make_world, step
 
 OPEN = (0, 0, 0, -2, -2, -2)
@@ -116,24 +117,12 @@ def test_inner_touch_reads_palm_side_and_outer_reads_back_of_finger():
 
 def test_closed_hand_holds_cube_for_ten_seconds_after_lift():
   env, task = make_world("floating")
-  physics = env.physics
-  task.place_prop(physics, (0.6, 0.0), 0.0)
-  task.place_hand(physics, (0.6 - 0.035 - 0.004, 0.0), 0.0)
-  physics.forward()
-  step(env, CLOSE, 50)  # 1 s to close
-  task.lift_velocity = 0.2
-  step(env, CLOSE, 50)  # 1 s at 0.2 m/s: raised 0.2 m
-  task.lift_velocity = 0.0
-  cube = physics.bind(task.prop.root_body)
-  palm = physics.bind(task.hand.palm_site)
-  lifted_height = cube.xpos[2]
-  relative = cube.xpos - palm.xpos
-  step(env, CLOSE, 500)  # 10 s
-  assert lifted_height > 0.2
-  assert cube.xpos[2] > lifted_height - 0.01
-  assert np.linalg.norm(cube.xpos - palm.xpos - relative) < 0.01
+  result = physics_probes.lift_and_hold(env, task)  # 1 s closing, 0.2 m lift, 10 s hold
+  assert result.lifted_height > 0.2
+  assert result.final_height > result.lifted_height - 0.01
+  assert result.drift < 0.01
   # Every inner pad of a closed power grasp: the palm presses the cube.
-  assert physics.bind(task.hand.inner_touch_sensors).sensordata[0] > 1.0
+  assert result.palm_force > 1.0
 
 
 def test_breakaway_lets_distal_keep_closing_when_proximal_is_blocked():

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from graspsuite.entities import props
-from tests.conftest import make_world, step
+from graspsuite.tasks import physics_probes
+from tests.conftest import make_world
 
 
 def test_catalogue_matches_ycb_masses_and_sizes():
@@ -42,20 +43,9 @@ def test_prop_key_points_follow_its_pose():
 @pytest.mark.parametrize("force, documented", [(5.0, 0.078), (8.0, 0.47)])
 def test_push_for_0_3_s_slides_cube_as_documented(force, documented):
   env, task = make_world("floating")
-  physics = env.physics
-  task.place_hand(physics, (0.2, -0.5), 0.0)
-  task.place_prop(physics, (0.5, 0.0), 0.0)
-  physics.forward()
-  cube = physics.bind(task.prop.root_body)
-  start = cube.xpos.copy()
-  peak = 0.0
-  for i in range(100):  # 2 s: the cube is at rest again well before
-    cube.xfrc_applied[:3] = (force, 0.0, 0.0) if i < 15 else 0.0  # 15 steps = 0.3 s
-    step(env, np.zeros(6))
-    peak = max(peak, physics.bind(task.prop.velocity_sensor).sensordata[0])
-  moved = np.linalg.norm(cube.xpos - start)
+  result = physics_probes.push_cube(env, task, force)
   estimate, speed = props.push_slide_estimate(force, 0.3, props.CUBE.mass)
-  assert moved == pytest.approx(estimate, rel=0.3)
-  assert moved == pytest.approx(documented, rel=0.1)
-  assert peak == pytest.approx(speed, rel=0.1)
-  assert np.linalg.norm(physics.bind(task.prop.velocity_sensor).sensordata) < 1e-3
+  assert result.slid == pytest.approx(estimate, rel=0.3)
+  assert result.slid == pytest.approx(documented, rel=0.1)
+  assert result.peak_speed == pytest.approx(speed, rel=0.1)
+  assert result.final_speed < 1e-3

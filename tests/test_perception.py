@@ -54,3 +54,14 @@ def test_visible_indices_match_a_numpy_stable_sort_on_turned_boxes():
     direction = (centre - viewpoint) / np.linalg.norm(centre - viewpoint)
     expected = np.sort(np.argsort((points - centre) @ direction, kind="stable")[:13])
     np.testing.assert_array_equal(perception.visible_indices(points, viewpoint, 13), expected)
+
+
+def test_centre_in_hand_frame_matches_numpy_bit_for_bit():
+  rng = np.random.default_rng(0)
+  for _ in range(500):
+    points = rng.normal(size=(rng.integers(1, 28), 3)) * 0.3 + 0.5
+    palm, yaw = rng.normal(size=3), rng.uniform(-4.0, 4.0)
+    dx, dy, dz = points.mean(axis=0) - palm
+    c, s = np.cos(yaw), np.sin(yaw)
+    expected = np.array([c * dx + s * dy, -s * dx + c * dy, dz])
+    np.testing.assert_array_equal(perception.centre_in_hand_frame(points, palm, yaw), expected)

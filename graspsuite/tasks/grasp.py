@@ -29,7 +29,8 @@ from graspsuite.per_model import PerModel
 from graspsuite.tasks import initial_states, rewards, scenarios
 from graspsuite.tasks.contacts import count_contacts, geom_mask
 from graspsuite.tasks.grasp_world import GraspWorld
-from graspsuite.tasks.perception import PerceptionSettings, observe_key_points
+from graspsuite.tasks.perception import (PerceptionSettings, centre_in_hand_frame,
+                                         observe_key_points)
 
 GRASP_STEPS = 400  # 8 s at 50 Hz (paper: 400 time steps per learning path)
 LIFT_HEIGHT = 0.2  # m
@@ -431,12 +432,9 @@ class GraspTask(GraspWorld):
 
   def _object_position_in_hand_frame(self, physics):
     """X_r: estimated object centre relative to the palm, in the hand's yaw frame."""
-    centre = self._perceived_key_points(physics).mean(axis=0)
-    yaw = self.hand.palm_yaw(physics)[0]
-    c, s = math.cos(yaw), math.sin(yaw)
     palm = physics.data.site_xpos[self._indices(physics)["palm_site"]]
-    dx, dy, dz = centre[0] - palm[0], centre[1] - palm[1], centre[2] - palm[2]
-    return np.array([c * dx + s * dy, -s * dx + c * dy, dz])
+    return centre_in_hand_frame(self._perceived_key_points(physics), palm,
+                                float(self.hand.palm_yaw(physics)[0]))
 
   def _fingertip_distances(self, physics):
     """d: distance from each fingertip to its nearest observed key point."""

@@ -67,6 +67,25 @@ def visible_indices(key_points, viewpoint, num_visible):
   return np.sort(np.argsort(depth, kind="mergesort")[:num_visible])
 
 
+@numba.njit(cache=True)
+def centre_in_hand_frame(points, palm, yaw):
+  """Mean of ``points`` (k, 3) relative to ``palm``, turned into the frame of the
+  hand's heading ``yaw`` (x along the palm normal, z up)."""
+  count = points.shape[0]
+  mx, my, mz = 0.0, 0.0, 0.0
+  for i in range(count):  # row by row, as NumPy's mean over axis 0
+    mx += points[i, 0]
+    my += points[i, 1]
+    mz += points[i, 2]
+  dx, dy, dz = mx / count - palm[0], my / count - palm[1], mz / count - palm[2]
+  c, s = math.cos(yaw), math.sin(yaw)
+  out = np.empty(3)
+  out[0] = c * dx + s * dy
+  out[1] = -s * dx + c * dy
+  out[2] = dz
+  return out
+
+
 def observe_key_points(key_points, viewpoint, settings, random_state):
   """The observed key points (k, 3) and their indices into the 27."""
   if settings.partial_view:

@@ -43,6 +43,12 @@ def numpy_visible_indices(key_points, viewpoint, num_visible):
   return np.sort(np.argsort((key_points - centre) @ direction, kind="stable")[:num_visible])
 
 
+def numpy_centre_in_hand_frame(points, palm, yaw):
+  dx, dy, dz = points.mean(axis=0) - palm
+  c, s = np.cos(yaw), np.sin(yaw)
+  return np.array([c * dx + s * dy, -s * dx + c * dy, dz])
+
+
 def numpy_key_points(position, xmat, offset, half):
   rotation = xmat.reshape(3, 3)
   return position + rotation @ offset + (geometry.KEY_POINT_GRID * half) @ rotation.T
@@ -103,6 +109,8 @@ def main():
        lambda: hull_test.contains(key_points, hull)),
       ("visible key points", lambda: numpy_visible_indices(key_points, palm, 13),
        lambda: perception.visible_indices(key_points, palm, 13)),
+      ("centre in hand frame", lambda: numpy_centre_in_hand_frame(key_points[:13], palm, 0.3),
+       lambda: perception.centre_in_hand_frame(key_points[:13], palm, 0.3)),
       ("27 key points", lambda: numpy_key_points(position, xmat, offset, half),
        lambda: task.prop.key_points_at(position, xmat)),
       ("contact count", lambda: numpy_count(contact.geom1, contact.geom2, masks[0], masks[1]),

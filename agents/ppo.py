@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.networks import build_networks, collect_normalizer_statistics
+from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
 from agents.training_log import TrainingLog, plot_learning_curve
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
@@ -78,10 +79,12 @@ def _collector(config, actor, frames_left, seed):
     raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
   common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left,
                 auto_register_policy_transforms=False)
+  # The actor's own draw, without a distribution object per call (bit for bit the same).
+  policy = SamplingPolicy(actor)
   if kind == "single":
-    return Collector(make_grasp_env, actor, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
+    return Collector(make_grasp_env, policy, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
   return MultiSyncCollector(
-      [make_grasp_env] * workers, actor, num_workers=workers,
+      [make_grasp_env] * workers, policy, num_workers=workers,
       # Each worker seeds its torch generator (its policy's sampling noise) too.
       create_env_kwargs=[dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i)
                          for i in range(workers)],

@@ -7,7 +7,9 @@ Measured in one run, on grasp/train (arm mount unless --mount floating):
 * raw x2 processes: two raw loops side by side (the two-core ceiling);
 * single: TorchRL ``Collector`` over one environment;
 * parallel: TorchRL's default scale-out, one ``Collector`` over ``ParallelEnv(2)``;
-* multisync: ``MultiSyncCollector`` with two worker processes, one env each;
+  (these two act with the ``ProbabilisticActor`` itself, as TorchRL does);
+* multisync: ``MultiSyncCollector`` with two worker processes, one env each,
+  acting through ``agents.sampling_policy.SamplingPolicy`` as training does;
 * multisync x4 / x8 / x16 / x32: the same with 4 to 32 environments stepped
   together per worker (``GraspEnv(num_envs=N)``), 4000 frames per batch as in
   the training config (x8 is the training default).
@@ -36,6 +38,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from agents.config import load_config
 from agents.networks import build_networks
+from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
 from graspsuite import suite
 
@@ -96,6 +99,7 @@ def main():
   kwargs = {"task": "train", "task_kwargs": {"mount": args.mount}}
   probe = make_grasp_env(seed=0, **kwargs)
   actor, _, _ = build_networks(probe.observation_spec["observation"].shape[-1], probe.action_spec)
+  policy = SamplingPolicy(actor)  # what training collects with (TorchRL's set-ups: the actor)
   batch = 1000
   total = args.frames + 2 * batch
 
@@ -106,7 +110,7 @@ def main():
   def multisync(per_worker):
     """Two workers, ``per_worker`` environments each, the training batch size."""
     return MultiSyncCollector(
-        [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=4 * batch,
+        [make_grasp_env] * 2, policy, num_workers=2, frames_per_batch=4 * batch,
         total_frames=5 * 4 * batch,
         create_env_kwargs=[dict(kwargs, seed=per_worker * i, num_envs=per_worker)
                            for i in range(2)],
@@ -120,7 +124,7 @@ def main():
           ParallelEnv(2, make_grasp_env, create_env_kwargs=[dict(kwargs, seed=i) for i in range(2)]),
           actor, frames_per_batch=batch, total_frames=total), args.frames),
       "multisync(2)": (lambda: MultiSyncCollector(
-          [make_grasp_env] * 2, actor, num_workers=2, frames_per_batch=batch, total_frames=total,
+          [make_grasp_env] * 2, policy, num_workers=2, frames_per_batch=batch, total_frames=total,
           create_env_kwargs=[dict(kwargs, seed=i) for i in range(2)], cat_results="stack",
           weight_sync_schemes=sync()), args.frames),
   }

@@ -27,6 +27,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from agents.networks import build_networks
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
+from collection import collector_rate  # the sibling benchmark's timing loop
 
 TASK = {"task": "train", "task_kwargs": {"mount": "arm"}}
 
@@ -46,19 +47,11 @@ def plain_rate(envs, frames, seed=0):
   return seen / (time.perf_counter() - start)
 
 
-def collector_rate(env, actor, frames):
+def collector_over(env, policy, frames):
   """frames/s of a Collector over ``env``, after its first batch."""
   batch = 1000
-  collector = Collector(env, actor, frames_per_batch=batch, total_frames=frames + batch,
-                        auto_register_policy_transforms=False)
-  iterator = iter(collector)
-  next(iterator)
-  start, seen = time.perf_counter(), 0
-  for data in iterator:
-    seen += data.numel()
-  rate = seen / (time.perf_counter() - start)
-  collector.shutdown()
-  return rate
+  return collector_rate(Collector(env, policy, frames_per_batch=batch, total_frames=frames + batch,
+                                  auto_register_policy_transforms=False), frames)
 
 
 def main():
@@ -77,7 +70,7 @@ def main():
     for (n, name), measured in ratios.items():
       composer_envs = envs[n]._envs  # pylint: disable=protected-access
       before = plain_rate(composer_envs, args.frames)
-      rate = collector_rate(envs[n], policies[name], args.frames)
+      rate = collector_over(envs[n], policies[name], args.frames)
       after = plain_rate(composer_envs, args.frames)
       measured.append(rate / (0.5 * (before + after)))
   print(f"grasp/train, mount=arm, one process, {args.repeats} rounds")

@@ -332,7 +332,7 @@ class GraspTask(GraspWorld):
       return
     hand_points = physics.data.site_xpos[self._indices(physics)["grasp_sites"]]
     points = self._key_points(physics)
-    nearest = np.linalg.norm(hand_points[:, None] - points[None], axis=-1).min()
+    nearest = rewards.nearest_distances(hand_points, points).min()
     if nearest >= scenarios.MOVE_OUT_TRIGGER_DISTANCE:
       return
     normal = physics.bind(self.hand.palm_site).xmat.reshape(3, 3)[:, 2]

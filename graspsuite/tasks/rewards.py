@@ -160,7 +160,7 @@ class ConvexHullTest:
     """Boolean mask of ``points`` (n, 3) inside the hull of ``vertices`` (m, 3)."""
     points = np.ascontiguousarray(points, dtype=float)
     vertices = np.ascontiguousarray(vertices, dtype=float)
-    inside = np.zeros(len(points), dtype=bool)
+    inside = np.empty(len(points), dtype=bool)  # _facet_test clears it first
     outcome = _facet_test(points, vertices, self._facets, self._tolerance, inside)
     if outcome != _FACETS_STALE:
       return inside

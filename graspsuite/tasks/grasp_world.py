@@ -24,8 +24,8 @@ from graspsuite.entities.barrett_hand import BarrettHand
 from graspsuite.entities.floating_mount import FloatingMount
 from graspsuite.entities.panda_arm import PandaArm
 from graspsuite.entities.props import Prop, make_prop
-from graspsuite.tasks.contacts import count_contacts, geom_mask
 from graspsuite.per_model import PerModel
+from graspsuite.tasks.contacts import count_contacts, geom_mask
 
 CONTROL_TIMESTEP = 0.02  # 50 Hz high-level loop (paper)
 PHYSICS_TIMESTEP = 0.002  # 500 Hz low-level loop (paper)

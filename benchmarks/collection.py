@@ -43,16 +43,24 @@ from agents.torchrl_env import make_grasp_env
 from graspsuite import suite
 
 
+def plain_rate(envs, frames, seed=0):
+  """frames/s of composer environments stepped in turn with random actions."""
+  rng = np.random.default_rng(seed)
+  spec = envs[0].action_spec()
+  for env in envs:
+    env.reset()
+  start, seen = time.perf_counter(), 0
+  while seen < frames:
+    for env in envs:
+      if env.step(rng.uniform(spec.minimum, spec.maximum)).last():
+        env.reset()
+      seen += 1
+  return seen / (time.perf_counter() - start)
+
+
 def raw_rate(task_kwargs, frames):
-  env = suite.load("grasp", "train", seed=0, task_kwargs=task_kwargs)
-  spec = env.action_spec()
-  rng = np.random.default_rng(0)
-  env.reset()
-  start = time.perf_counter()
-  for _ in range(frames):
-    if env.step(rng.uniform(spec.minimum, spec.maximum)).last():
-      env.reset()
-  return frames / (time.perf_counter() - start)
+  """frames/s of one grasp/train environment in a plain loop."""
+  return plain_rate([suite.load("grasp", "train", seed=0, task_kwargs=task_kwargs)], frames)
 
 
 def _raw_rate_worker(task_kwargs, frames, queue):

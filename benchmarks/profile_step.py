@@ -23,6 +23,13 @@ import numpy as np
 from graspsuite import suite
 
 
+def _run(env, actions):
+  """Steps a reset ``env`` through ``actions``, resetting at episode ends."""
+  for action in actions:
+    if env.step(action).last():
+      env.reset()
+
+
 def _time_phases(env, actions):
   """µs per control step by phase; patches the environment's parts in place."""
   spent = collections.Counter()
@@ -50,9 +57,7 @@ def _time_phases(env, actions):
   # pylint: enable=protected-access
   env.reset()
   start = time.perf_counter()
-  for action in actions:
-    if env.step(action).last():
-      env.reset()
+  _run(env, actions)
   total = time.perf_counter() - start
   steps = len(actions)
   rows = [(label, seconds / steps * 1e6) for label, seconds in spent.most_common()]
@@ -80,14 +85,9 @@ def main():
     print(f"  {micros:7.1f} us  {100 * micros / total:4.1f} %  {label}")
   if args.cprofile:
     env = suite.load("grasp", args.task, seed=0, task_kwargs=kwargs)
+    env.reset()
     profiler = cProfile.Profile()
-
-    def run():
-      env.reset()
-      for action in actions:
-        if env.step(action).last():
-          env.reset()
-    profiler.runcall(run)
+    profiler.runcall(_run, env, actions)
     pstats.Stats(profiler).sort_stats("tottime").print_stats(15)
 
 

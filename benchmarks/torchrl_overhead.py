@@ -15,7 +15,6 @@ call alone on a batch of N, and the network inside it.
 from __future__ import annotations
 
 import argparse
-import time
 import timeit
 
 import numpy as np
@@ -27,24 +26,9 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from agents.networks import build_networks
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
-from collection import collector_rate  # the sibling benchmark's timing loop
+from collection import collector_rate, plain_rate  # the sibling benchmark's timing loops
 
 TASK = {"task": "train", "task_kwargs": {"mount": "arm"}}
-
-
-def plain_rate(envs, frames, seed=0):
-  """frames/s of the composer environments stepped in turn with random actions."""
-  rng = np.random.default_rng(seed)
-  spec = envs[0].action_spec()
-  for env in envs:
-    env.reset()
-  start, seen = time.perf_counter(), 0
-  while seen < frames:
-    for env in envs:
-      if env.step(rng.uniform(spec.minimum, spec.maximum)).last():
-        env.reset()
-      seen += 1
-  return seen / (time.perf_counter() - start)
 
 
 def collector_over(env, policy, frames):

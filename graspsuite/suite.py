@@ -6,7 +6,8 @@ Task kwargs (all optional): ``prop`` (cube, cylinder, can, mustard_bottle,
 wood_block), ``ycb_root`` (folder of real YCB meshes), ``test`` (none, lift,
 shake_12, shake_15, lift_and_shake), ``mount`` (arm, floating), ``noise_std``
 (key-point noise, m), ``partial_view`` (bool), ``reward_weights`` (mapping of
-term to weight), ``beta`` (train only), ``breakaway`` (bool),
+term to weight), ``beta`` (train only), ``contact_count`` (regions,
+points), ``lift_probability`` (train only), ``breakaway`` (bool),
 ``privileged_observables`` (bool).
 """
 
@@ -25,7 +26,7 @@ DOMAINS = {"grasp": tuple(SCENARIOS)}
 ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task in tasks)
 
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
-               "beta", "breakaway", "privileged_observables")
+               "beta", "contact_count", "lift_probability", "breakaway", "privileged_observables")
 # The MJCF never changes between episodes: compile it once.
 _ENVIRONMENT_DEFAULTS = {"strip_singleton_obs_buffer_dim": True, "max_reset_attempts": 10,
                          "recompile_mjcf_every_episode": False}

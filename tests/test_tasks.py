@@ -290,3 +290,76 @@ def test_scripted_baseline_lifts_the_cube_in_at_least_8_of_10_static_episodes():
                                                             "privileged_observables": True})
   successes = sum(bool(_scripted_episode(env)[0]["lift"]) for _ in range(10))
   assert successes >= 8
+
+
+@pytest.mark.parametrize("contact_count, expected", [("regions", 1), ("points", 4)])
+def test_a_pad_pressed_flat_on_a_cube_face_is_one_region_and_four_points(contact_count, expected):
+  env = suite.load("grasp", "static", seed=0, task_kwargs={"mount": "floating",
+                                                           "contact_count": contact_count})
+  env.reset()
+  task, physics = env.task, env.physics
+  assert task.contact_count == contact_count
+  task.hand.set_finger_angles(physics, np.zeros(3))
+  task.place_hand(physics, (0.5, 0.0), 0.0)
+  task.place_prop(physics, (0.5 + 0.035 + 0.001, 0.0), 0.0)
+  physics.forward()
+  counts, terms = _push(env, 0.1)
+  # The palm pad alone touches the cube: one region, a contact point at each corner.
+  assert counts[:, 0].max() == expected and counts[:, 1].max() == 0
+  np.testing.assert_array_equal(terms[:, 2], counts[:, 0])
+
+
+def test_region_counts_are_bounded_by_the_hands_regions_in_a_scripted_grasp():
+  counts = {}
+  for contact_count in grasp.CONTACT_COUNTS:
+    env = suite.load("grasp", "static", seed=0, task_kwargs={
+        "mount": "floating", "contact_count": contact_count, "privileged_observables": True})
+    policy, timestep, seen = ScriptedGrasper(), env.reset(), []
+    while not timestep.last():
+      timestep = env.step(policy(timestep.observation))
+      seen.append(timestep.observation["privileged/contact_counts"].copy())
+    counts[contact_count] = np.array(seen)
+  regions, points = counts["regions"], counts["points"]
+  # Same rollout (counting does not act on the physics), fewer regions than points.
+  assert np.all(regions <= points) and points[:, 0].max() > regions[:, 0].max()
+  assert regions[:, 0].max() <= 7 and regions[:, 1].max() <= 10
+  assert regions[-1, 0] >= 3  # the held cube touches the palm and pads of two fingers at least
+
+
+def test_bad_contact_count_and_lift_probability_raise():
+  with pytest.raises(ValueError, match="valid: regions, points"):
+    suite.load("grasp", "train", task_kwargs={"contact_count": "pads"})
+  with pytest.raises(ValueError, match="lift_probability"):
+    suite.load("grasp", "train", task_kwargs={"lift_probability": 1.5})
+  with pytest.raises(ValueError, match="test='none'"):
+    suite.load("grasp", "train", task_kwargs={"lift_probability": 0.5, "test": "lift"})
+
+
+def test_training_lift_share_of_episodes_lifts_and_holds_for_2_s():
+  env = suite.load("grasp", "train", seed=1, task_kwargs={
+      "mount": "floating", "lift_probability": 0.5, "privileged_observables": True})
+  lengths = []
+  for _ in range(12):
+    env.reset()
+    lengths.append(env.task.episode_steps)
+  assert set(lengths) == {grasp.GRASP_STEPS, grasp.GRASP_STEPS + grasp.LIFT_STEPS
+                          + grasp.TRAIN_HOLD_STEPS}
+  assert 3 <= lengths.count(grasp.GRASP_STEPS) <= 9
+  # A lifting episode with the scripted grasp: the hand rises, the cube is held.
+  env = suite.load("grasp", "train", seed=0, task_kwargs={
+      "mount": "floating", "lift_probability": 1.0, "beta": 1.0, "privileged_observables": True})
+  metrics, heights = _scripted_episode(env)
+  assert len(heights) == grasp.GRASP_STEPS + grasp.LIFT_STEPS + grasp.TRAIN_HOLD_STEPS
+  assert heights[-1] - heights[grasp.GRASP_STEPS - 1] == pytest.approx(0.2, abs=0.01)
+  assert metrics["lift"] is True and metrics["terminated_by"] is None
+
+
+def test_training_lift_without_a_grasp_drops_and_ends_with_discount_zero():
+  env = suite.load("grasp", "train", seed=0, task_kwargs={
+      "mount": "floating", "lift_probability": 1.0, "beta": 1.0})
+  timestep, steps = env.reset(), 0
+  while not timestep.last():  # hand still, fingers open: nothing is held
+    timestep = env.step(np.array([0, 0, 0, -2, -2, -2.0]))
+    steps += 1
+  assert steps == grasp.GRASP_STEPS + grasp.LIFT_STEPS + 1
+  assert timestep.discount == 0.0 and env.task.episode_metrics["terminated_by"] == "dropped"

@@ -27,7 +27,7 @@ from dm_control.composer.observation import observable
 
 from graspsuite.per_model import PerModel
 from graspsuite.tasks import initial_states, rewards, scenarios
-from graspsuite.tasks.contacts import count_contacts, geom_mask
+from graspsuite.tasks.contacts import count_contacts, count_touching_geoms, geom_mask
 from graspsuite.tasks.grasp_world import GraspWorld
 from graspsuite.tasks.perception import (PerceptionSettings, centre_in_hand_frame,
                                          observe_key_points)
@@ -41,6 +41,18 @@ HELD_HEIGHT = 0.5 * LIFT_HEIGHT  # m above the resting height while held
 # Training: probability of the normal initial state (the paper's beta; not
 # given there). 0.8 leaves one episode in ten to each special state.
 DEFAULT_BETA = 0.8
+# How r_contact (n_con) and p_collision (n_c) count contacts with the object.
+# "regions": the hand's sensing regions that touch it, at most 7 inner (palm
+# pad, six finger pads) and 10 outer (hand base, three knuckles, six link
+# backs): the paper's "virtual sites for detecting contact". "points":
+# MuJoCo contact points (a flat pad on a cube face makes up to four), the
+# literal reading, kept for the ablation (docs/tasks.md).
+CONTACT_COUNTS = ("regions", "points")
+# Training only: the share of episodes that go on after the grasp phase into
+# the lift (1 s) and a short hold, so that the policy experiences the lift it
+# is evaluated on. The paper's learning path is the 400-step grasp phase alone
+# (lift_probability 0, the default); docs/training.md says why and measures.
+TRAIN_HOLD_STEPS = 100  # 2 s of hold after the 1 s lift
 # A stable grasp, for the recovery time: pads of F3 and of F1 or F2 touch the
 # object (opposition) and the object moves slower than this.
 STABLE_SPEED = 0.1  # m/s
@@ -81,11 +93,16 @@ class GraspTask(GraspWorld):
     reward_weights: a :class:`~graspsuite.tasks.rewards.RewardWeights` or a
       mapping of term name to weight (missing terms keep the paper's weight).
     beta: training only: probability of the normal initial state.
+    contact_count: how n_con and n_c count (:data:`CONTACT_COUNTS`).
+    lift_probability: training only: share of episodes that continue into a
+      lift and a :data:`TRAIN_HOLD_STEPS` hold (dropping the object there
+      ends the episode with discount 0).
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
   def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,
-               reward_weights=None, beta: float = DEFAULT_BETA, **world_kwargs):
+               reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
+               lift_probability: float = 0.0, **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -95,10 +112,22 @@ class GraspTask(GraspWorld):
       raise ValueError(f"unknown test {test!r}; valid: {', '.join(scenarios.TESTS)}")
     if not 0.0 <= beta <= 1.0:
       raise ValueError(f"beta must lie in [0, 1], got {beta}")
+    if contact_count not in CONTACT_COUNTS:
+      raise ValueError(f"unknown contact_count {contact_count!r}; valid: {', '.join(CONTACT_COUNTS)}")
+    if not 0.0 <= lift_probability <= 1.0:
+      raise ValueError(f"lift_probability must lie in [0, 1], got {lift_probability}")
+    if lift_probability > 0 and test != scenarios.TEST_NONE:
+      raise ValueError("lift_probability is for training episodes; it needs test='none'")
     super().__init__(**world_kwargs)
     self._scenario = scenario
     self._test = test
-    self._phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
+    self._count = count_touching_geoms if contact_count == "regions" else count_contacts
+    self._contact_count = contact_count
+    self._lift_probability = float(lift_probability)
+    self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
+    self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
+                                  ("hold", TRAIN_HOLD_STEPS, 0.0)]
+    self._phases = self._grasp_only_phases
     self._episode_steps = sum(steps for _, steps, _ in self._phases)
     self._perception = perception or PerceptionSettings()
     if isinstance(reward_weights, rewards.RewardWeights):
@@ -176,8 +205,16 @@ class GraspTask(GraspWorld):
     return self._beta
 
   @property
+  def contact_count(self):
+    return self._contact_count
+
+  @property
+  def lift_probability(self):
+    return self._lift_probability
+
+  @property
   def episode_steps(self):
-    """Control steps of a full episode (grasp phase plus test phases)."""
+    """Control steps of this episode (grasp phase plus test or training-lift phases)."""
     return self._episode_steps
 
   @property
@@ -238,6 +275,10 @@ class GraspTask(GraspWorld):
     self._episode += 1
     self._perceived = self._terms = self._true_points = self._counts = None
     self._reset_episode_state()
+    self._phases = self._grasp_only_phases
+    if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:
+      self._phases = self._training_lift_phases
+    self._episode_steps = sum(steps for _, steps, _ in self._phases)
     self.lift_velocity = 0.0
     self.hand.reset_coupling(physics)
     physics.data.xfrc_applied[:] = 0.0
@@ -448,12 +489,13 @@ class GraspTask(GraspWorld):
             geom_mask(physics, self.hand.outer_geoms), geom_mask(physics, robot))
 
   def _contact_counts(self, physics):
-    """(n_con, n_c): object contacts with inner pads and with outer hand parts."""
+    """(n_con, n_c): object contacts with inner pads and with outer hand parts,
+    counted as :attr:`contact_count` says."""
     key = (self._episode, physics.time())
     if self._counts is None or self._counts[0] != key:
       prop, inner, outer, _ = self._geom_masks(physics)
-      self._counts = (key, np.array([count_contacts(physics, prop, inner),
-                                     count_contacts(physics, prop, outer)], dtype=float))
+      self._counts = (key, np.array([self._count(physics, prop, inner),
+                                     self._count(physics, prop, outer)], dtype=float))
     return self._counts[1]
 
   def _lookup_indices(self, physics):

@@ -10,18 +10,57 @@ CONFIG_DIR = pathlib.Path(__file__).resolve().parent / "configs"
 DEFAULT_CONFIG = CONFIG_DIR / "ppo_grasp.yaml"
 
 
-def load_config(path=DEFAULT_CONFIG, overrides=()):
-  """The config at ``path`` (a variant may name its base with ``defaults_from``)
-  merged with dotted overrides; unknown override keys raise a ValueError."""
+# Sections whose keys are open: any task kwarg (reward_weights, beta, ...) may
+# be added by a variant config or on the command line; the task checks them.
+OPEN_SECTIONS = ("env.task_kwargs",)
+
+
+def _load_tree(path):
+  """The config at ``path`` merged onto its ``defaults_from`` base, not yet closed."""
   path = pathlib.Path(path)
   if not path.is_file():
     raise FileNotFoundError(f"no config at {str(path)!r}")
   config = OmegaConf.load(path)
   base = config.pop("defaults_from", None)
   if base is not None:
-    config = OmegaConf.merge(load_config(path.parent / base), config)
+    config = OmegaConf.merge(_load_tree(path.parent / base), config)
+  return config
+
+
+def load_config(path=DEFAULT_CONFIG, overrides=()):
+  """The config at ``path`` (a variant may name its base with ``defaults_from``)
+  merged with dotted overrides; unknown override keys raise a ValueError,
+  except under :data:`OPEN_SECTIONS`."""
+  config = _load_tree(path)
   OmegaConf.set_struct(config, True)
+  for section in OPEN_SECTIONS:
+    node = OmegaConf.select(config, section)
+    if node is not None:
+      OmegaConf.set_struct(node, False)
   try:
-    return OmegaConf.merge(config, OmegaConf.from_dotlist(list(overrides)))
+    merged = OmegaConf.merge(config, OmegaConf.from_dotlist(list(overrides)))
   except Exception as error:  # omegaconf raises its own ConfigKeyError
-    raise ValueError(f"bad override in {list(overrides)}: {error}") from error
+    raise ValueError(f"bad override in {list(overrides)}: {str(error).splitlines()[0]}") from None
+  for override in overrides:
+    key = override.split("=", 1)[0]
+    _check_type(key, OmegaConf.select(config, key), OmegaConf.select(merged, key))
+  return merged
+
+
+def _kind(value):
+  if isinstance(value, bool):
+    return "a boolean (true or false)"
+  if isinstance(value, (int, float)):
+    return "a number"
+  if isinstance(value, str):
+    return "a string"
+  return None
+
+
+def _check_type(key, old, new):
+  """An override keeps the kind of value the config had (a number stays a number)."""
+  expected = _kind(old)
+  if old is None or expected is None or expected == "a string":
+    return
+  if _kind(new) != expected:
+    raise ValueError(f"bad override {key}={new!r}: {key} takes {expected} (the config has {old!r})")

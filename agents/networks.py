@@ -1,7 +1,8 @@
 """Actor and critic of the paper: MLPs with two hidden layers of 64 units.
 
-Both start with the same fixed observation normaliser, whose statistics are
-estimated once from random-action rollouts and saved with the weights.
+Both start with the same fixed observation normaliser, saved with the
+weights: fixed physical scales (:mod:`agents.observation_scales`, the
+default) or statistics estimated once from random-action rollouts.
 """
 
 from __future__ import annotations
@@ -15,21 +16,43 @@ from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 _ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
 
 
+CLIP = 10.0  # normalised inputs are clipped to +-CLIP
+
+
 class ObservationNormalizer(nn.Module):
-  """(x - mean) / std, clipped to +-10; statistics are buffers (saved, not trained)."""
+  """(y - loc) / scale clipped to +-10, with y = log(1 + x) where ``log_mask``
+  is set and y = x elsewhere; all three are buffers (saved, not trained)."""
 
   def __init__(self, size):
     super().__init__()
     self.register_buffer("loc", torch.zeros(size))
     self.register_buffer("scale", torch.ones(size))
+    self.register_buffer("log_mask", torch.zeros(size, dtype=torch.bool))
 
   def set_statistics(self, observations, min_std=1e-2):
+    """Mean and spread of observed rows (no log compression)."""
     observations = torch.as_tensor(observations, dtype=torch.float32)
+    self.log_mask.zero_()
     self.loc.copy_(observations.mean(0))
     self.scale.copy_(observations.std(0).clamp_min(min_std))
 
+  def set_physical_scales(self, log_mask, loc, scale):
+    """Fixed per-input scales (:func:`agents.observation_scales.physical_statistics`)."""
+    if log_mask.shape != self.loc.shape:
+      raise ValueError(f"physical scales cover {log_mask.shape[0]} inputs, the observation "
+                       f"has {self.loc.shape[0]}")
+    self.log_mask.copy_(log_mask)
+    self.loc.copy_(loc)
+    self.scale.copy_(scale)
+
+  def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs):
+    # Checkpoints from before log compression have no mask: none was applied.
+    state_dict.setdefault(prefix + "log_mask", torch.zeros_like(self.log_mask))
+    super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
+
   def forward(self, observation):
-    return ((observation - self.loc) / self.scale).clamp(-10.0, 10.0)
+    compressed = torch.where(self.log_mask, torch.log1p(observation.clamp_min(0.0)), observation)
+    return ((compressed - self.loc) / self.scale).clamp(-CLIP, CLIP)
 
 
 def collect_normalizer_statistics(env, steps, seed=0):

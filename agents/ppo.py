@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.networks import build_networks, collect_normalizer_statistics
+from agents.observation_scales import physical_statistics
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
 from agents.training_log import TrainingLog, plot_learning_curve
@@ -34,6 +35,7 @@ from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
 COLLECTOR_KINDS = ("single", "multisync")
+NORMALIZATION_KINDS = ("physical", "random_steps")
 
 
 class EpisodeTracker:
@@ -130,9 +132,16 @@ def train(config, resume=False, progress=True):
     torch.set_rng_state(state["torch_rng"])
     iteration, frames = state["iteration"], state["frames"]
   else:
-    observations = collect_normalizer_statistics(probe_env, int(config.normalization.init_steps),
-                                                 seed=int(config.seed))
-    normalizer.set_statistics(observations)
+    kind = config.normalization.kind
+    if kind not in NORMALIZATION_KINDS:
+      raise ValueError(f"unknown normalization kind {kind!r}; valid: {', '.join(NORMALIZATION_KINDS)}")
+    if kind == "physical":
+      normalizer.set_physical_scales(*physical_statistics())
+    else:
+      observations = collect_normalizer_statistics(probe_env, int(config.normalization.init_steps),
+                                                   seed=int(config.seed))
+      normalizer.set_statistics(observations)
+  reward_scale = float(ppo.reward_scale)
   total_frames = int(config.collector.total_frames)
   frames_left = max(total_frames - frames, 0)
   summary = {"iterations": iteration, "frames": frames, "checkpoint": str(checkpoint_path)}
@@ -162,6 +171,8 @@ def train(config, resume=False, progress=True):
       collect_seconds = time.perf_counter() - start
       update_start = time.perf_counter()
       finished = tracker.update(data)
+      # The critic learns scaled returns; the logs keep the task's reward.
+      data["next", "reward"] = data["next", "reward"] * reward_scale
       with torch.no_grad():
         advantage(data)
       buffer.empty()

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from agents.checkpoint import load_checkpoint
-from agents.config import load_config
+from agents.config import CONFIG_DIR, load_config
 from agents.policies import TrainedPolicy
 from agents.ppo import train
 from graspsuite import suite
@@ -96,3 +96,29 @@ def test_seeded_two_worker_runs_repeat_exactly(tmp_path):
     losses.append([(r["loss_objective"], r["loss_critic"]) for r in _rows(tmp_path / run)])
   assert len(losses[0]) == 2
   assert losses[0] == losses[1]
+
+
+def test_a_variant_config_and_the_command_line_may_add_task_kwargs(tmp_path):
+  variant = tmp_path / "variant.yaml"
+  variant.write_text("defaults_from: " + str(CONFIG_DIR / "ppo_grasp.yaml") + "\n"
+                     "env:\n  task_kwargs:\n    reward_weights:\n      obj_vel: -10.0\n")
+  config = load_config(variant, ["env.task_kwargs.lift_probability=0.5",
+                                 "env.task_kwargs.reward_weights.contact=1.0"])
+  assert dict(config.env.task_kwargs.reward_weights) == {"obj_vel": -10.0, "contact": 1.0}
+  assert config.env.task_kwargs.lift_probability == 0.5
+  with pytest.raises(ValueError, match="bad override"):
+    load_config(variant, ["network.width=3"])
+
+
+def test_reward_scale_shrinks_the_critic_targets_not_the_logged_return(tmp_path):
+  rows = {}
+  for scale in ("1.0", "0.01"):
+    config = load_config(overrides=TINY + [
+        "collector.total_frames=400", f"ppo.reward_scale={scale}", "ppo.epochs=1",
+        "env.task_kwargs.lift_probability=0.0", f"logging.output_dir={tmp_path / scale}"])
+    train(config, progress=False)
+    rows[scale] = _rows(tmp_path / scale)[0]
+  # Same seed, same first batch: same episode terms logged, unscaled.
+  for key in ("term_dist_tips", "term_contact"):
+    assert rows["1.0"].get(key) == rows["0.01"].get(key)
+  assert float(rows["0.01"]["loss_critic"]) < 0.01 * float(rows["1.0"]["loss_critic"])

@@ -18,7 +18,8 @@ collector:
   total_frames: 20000000
 
 normalization:
-  init_steps: 4000          # random-action steps for the observation statistics
+  kind: physical            # physical (agents/observation_scales.py) | random_steps
+  init_steps: 4000          # random_steps only: random-action steps for the statistics
 
 network:
   hidden: [64, 64]          # paper: two hidden layers of 64 units
@@ -36,6 +37,7 @@ ppo:
   critic_coeff: 0.5
   max_grad_norm: 0.5
   normalize_advantage: true
+  reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
 
 logging:
   output_dir: outputs/ppo_grasp

@@ -1,11 +1,26 @@
-"""Checkpoints written atomically: a killed run never leaves a half-written file."""
+"""Checkpoints: written atomically, read without running code.
+
+A killed run never leaves a half-written file (the state goes to a temporary
+file that replaces the old one in one rename). Reading uses
+``torch.load(..., weights_only=True)``: tensors and plain data only, so a file
+from someone else cannot run code when it is opened; a file that needs more,
+or is not a checkpoint at all, raises :class:`CheckpointError` with its path.
+"""
 
 from __future__ import annotations
 
 import os
 import pathlib
+import pickle
 
 import torch
+
+# What every graspsuite checkpoint holds (agents.ppo writes these and more).
+REQUIRED_KEYS = ("actor", "config", "iteration", "frames")
+
+
+class CheckpointError(ValueError):
+  """A file that is not a readable graspsuite checkpoint."""
 
 
 def save_checkpoint(path, state):
@@ -19,7 +34,22 @@ def save_checkpoint(path, state):
 
 
 def load_checkpoint(path):
+  """The state dict saved at ``path``; tensors and plain data only."""
   path = pathlib.Path(path)
   if not path.is_file():
     raise FileNotFoundError(f"no checkpoint at {str(path)!r}")
-  return torch.load(path, map_location="cpu", weights_only=False)
+  try:
+    state = torch.load(path, map_location="cpu", weights_only=True)
+  except pickle.UnpicklingError as error:
+    first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+    raise CheckpointError(f"not a graspsuite checkpoint ({path}): it holds more than tensors and "
+                          f"plain data and is refused unopened ({first})") from None
+  except (RuntimeError, EOFError, OSError, ValueError, AttributeError, TypeError) as error:
+    raise CheckpointError(f"not a graspsuite checkpoint ({path}): {type(error).__name__}: "
+                          f"{str(error).strip().splitlines()[0] if str(error).strip() else ''}"
+                          ) from None
+  if not isinstance(state, dict) or any(key not in state for key in REQUIRED_KEYS):
+    found = sorted(state) if isinstance(state, dict) else type(state).__name__
+    raise CheckpointError(f"not a graspsuite checkpoint ({path}): expected the keys "
+                          f"{', '.join(REQUIRED_KEYS)}, found {found}")
+  return state

@@ -17,6 +17,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from tqdm import tqdm  # noqa: E402
 
+from agents.cli import reports_bad_input  # noqa: E402
 from agents.scripted import ScriptedGrasper  # noqa: E402
 from agents.video import VideoRecorder  # noqa: E402
 from graspsuite import suite  # noqa: E402
@@ -68,6 +69,7 @@ def run_demo(output, task="static", mount="arm", prop="cube", trials=1, seed=0, 
   return results
 
 
+@reports_bad_input("python -m agents.demo")
 def main(argv=None):
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--output", default="outputs/demo", help="folder for demo.mp4 and results.json")

@@ -24,6 +24,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
+from agents.cli import reports_bad_input, writable_folder
 from graspsuite.tasks.grasp import GRASP_STEPS
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
 
@@ -175,6 +176,11 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
              props=False, task_kwargs=None, output="outputs/evaluation", plot=True, progress=True):
   """Runs the evaluation; returns the summary dict (also written to ``output``)."""
   task_kwargs = dict(task_kwargs or {})
+  output = writable_folder(output)
+  # Load and check the policy (and its checkpoint) once here, before any
+  # worker starts: a bad file is one clear error, not a pool of failing workers.
+  from agents.policies import make_policy  # pylint: disable=import-outside-toplevel
+  make_policy(policy, checkpoint)
   jobs = [(row, seed + k, None, False) for row in rows for k in range(trials)]
   if props:
     jobs += [("static", seed + k, prop, False) for prop in UNSEEN_PROPS for k in range(trials)]
@@ -190,8 +196,6 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   else:
     _worker_init(*init)
     records = [_run(job) for job in tqdm(jobs, disable=not progress, desc="trials")]
-  output = pathlib.Path(output)
-  output.mkdir(parents=True, exist_ok=True)
   canonical = None
   if plot:
     canonical = records.pop()
@@ -209,6 +213,7 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   return summary
 
 
+@reports_bad_input("python -m agents.evaluate")
 def main(argv=None):
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--policy", default="trained", choices=("trained", "scripted", "random"))

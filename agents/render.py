@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import pathlib
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from agents.cli import reports_bad_input, writable_folder  # noqa: E402
 from agents.policies import POLICY_KINDS, make_policy  # noqa: E402
 from agents.video import VideoRecorder  # noqa: E402
 from graspsuite import suite  # noqa: E402
@@ -22,9 +24,10 @@ from graspsuite.tasks.scenarios import TESTS  # noqa: E402
 def render(task="static", policy="trained", checkpoint=None, test="none", seed=0, mount="arm",
            prop="cube", camera="side", width=480, height=352, fps=25, output="outputs/video.mp4"):
   """Runs one episode and writes its video; returns (path, frames, episode metrics)."""
+  writable_folder(pathlib.Path(output).parent)
+  actor = make_policy(policy, checkpoint, seed)
   env = suite.load("grasp", task, seed=seed, task_kwargs={
       "test": test, "mount": mount, "prop": prop, "privileged_observables": True})
-  actor = make_policy(policy, checkpoint, seed)
   recorder = VideoRecorder(camera=camera, width=width, height=height, fps=fps)
   actor.reset()
   timestep = env.reset()
@@ -35,6 +38,7 @@ def render(task="static", policy="trained", checkpoint=None, test="none", seed=0
   return recorder.save(output), len(recorder.frames), env.task.episode_metrics
 
 
+@reports_bad_input("python -m agents.render")
 def main(argv=None):
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--task", default="static", choices=[t for _, t in suite.ALL_TASKS])

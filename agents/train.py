@@ -11,10 +11,12 @@ from __future__ import annotations
 import argparse
 import json
 
+from agents.cli import reports_bad_input
 from agents.config import DEFAULT_CONFIG, load_config
 from agents.ppo import train
 
 
+@reports_bad_input("python -m agents.train")
 def main(argv=None):
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--config", default=str(DEFAULT_CONFIG))

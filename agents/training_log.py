@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import pathlib
 
+from agents.cli import reports_bad_input
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 
 COLUMNS = (("iteration", "frames", "fps", "collect_seconds", "update_seconds", "episodes",
@@ -87,6 +88,7 @@ def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None
   return png_path
 
 
+@reports_bad_input("python -m agents.training_log")
 def main(argv=None):
   """Draws the learning curve of a (possibly still running or killed) run."""
   import argparse  # pylint: disable=import-outside-toplevel

@@ -45,13 +45,14 @@ class EpisodeTracker:
     self._sums = None
 
   def update(self, data):
-    """Statistics of the episodes that ended in ``data`` ([..., time])."""
+    """Statistics of the episodes that ended in ``data`` ([..., time]): one row
+    per episode of (return, length, the term sums, physics error, stable grasp)."""
     nxt = data["next"]
     reward, terms = nxt["reward"], nxt["reward_terms"]
-    done, stable = nxt["done"], nxt["stable_grasp"]
+    done, stable, physics = nxt["done"], nxt["stable_grasp"], nxt["physics_error"]
     steps = reward.shape[-2]  # [..., time, 1]: flatten workers and batched envs
-    reward, terms, done, stable = (x.reshape(-1, steps, x.shape[-1])
-                                   for x in (reward, terms, done, stable))
+    reward, terms, done, stable, physics = (x.reshape(-1, steps, x.shape[-1])
+                                            for x in (reward, terms, done, stable, physics))
     envs = reward.shape[0]
     if self._sums is None or self._sums.shape[0] != envs:
       self._sums = torch.zeros(envs, 2 + len(TERM_NAMES))
@@ -61,7 +62,7 @@ class EpisodeTracker:
       self._sums[:, 1] += 1
       self._sums[:, 2:] += terms[:, t]
       for e in torch.nonzero(done[:, t, 0]).flatten().tolist():
-        finished.append(torch.cat([self._sums[e], stable[e, t]]))
+        finished.append(torch.cat([self._sums[e], physics[e, t], stable[e, t]]))
         self._sums[e] = 0
     return torch.stack(finished) if finished else None
 
@@ -202,13 +203,14 @@ def train(config, resume=False, progress=True):
       row.update(loss_objective=mean_losses[0], loss_critic=mean_losses[1],
                  loss_entropy=mean_losses[2])
       if finished is not None:
-        row.update(episodes=len(finished), episode_return=finished[:, 0].mean().item(),
+        row.update(episodes=len(finished), physics_errors=int(finished[:, -2].sum().item()),
+                   episode_return=finished[:, 0].mean().item(),
                    episode_length=finished[:, 1].mean().item(),
                    success_rate=finished[:, -1].mean().item())
         for k, name in enumerate(TERM_NAMES):
           row[f"term_{name}"] = finished[:, 2 + k].mean().item()
       else:
-        row["episodes"] = 0
+        row.update(episodes=0, physics_errors=0)
       log.write(row)
       bar.update(data.numel())
       bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])

@@ -5,7 +5,8 @@ writing ``task._random``, which composer tasks lack; this small ``EnvBase``
 does both properly. It returns the paper's state as one float32
 ``observation`` vector (the task's policy observables, concatenated in the
 task's order), the six unweighted reward terms as ``reward_terms`` (for
-logging), and ``stable_grasp`` (1 while the hand holds the object stably).
+logging), ``stable_grasp`` (1 while the hand holds the object stably) and
+``physics_error`` (1 on the step where unstable physics ended the episode).
 Failures end an episode as ``terminated``; the time limit as ``truncated``.
 
 With ``num_envs > 1`` one process steps that many independent environments
@@ -58,6 +59,7 @@ class GraspEnv(EnvBase):
                               device=device),
         reward_terms=Unbounded(shape=batch + (len(TERM_NAMES),), dtype=torch.float32, device=device),
         stable_grasp=Unbounded(shape=batch + (1,), dtype=torch.float32, device=device),
+        physics_error=Unbounded(shape=batch + (1,), dtype=torch.float32, device=device),
         shape=batch)
     low = torch.tensor(spec.minimum, dtype=torch.float32).expand(batch + spec.shape)
     high = torch.tensor(spec.maximum, dtype=torch.float32).expand(batch + spec.shape)
@@ -102,14 +104,16 @@ class GraspEnv(EnvBase):
     return (np.empty((n, self._observation_size), dtype=np.float32),
             np.empty((n, len(TERM_NAMES)), dtype=np.float32),
             np.zeros((n, 1), dtype=np.float32), np.zeros((n, 1), dtype=np.float32),
+            np.zeros((n, 1), dtype=np.float32),
             np.zeros((n, 1), dtype=bool), np.zeros((n, 1), dtype=bool))
 
-  def _pack(self, observation, terms, stable, reward, done, terminated):
+  def _pack(self, observation, terms, stable, physics_error, reward, done, terminated):
     """Wraps the per-step arrays in a tensordict of the env's batch size."""
     data = {
         "observation": torch.from_numpy(observation),
         "reward_terms": torch.from_numpy(terms),
         "stable_grasp": torch.from_numpy(stable),
+        "physics_error": torch.from_numpy(physics_error),
         "done": torch.from_numpy(done),
         "terminated": torch.from_numpy(terminated),
         "truncated": torch.from_numpy(done & ~terminated),
@@ -123,7 +127,7 @@ class GraspEnv(EnvBase):
     mask = None
     if tensordict is not None and "_reset" in tensordict.keys():
       mask = tensordict["_reset"].reshape(-1).tolist()
-    observation, terms, stable, reward, done, terminated = self._new_arrays()
+    observation, terms, stable, physics_error, reward, done, terminated = self._new_arrays()
     for i, env in enumerate(self._envs):
       if mask is None or mask[i]:
         self._write_observation(env.reset(), self._last_obs[i])
@@ -132,12 +136,13 @@ class GraspEnv(EnvBase):
         terms[i] = env.task.reward_term_array
         stable[i] = float(env.task.stable_grasp_now)
       observation[i] = self._last_obs[i]
-    return self._pack(observation, terms, stable, reward, done, terminated).exclude("reward")
+    return self._pack(observation, terms, stable, physics_error, reward, done,
+                      terminated).exclude("reward")
 
   def _step(self, tensordict):
     actions = tensordict["action"].detach().cpu().numpy().astype(np.float64).reshape(
         self._num_envs, -1)
-    observation, terms, stable, reward, done, terminated = self._new_arrays()
+    observation, terms, stable, physics_error, reward, done, terminated = self._new_arrays()
     for i, (env, action) in enumerate(zip(self._envs, actions)):
       timestep = env.step(action)
       self._write_observation(timestep, observation[i])
@@ -148,8 +153,9 @@ class GraspEnv(EnvBase):
       if timestep.last():
         done[i] = True
         terminated[i] = timestep.discount == 0.0
+        physics_error[i] = float(task.physics_failed)
     self._last_obs[:] = observation
-    return self._pack(observation, terms, stable, reward, done, terminated)
+    return self._pack(observation, terms, stable, physics_error, reward, done, terminated)
 
   def _set_seed(self, seed):
     # A composer environment draws everything from the random state it was

@@ -10,7 +10,8 @@ from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 
 COLUMNS = (("iteration", "frames", "fps", "collect_seconds", "update_seconds", "episodes",
             "episode_return", "episode_length", "success_rate", "loss_objective", "loss_critic",
-            "loss_entropy") + tuple(f"term_{name}" for name in TERM_NAMES))
+            "loss_entropy") + tuple(f"term_{name}" for name in TERM_NAMES)
+           + ("physics_errors",))  # episodes ended by unstable physics
 
 
 class TrainingLog:

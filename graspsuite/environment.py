@@ -16,6 +16,13 @@ buffer of one). It then calls ``physics.step(n_sub_steps)``, one
 ``mj_step`` call for the whole control step, and fast-forwards the updater's
 step counter. Otherwise it falls back to composer's loop. Both paths give
 bitwise identical trajectories (``tests/test_environment.py``).
+
+When MuJoCo reports an unstable state (a bad-qacc or non-finite warning) and
+the environment was built not to raise (the suite's default), the step ends
+the episode with reward 0 and discount 0, as composer does, and a task with a
+``physics_diverged()`` method is told, so that it can record why the episode
+ended (:class:`~graspsuite.tasks.grasp.GraspTask` sets
+``terminated_by="physics"``).
 """
 
 from __future__ import annotations
@@ -96,6 +103,8 @@ class GraspEnvironment(composer.Environment):
     """After-step hooks, the last observation update, reward and step type,
     exactly as ``composer.Environment.step``."""
     self._hooks.after_step(self._physics_proxy, self._random_state)
+    if physics_is_divergent and hasattr(self._task, "physics_diverged"):
+      self._task.physics_diverged()
     self._observation_updater.update()
     if not physics_is_divergent:
       reward = self._task.get_reward(self._physics_proxy)

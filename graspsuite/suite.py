@@ -28,8 +28,11 @@ ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task i
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
                "beta", "contact_count", "lift_probability", "breakaway", "privileged_observables")
 # The MJCF never changes between episodes: compile it once.
+# An unstable physics state ends the episode (terminated_by="physics") instead
+# of raising: a long training run goes on past one bad step.
 _ENVIRONMENT_DEFAULTS = {"strip_singleton_obs_buffer_dim": True, "max_reset_attempts": 10,
-                         "recompile_mjcf_every_episode": False}
+                         "recompile_mjcf_every_episode": False,
+                         "raise_exception_on_physics_error": False}
 
 
 def build_task(task_name, **task_kwargs):
@@ -59,7 +62,8 @@ def load(domain, task, seed=None, task_kwargs=None, environment_kwargs=None):
       ``single_call_substeps`` (default True; False runs composer's own
       per-substep loop, same trajectories, slower) (defaults:
       ``strip_singleton_obs_buffer_dim=True``, ``max_reset_attempts=10``,
-      ``recompile_mjcf_every_episode=False``).
+      ``recompile_mjcf_every_episode=False``,
+      ``raise_exception_on_physics_error=False``).
   """
   if domain not in DOMAINS:
     raise ValueError(f"unknown domain {domain!r}; valid domains: {', '.join(DOMAINS)}")

@@ -93,3 +93,18 @@ def test_bad_actions_raise_a_clear_error(action):
   env.reset()
   with pytest.raises(ValueError, match="6 finite numbers"):
     env.step(action)
+
+
+def test_unstable_physics_ends_the_episode_and_says_so():
+  env = suite.load("grasp", "train", seed=0, task_kwargs={"mount": "floating"})
+  env.reset()
+  for _ in range(3):
+    env.step(np.zeros(6))
+  env.physics.data.qvel[:] = 1e12  # an absurd velocity: MuJoCo flags the state invalid
+  timestep = env.step(np.zeros(6))
+  assert timestep.last() and timestep.discount == 0.0 and timestep.reward == 0.0
+  assert env.task.episode_metrics["terminated_by"] == "physics" and env.task.physics_failed
+  # The next episode starts clean.
+  env.reset()
+  assert not env.task.physics_failed
+  assert np.isfinite(env.step(np.zeros(6)).reward)

@@ -122,3 +122,21 @@ def test_reward_scale_shrinks_the_critic_targets_not_the_logged_return(tmp_path)
   for key in ("term_dist_tips", "term_contact"):
     assert rows["1.0"].get(key) == rows["0.01"].get(key)
   assert float(rows["0.01"]["loss_critic"]) < 0.01 * float(rows["1.0"]["loss_critic"])
+
+
+def test_episode_tracker_counts_episodes_ended_by_unstable_physics():
+  from tensordict import TensorDict  # pylint: disable=import-outside-toplevel
+  from agents.ppo import EpisodeTracker  # pylint: disable=import-outside-toplevel
+  envs, steps = 2, 3
+  done = torch.zeros(envs, steps, 1, dtype=torch.bool)
+  done[0, 1] = done[1, 2] = True
+  physics = torch.zeros(envs, steps, 1)
+  physics[1, 2] = 1.0
+  data = TensorDict({"next": TensorDict({
+      "reward": torch.ones(envs, steps, 1), "reward_terms": torch.zeros(envs, steps, 6),
+      "done": done, "stable_grasp": torch.zeros(envs, steps, 1), "physics_error": physics},
+      batch_size=[envs, steps])}, batch_size=[envs, steps])
+  finished = EpisodeTracker().update(data)
+  assert finished.shape == (2, 2 + 6 + 2)
+  assert finished[:, 0].tolist() == [2.0, 3.0]  # returns: 2 and 3 steps of reward 1
+  assert finished[:, -2].tolist() == [0.0, 1.0]  # the second ended on unstable physics

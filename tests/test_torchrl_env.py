@@ -57,3 +57,14 @@ def test_reward_terms_and_stable_grasp_ride_along():
   weights = torch.tensor([1, 1, 2, 10, -1, -2.0])
   np.testing.assert_allclose((rollout["next", "reward_terms"] * weights).sum(-1),
                              rollout["next", "reward"].squeeze(-1), rtol=1e-5, atol=1e-5)
+
+
+def test_an_unstable_episode_is_flagged_and_the_batch_goes_on():
+  env = GraspEnv(task="train", seed=0, task_kwargs={"mount": "floating"}, num_envs=2)
+  td = env.reset()
+  td["action"] = torch.zeros(2, 6)
+  env._envs[1].physics.data.qvel[:] = 1e12  # pylint: disable=protected-access
+  out = env.step(td)["next"]
+  assert out["physics_error"].flatten().tolist() == [0.0, 1.0]
+  assert out["terminated"].flatten().tolist() == [False, True]
+  assert torch.isfinite(out["observation"][0]).all()

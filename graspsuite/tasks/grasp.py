@@ -13,7 +13,8 @@ control steps (8 s) and, when a test is chosen, the test phases after it:
 "Held" means the object's centre stays at least 0.1 m (half the lift) above
 where it stood. A failed test ends the episode. Episodes end early, with
 discount 0, when an arm joint reaches its limit, the arm collides with
-itself, or the object leaves the workspace; the time limit is a truncation
+itself, or the object leaves the workspace, and when the physics becomes
+unstable (``terminated_by="physics"``); the time limit is a truncation
 (discount 1).
 """
 
@@ -422,6 +423,16 @@ class GraspTask(GraspWorld):
             and OBJECT_BOUNDS_Y[0] <= y <= OBJECT_BOUNDS_Y[1]):
       return "object_left_workspace"
     return None
+
+  def physics_diverged(self):
+    """The environment found the physics unstable this step: the episode ends here."""
+    self._failure = "physics"
+    self._metrics["terminated_by"] = "physics"
+
+  @property
+  def physics_failed(self):
+    """True once this episode ended on unstable physics."""
+    return self._failure == "physics"
 
   def should_terminate_episode(self, physics):
     del physics  # Unused.

@@ -15,16 +15,19 @@ Writes ``evaluation.json`` and ``evaluation.md`` to ``--output``.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
+from concurrent.futures.process import BrokenProcessPool
 import json
 import multiprocessing
 import os
 import pathlib
+import sys
 import time
 
 import numpy as np
 from tqdm import tqdm
 
-from agents.cli import reports_bad_input, writable_folder
+from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
 from graspsuite.tasks.grasp import GRASP_STEPS
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
 
@@ -52,6 +55,7 @@ _WORKER = {}
 
 
 def _worker_init(policy_kind, checkpoint, task_kwargs):
+  ignore_stop_signals()
   os.environ.setdefault("MUJOCO_GL", "egl")
   import torch  # pylint: disable=import-outside-toplevel
   torch.set_num_threads(1)
@@ -98,6 +102,46 @@ def run_trial(row, seed, prop=None, record_actions=False):
 
 def _run(job):
   return run_trial(*job)
+
+
+class EvaluationError(RuntimeError):
+  """Trials that did not finish (a worker died): no table is written."""
+
+
+def _run_in_workers(jobs, workers, init, progress):
+  """Records of ``jobs`` in their order, run in ``workers`` spawned processes.
+
+  A worker that dies (killed, out of memory) breaks the pool: the trials that
+  did not finish are named in an :class:`EvaluationError` instead of being
+  left out of the tables. On SIGINT/SIGTERM the workers are ended too.
+  """
+  context = multiprocessing.get_context("spawn")
+  executor = concurrent.futures.ProcessPoolExecutor(
+      workers, mp_context=context, initializer=_worker_init, initargs=init)
+  records = [None] * len(jobs)
+  try:
+    futures = {executor.submit(_run, job): k for k, job in enumerate(jobs)}
+    lost = []
+    with tqdm(total=len(jobs), disable=not progress, desc="trials", dynamic_ncols=True) as bar:
+      for future in concurrent.futures.as_completed(futures):
+        k = futures[future]
+        try:
+          records[k] = future.result()
+        except BrokenProcessPool:
+          lost.append(k)
+        bar.update(1)
+    if lost:
+      first = ", ".join(f"{jobs[k][0]} seed {jobs[k][1]}" + (f" ({jobs[k][2]})" if jobs[k][2] else "")
+                        for k in sorted(lost)[:workers])
+      raise EvaluationError(f"an evaluation worker died: {len(lost)} of {len(jobs)} trials did not "
+                            f"finish (first: {first}); no table written")
+  finally:
+    # Ends the workers at once on an error or a stop signal (they would finish their trials).
+    for process in list(getattr(executor, "_processes", {}).values()):
+      if process.is_alive() and any(r is None for r in records):
+        process.terminate()
+    executor.shutdown(wait=True, cancel_futures=True)
+  return records
 
 
 def summarize(records):
@@ -189,10 +233,7 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   start = time.perf_counter()
   init = (policy, checkpoint, task_kwargs)
   if workers > 1:
-    context = multiprocessing.get_context("spawn")
-    with context.Pool(workers, initializer=_worker_init, initargs=init) as pool:
-      records = list(tqdm(pool.imap(_run, jobs, chunksize=1), total=len(jobs), disable=not progress,
-                          desc="trials", dynamic_ncols=True))
+    records = _run_in_workers(jobs, workers, init, progress)
   else:
     _worker_init(*init)
     records = [_run(job) for job in tqdm(jobs, disable=not progress, desc="trials")]
@@ -234,8 +275,13 @@ def main(argv=None):
   task_kwargs = {"mount": args.mount}
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root
-  summary = evaluate(args.policy, args.checkpoint, args.trials, args.seed, args.workers,
-                     tuple(args.rows), args.props, task_kwargs, args.output, not args.no_plot)
+  try:
+    with stop_on_signals():
+      summary = evaluate(args.policy, args.checkpoint, args.trials, args.seed, args.workers,
+                         tuple(args.rows), args.props, task_kwargs, args.output, not args.no_plot)
+  except EvaluationError as error:
+    print(f"python -m agents.evaluate: error: {error}", file=sys.stderr)
+    return 1
   print((pathlib.Path(args.output) / "evaluation.md").read_text())
   print(f"wrote {args.output}/evaluation.json, evaluation.md ({summary['wall_seconds']} s)")
   return 0

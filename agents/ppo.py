@@ -167,8 +167,10 @@ def train(config, resume=False, progress=True):
   bar = tqdm(total=total_frames, initial=frames, unit="frames", disable=not progress,
              dynamic_ncols=True)
   start = time.perf_counter()
+  between_iterations = True  # the weights, counters and log agree (safe to checkpoint)
   try:
     for data in collector:
+      between_iterations = False
       collect_seconds = time.perf_counter() - start
       update_start = time.perf_counter()
       finished = tracker.update(data)
@@ -214,9 +216,17 @@ def train(config, resume=False, progress=True):
       log.write(row)
       bar.update(data.numel())
       bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])
+      between_iterations = True
       if iteration % int(config.logging.checkpoint_every) == 0:
         checkpoint()
       start = time.perf_counter()
+  except KeyboardInterrupt:
+    # SIGINT, or SIGTERM through agents.cli.stop_on_signals: keep the run
+    # resumable. Between iterations (while collecting) the state is whole and
+    # is saved; in the middle of an update the last checkpoint stands.
+    if between_iterations:
+      checkpoint()
+    raise
   finally:
     bar.close()
     collector.shutdown()

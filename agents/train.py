@@ -4,6 +4,8 @@
 
 Writes progress.csv, TensorBoard logs, checkpoint.pt and learning_curve.png to
 the config's logging.output_dir. ``--resume`` continues a killed run there.
+SIGTERM or SIGINT stops it within seconds, collector workers included, with
+the last checkpoint intact (exit status 143 or 130).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from agents.cli import reports_bad_input
+from agents.cli import reports_bad_input, stop_on_signals
 from agents.config import DEFAULT_CONFIG, load_config
 from agents.ppo import train
 
@@ -25,7 +27,8 @@ def main(argv=None):
   parser.add_argument("overrides", nargs="*", help="dotted overrides, e.g. ppo.lr=1e-4")
   args = parser.parse_args(argv)
   config = load_config(args.config, args.overrides)
-  summary = train(config, resume=args.resume, progress=not args.no_progress)
+  with stop_on_signals():  # SIGTERM/SIGINT: workers shut down, checkpoint kept, exit 143/130
+    summary = train(config, resume=args.resume, progress=not args.no_progress)
   print(json.dumps(summary))
   return 0
 

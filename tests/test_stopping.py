@@ -1,0 +1,167 @@
+"""Stopping and killing the long-running tools: signals, SIGKILL and resume, dead workers."""
+
+import csv
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from agents.checkpoint import load_checkpoint
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+TINY_TRAIN = ["--no-progress", "collector.kind=multisync", "collector.workers=2",
+              "collector.envs_per_worker=1", "collector.frames_per_batch=200",
+              "ppo.minibatch_size=100", "ppo.epochs=1", "logging.tensorboard=false",
+              "logging.checkpoint_every=1", "env.task_kwargs.mount=floating"]
+
+
+def _start(*args):
+  env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+  return subprocess.Popen([sys.executable, "-m", *args], cwd=ROOT, env=env, text=True,
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+
+
+def _children(pid):
+  """Live (non-zombie) child processes of ``pid``."""
+  found = []
+  for entry in pathlib.Path("/proc").iterdir():
+    if entry.name.isdigit():
+      try:
+        fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+      except OSError:
+        continue
+      if int(fields[1]) == pid and fields[0] != "Z":
+        found.append(int(entry.name))
+  return found
+
+
+def _alive(pid):
+  try:
+    fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+  except OSError:
+    return False
+  return fields[0] != "Z"
+
+
+def _wait_for(condition, timeout, what):
+  deadline = time.monotonic() + timeout
+  while time.monotonic() < deadline:
+    if condition():
+      return
+    time.sleep(0.2)
+  raise AssertionError(f"timed out waiting for {what}")
+
+
+def _checkpointed_iteration(path):
+  try:
+    return load_checkpoint(path)["iteration"]
+  except Exception:  # pylint: disable=broad-except  (not written yet, or being replaced)
+    return 0
+
+
+def _wait_for_workers(process, count, timeout=90):
+  _wait_for(lambda: len([c for c in _children(process.pid)
+                         if "spawn_main" in pathlib.Path(f"/proc/{c}/cmdline").read_text()])
+            >= count, timeout, f"{count} workers")
+  return [c for c in _children(process.pid)
+          if "spawn_main" in pathlib.Path(f"/proc/{c}/cmdline").read_text()]
+
+
+def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path):
+  process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000",
+                   f"logging.output_dir={tmp_path}")
+  try:
+    _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
+              "a first checkpoint")
+    workers = _children(process.pid)
+    assert workers
+    sent = time.monotonic()
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=30)
+    assert time.monotonic() - sent < 15
+  finally:
+    if process.poll() is None:
+      os.killpg(process.pid, signal.SIGKILL)
+  assert process.returncode == 128 + signal.SIGTERM, stderr
+  assert "stopped by SIGTERM" in stderr and "Traceback" not in stderr
+  _wait_for(lambda: not any(_alive(w) for w in workers), 10, "the workers to end")
+  state = load_checkpoint(tmp_path / "checkpoint.pt")
+  rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+  assert state["iteration"] >= 1 and int(rows[-1]["iteration"]) >= state["iteration"]
+
+
+def test_sigkill_mid_run_then_resume_logs_every_iteration_once(tmp_path):
+  process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000",
+                   f"logging.output_dir={tmp_path}")
+  try:
+    _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 2, 120,
+              "two checkpointed iterations")
+  finally:
+    os.killpg(process.pid, signal.SIGKILL)  # the whole run, workers included, at once
+    process.communicate(timeout=30)
+  killed_at = load_checkpoint(tmp_path / "checkpoint.pt")["frames"]
+  total = killed_at + 2 * 200
+  resumed = subprocess.run(
+      [sys.executable, "-m", "agents.train", "--resume", *TINY_TRAIN,
+       f"collector.total_frames={total}", f"logging.output_dir={tmp_path}"],
+      cwd=ROOT, capture_output=True, text=True, timeout=300, check=False,
+      env=dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl")))
+  assert resumed.returncode == 0, resumed.stderr
+  rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+  iterations = [int(r["iteration"]) for r in rows]
+  frames = [int(r["frames"]) for r in rows]
+  assert iterations == list(range(1, len(rows) + 1))
+  assert all(b > a for a, b in zip(frames, frames[1:])) and frames[-1] == total
+  state = load_checkpoint(tmp_path / "checkpoint.pt")
+  assert state["frames"] == total and state["iteration"] == iterations[-1]
+
+
+def test_a_killed_evaluation_worker_is_reported_and_no_table_is_written(tmp_path):
+  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "4", "--rows",
+                   "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
+  try:
+    workers = _wait_for_workers(process, 2)
+    time.sleep(1.0)
+    os.kill(workers[0], signal.SIGKILL)
+    _, stderr = process.communicate(timeout=120)
+  finally:
+    if process.poll() is None:
+      os.killpg(process.pid, signal.SIGKILL)
+  assert process.returncode == 1, stderr
+  last = stderr.strip().splitlines()[-1]
+  assert "an evaluation worker died" in last and "static seed" in last, stderr
+  assert not (tmp_path / "evaluation.md").exists()
+  assert not (tmp_path / "evaluation.json").exists()
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_stops_an_evaluation_and_its_workers(tmp_path, signum):
+  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "20", "--rows",
+                   "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
+  try:
+    workers = _wait_for_workers(process, 2)
+    time.sleep(1.0)
+    sent = time.monotonic()
+    process.send_signal(signum)
+    _, stderr = process.communicate(timeout=30)
+    assert time.monotonic() - sent < 10
+  finally:
+    if process.poll() is None:
+      os.killpg(process.pid, signal.SIGKILL)
+  assert process.returncode == 128 + signum, stderr
+  assert "Traceback" not in stderr and "leaked semaphore" not in stderr, stderr
+  _wait_for(lambda: not any(_alive(w) for w in workers), 10, "the workers to end")
+  assert not (tmp_path / "evaluation.md").exists()
+
+
+def test_a_finished_evaluation_leaves_no_leaked_semaphores(tmp_path):
+  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "2", "--rows",
+                   "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
+  _, stderr = process.communicate(timeout=180)
+  assert process.returncode == 0, stderr
+  assert "leaked" not in stderr and "Traceback" not in stderr, stderr
+  assert (tmp_path / "evaluation.md").exists()

@@ -1,0 +1,130 @@
+"""Soak: resident memory over many episodes and many training iterations.
+
+    python benchmarks/soak.py [--episodes 2000] [--iterations 200] [--mount floating]
+
+1. ``--episodes`` episodes of grasp/train with random actions in this one
+   process; the resident set size (RSS) every ``--every-episodes`` episodes.
+2. ``--iterations`` PPO iterations of ``python -m agents.train`` with its
+   collector workers (the default config with small batches); the RSS of the
+   trainer and of the trainer plus all its workers, sampled from /proc every
+   ``--every-iterations`` iterations of its progress.csv.
+
+Printed: each sample, and the growth from the end of the first tenth of the
+run to its end, in per cent (flat within 5 % is the target).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+PAGE = os.sysconf("SC_PAGE_SIZE")
+
+
+def rss_mib(pid):
+  """Resident memory of ``pid`` in MiB (0 if it has gone)."""
+  try:
+    return int(pathlib.Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE / 2**20
+  except (OSError, IndexError):
+    return 0.0
+
+
+def descendants(pid):
+  """All live descendants of ``pid``."""
+  parents = {}
+  for entry in pathlib.Path("/proc").iterdir():
+    if entry.name.isdigit():
+      try:
+        fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+      except OSError:
+        continue
+      if fields[0] != "Z":
+        parents.setdefault(int(fields[1]), []).append(int(entry.name))
+  found, stack = [], [pid]
+  while stack:
+    for child in parents.get(stack.pop(), []):
+      found.append(child)
+      stack.append(child)
+  return found
+
+
+def growth(samples):
+  """Per cent from the sample at the end of the first tenth to the last one."""
+  first = samples[max(len(samples) // 10 - 1, 0)]
+  return 100.0 * (samples[-1] - first) / first
+
+
+def soak_episodes(episodes, every, mount):
+  from graspsuite import suite  # pylint: disable=import-outside-toplevel
+  env = suite.load("grasp", "train", seed=0, task_kwargs={"mount": mount})
+  rng = np.random.default_rng(0)
+  low, high = env.action_spec().minimum, env.action_spec().maximum
+  samples, steps, start = [], 0, time.perf_counter()
+  print(f"episodes of grasp/train ({mount}), random actions, one process")
+  print("episodes  steps     RSS MiB")
+  for episode in range(1, episodes + 1):
+    timestep = env.reset()
+    while not timestep.last():
+      timestep = env.step(rng.uniform(low, high))
+      steps += 1
+    if episode % every == 0:
+      samples.append(rss_mib(os.getpid()))
+      print(f"{episode:8d}  {steps:8d}  {samples[-1]:8.1f}", flush=True)
+  print(f"RSS growth, end of first tenth -> end: {growth(samples):+.1f} % "
+        f"({time.perf_counter() - start:.0f} s)")
+  return samples
+
+
+def soak_training(iterations, every, mount):
+  print(f"\nPPO iterations of agents.train ({mount}; 2 workers x 8 envs, 800 frames a batch)")
+  print("iteration  trainer MiB  with workers MiB  processes")
+  with tempfile.TemporaryDirectory() as out:
+    frames = 800
+    command = [sys.executable, "-m", "agents.train", "--no-progress",
+               f"env.task_kwargs.mount={mount}", f"collector.frames_per_batch={frames}",
+               f"collector.total_frames={frames * iterations}", "ppo.minibatch_size=400",
+               "logging.tensorboard=false", "logging.checkpoint_every=50",
+               f"logging.output_dir={out}"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                               env=dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl")))
+    progress = pathlib.Path(out) / "progress.csv"
+    trainer, total, next_sample, start = [], [], every, time.perf_counter()
+    while process.poll() is None:
+      time.sleep(0.5)
+      done = max(len(progress.read_text().splitlines()) - 1, 0) if progress.exists() else 0
+      if done >= next_sample:
+        family = descendants(process.pid)
+        trainer.append(rss_mib(process.pid))
+        total.append(trainer[-1] + sum(rss_mib(p) for p in family))
+        print(f"{done:9d}  {trainer[-1]:11.1f}  {total[-1]:16.1f}  {1 + len(family):9d}", flush=True)
+        next_sample += every
+    if process.returncode != 0:
+      raise SystemExit(f"training exited with status {process.returncode}")
+  print(f"RSS growth, end of first tenth -> end: trainer {growth(trainer):+.1f} %, "
+        f"with workers {growth(total):+.1f} % ({time.perf_counter() - start:.0f} s)")
+  return trainer, total
+
+
+def main():
+  parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  parser.add_argument("--episodes", type=int, default=2000)
+  parser.add_argument("--every-episodes", type=int, default=100)
+  parser.add_argument("--iterations", type=int, default=200)
+  parser.add_argument("--every-iterations", type=int, default=20)
+  parser.add_argument("--mount", default="floating", choices=("arm", "floating"))
+  args = parser.parse_args()
+  if args.episodes:
+    soak_episodes(args.episodes, args.every_episodes, args.mount)
+  if args.iterations:
+    soak_training(args.iterations, args.every_iterations, args.mount)
+
+
+if __name__ == "__main__":
+  main()

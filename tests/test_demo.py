@@ -1,4 +1,4 @@
-"""The README demo: the scripted baseline's reach, grasp, lift and hold."""
+"""The README demo: reach, grasp, lift and hold, with any policy."""
 
 import json
 
@@ -9,7 +9,7 @@ from agents.demo import run_demo
 
 
 def test_scripted_demo_lifts_and_holds_the_cube_in_three_trials(tmp_path):
-  results = run_demo(tmp_path, trials=3, seed=0, video=False)
+  results = run_demo(tmp_path, task="static", trials=3, seed=0, video=False, policy="scripted")
   assert results["lift_success"] == 3
   assert 0.5 < results["mean_stable_grasp_time_s"] < 3.0
   assert results["control_steps"] == 3 * 950  # 400 grasp + 50 lift + 500 hold
@@ -18,7 +18,8 @@ def test_scripted_demo_lifts_and_holds_the_cube_in_three_trials(tmp_path):
 
 def test_demo_writes_an_mp4_with_one_frame_per_two_control_steps(tmp_path):
   try:
-    results = run_demo(tmp_path, video=True, width=160, height=128, fps=25)
+    results = run_demo(tmp_path, task="static", video=True, width=160, height=128, fps=25,
+                       policy="scripted")
   except Exception as error:  # pylint: disable=broad-except
     pytest.skip(f"offscreen rendering unavailable: {error}")
   frames = imageio.mimread(results["video"], memtest=False)

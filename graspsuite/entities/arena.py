@@ -10,12 +10,15 @@ from dm_control import composer
 GROUND_FRICTION = (0.5, 0.005, 0.0001)
 GROUND_HALF_SIZE = 2.0  # m; the workspace spans well under 1 m around the arm.
 
-# Cameras look at the object workspace centre in front of the arm.
+# Cameras look at the object workspace centre in front of the arm, raised
+# half the 0.2 m lift so that both the grasp on the ground and the lifted
+# hand stay in view.
 WORKSPACE_CENTRE = (0.55, 0.0, 0.05)
-# Camera positions; each looks at the workspace centre.
+CAMERA_TARGET = (0.55, 0.0, 0.13)
+# Camera positions; each looks at CAMERA_TARGET (top: at the workspace centre).
 CAMERAS = {
-    "front": (1.15, 0.0, 0.40),
-    "side": (0.55, -0.80, 0.35),
+    "front": (1.45, 0.0, 0.55),
+    "side": (0.55, -1.15, 0.50),
     "top": (0.56, 0.0, 1.25),
 }
 
@@ -66,7 +69,8 @@ class GraspArena(composer.Arena):
                        castshadow=False, diffuse=(0.3, 0.3, 0.3))
     self._cameras = {
         name: root.worldbody.add("camera", name=name, pos=pos, fovy=45,
-                                 xyaxes=look_at_xyaxes(pos, WORKSPACE_CENTRE))
+                                 xyaxes=look_at_xyaxes(
+                                     pos, WORKSPACE_CENTRE if name == "top" else CAMERA_TARGET))
         for name, pos in CAMERAS.items()}
 
   @property

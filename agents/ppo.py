@@ -103,6 +103,17 @@ def build_agent(config, env):
                         initial_std=float(config.network.initial_std))
 
 
+def _check_same_networks(config, state, path):
+  """A checkpoint's networks must be the config's: else say what differs."""
+  saved = state["config"].get("network", {})
+  wanted = OmegaConf.to_container(config.network)
+  differs = {key: (saved.get(key), wanted[key]) for key in ("hidden", "activation")
+             if saved.get(key) != wanted[key]}
+  if differs:
+    detail = "; ".join(f"network.{k}: checkpoint {a}, config {b}" for k, (a, b) in differs.items())
+    raise ValueError(f"checkpoint {path} was written by another network ({detail})")
+
+
 def train(config, resume=False, progress=True):
   """Runs PPO as configured; returns a summary dict. See agents/configs/ppo_grasp.yaml."""
   out = pathlib.Path(config.logging.output_dir)
@@ -126,12 +137,20 @@ def train(config, resume=False, progress=True):
   checkpoint_path = out / CHECKPOINT_NAME
   if resume and checkpoint_path.exists():
     state = load_checkpoint(checkpoint_path)
+    _check_same_networks(config, state, checkpoint_path)
     actor.load_state_dict(state["actor"])
     critic.load_state_dict(state["critic"])
     optimizer.load_state_dict(state["optimizer"])
     tracker.load_state_dict(state["tracker"])
     torch.set_rng_state(state["torch_rng"])
     iteration, frames = state["iteration"], state["frames"]
+  elif config.get("init_from"):
+    # Fine-tuning: a new run (its own iterations, frames, optimiser) that
+    # starts from another run's actor, critic and normaliser.
+    state = load_checkpoint(config.init_from)
+    _check_same_networks(config, state, config.init_from)
+    actor.load_state_dict(state["actor"])
+    critic.load_state_dict(state["critic"])
   else:
     kind = config.normalization.kind
     if kind not in NORMALIZATION_KINDS:

@@ -140,3 +140,26 @@ def test_episode_tracker_counts_episodes_ended_by_unstable_physics():
   assert finished.shape == (2, 2 + 6 + 2)
   assert finished[:, 0].tolist() == [2.0, 3.0]  # returns: 2 and 3 steps of reward 1
   assert finished[:, -2].tolist() == [0.0, 1.0]  # the second ended on unstable physics
+
+
+def test_fine_tuning_starts_from_another_runs_weights_as_a_new_run(tiny_run, tmp_path):
+  out, _ = tiny_run
+  source = load_checkpoint(out / "checkpoint.pt")
+  config = load_config(overrides=TINY + ["collector.total_frames=200", "ppo.lr=0.0",
+                                         f"init_from={out / 'checkpoint.pt'}",
+                                         f"logging.output_dir={tmp_path}"])
+  summary = train(config, progress=False)
+  assert summary["iterations"] == 1 and summary["frames"] == 200
+  tuned = load_checkpoint(tmp_path / "checkpoint.pt")
+  for key, value in source["actor"].items():  # lr 0: the weights are the source's
+    torch.testing.assert_close(tuned["actor"][key], value)
+  assert tuned["config"]["init_from"] == str(out / "checkpoint.pt")
+
+
+def test_a_checkpoint_of_another_network_says_what_differs(tiny_run, tmp_path):
+  out, _ = tiny_run
+  config = load_config(overrides=TINY + ["network.hidden=[32,32]", "collector.total_frames=200",
+                                         f"init_from={out / 'checkpoint.pt'}",
+                                         f"logging.output_dir={tmp_path}"])
+  with pytest.raises(ValueError, match=r"network.hidden: checkpoint \[64, 64\], config \[32, 32\]"):
+    train(config, progress=False)

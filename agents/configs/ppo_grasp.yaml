@@ -3,6 +3,7 @@
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
+init_from: null             # a checkpoint to fine-tune from (weights and normaliser; new run)
 
 env:
   task: train               # a task of graspsuite.suite.ALL_TASKS

@@ -13,7 +13,7 @@ $(VENV)/.installed: setup.cfg pyproject.toml
 	# torch pinned first: the CPU build where one is provided, so that the
 	# train extra's range does not pull a multi-GB CUDA build.
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[test,train,ik,gym]'
+	$(PY) -m pip install -q -e '.[test,train,ik,gym,ray]'
 	touch $@
 
 # Scripted reach-close-lift demo: writes outputs/demo/demo.mp4 and results.json.

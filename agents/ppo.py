@@ -34,7 +34,7 @@ from agents.training_log import TrainingLog, plot_learning_curve
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
-COLLECTOR_KINDS = ("single", "multisync")
+COLLECTOR_KINDS = ("single", "multisync", "ray")
 NORMALIZATION_KINDS = ("physical", "random_steps")
 
 
@@ -86,6 +86,8 @@ def _collector(config, actor, frames_left, seed):
   policy = SamplingPolicy(actor)
   if kind == "single":
     return Collector(make_grasp_env, policy, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
+  if kind == "ray":
+    return _ray_collector(config, policy, env_kwargs, workers, stride, seed, common)
   return MultiSyncCollector(
       [make_grasp_env] * workers, policy, num_workers=workers,
       # Each worker seeds its torch generator (its policy's sampling noise) too.
@@ -94,6 +96,29 @@ def _collector(config, actor, frames_left, seed):
       cat_results="stack",
       # Workers act with the weights of the last update_policy_weights_() only.
       weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
+
+
+def _ray_collector(config, policy, env_kwargs, workers, stride, seed, common):
+  """TorchRL's RayCollector: ``workers`` remote collectors on a Ray cluster
+  (``collector.ray_address``; empty: a local Ray instance), synchronous, so
+  every batch comes from the latest weights, as with ``multisync``."""
+  try:
+    from torchrl.collectors.distributed import RayCollector  # pylint: disable=import-outside-toplevel
+    import ray  # noqa: F401  pylint: disable=import-outside-toplevel,unused-import
+  except ImportError as error:
+    raise ValueError("collector.kind=ray needs Ray: pip install 'graspsuite[ray]'") from error
+  address = config.collector.get("ray_address") or None
+  init = {"address": address, "ignore_reinit_error": True}
+  if address is None:
+    init.update(num_cpus=workers, include_dashboard=False)
+  common = dict(common)
+  common.pop("auto_register_policy_transforms", None)
+  return RayCollector(
+      [make_grasp_env] * workers, policy, num_collectors=workers, sync=True,
+      collector_class=Collector,
+      collector_kwargs=[{"create_env_kwargs": dict(env_kwargs, seed=seed + stride * i,
+                                                   torch_seed=seed + i)} for i in range(workers)],
+      ray_init_config=init, remote_configs={"num_cpus": 1, "memory": 2**30}, **common)
 
 
 def build_agent(config, env):

@@ -81,8 +81,8 @@ def test_resume_continues_from_the_saved_iteration(tiny_run, tmp_path):
 def test_unknown_overrides_and_collectors_are_rejected(tmp_path):
   with pytest.raises(ValueError, match="bad override"):
     load_config(overrides=["ppo.learning_rate=1"])
-  config = load_config(overrides=TINY + ["collector.kind=ray", f"logging.output_dir={tmp_path}"])
-  with pytest.raises(ValueError, match="valid: single, multisync"):
+  config = load_config(overrides=TINY + ["collector.kind=mpi", f"logging.output_dir={tmp_path}"])
+  with pytest.raises(ValueError, match="valid: single, multisync, ray"):
     train(config, progress=False)
 
 
@@ -163,3 +163,20 @@ def test_a_checkpoint_of_another_network_says_what_differs(tiny_run, tmp_path):
                                          f"logging.output_dir={tmp_path}"])
   with pytest.raises(ValueError, match=r"network.hidden: checkpoint \[64, 64\], config \[32, 32\]"):
     train(config, progress=False)
+
+
+def test_two_ray_iterations_on_a_local_instance_with_two_workers(tmp_path, monkeypatch):
+  pytest.importorskip("ray")
+  monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+  config = load_config(overrides=TINY + [
+      "collector.kind=ray", "collector.workers=2", "collector.total_frames=400",
+      f"logging.output_dir={tmp_path}"])
+  try:
+    summary = train(config, progress=False)
+  finally:
+    import ray  # pylint: disable=import-outside-toplevel
+    ray.shutdown()
+  assert summary["iterations"] == 2 and summary["frames"] == 400
+  assert [int(r["frames"]) for r in _rows(tmp_path)] == [200, 400]
+  state = load_checkpoint(tmp_path / "checkpoint.pt")
+  assert state["frames"] == 400 and state["config"]["collector"]["kind"] == "ray"

@@ -12,7 +12,8 @@ env:
     prop: cube
 
 collector:
-  kind: multisync           # single | multisync (see docs/performance.md)
+  kind: multisync           # single | multisync | ray (see docs/performance.md, docs/training.md)
+  ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
   envs_per_worker: 8        # environments stepped together in each process
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps

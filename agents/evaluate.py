@@ -94,6 +94,7 @@ def run_trial(row, seed, prop=None, record_actions=False):
             "lift": bool(metrics["lift"]), "shake_12": bool(metrics["shake_12"]),
             "shake_15": bool(metrics["shake_15"]), "recovery_time": metrics["recovery_time"],
             "terminated_by": metrics["terminated_by"], "initial_state": metrics["initial_state"],
+            "steps": metrics["steps"], "ended_in": env.task.phase,
             "peak_torques": peaks[3:].tolist(), "peak_velocities": peaks[:3].tolist()}
   if record_actions:
     record["actions"] = actions.tolist()

@@ -7,7 +7,8 @@ wood_block), ``ycb_root`` (folder of real YCB meshes), ``test`` (none, lift,
 shake_12, shake_15, lift_and_shake), ``mount`` (arm, floating), ``noise_std``
 (key-point noise, m), ``partial_view`` (bool), ``reward_weights`` (mapping of
 term to weight), ``beta`` (train only), ``contact_count`` (regions,
-points), ``lift_probability`` (train only), ``breakaway`` (bool),
+points), ``lift_probability`` and ``train_hold_steps`` (train only),
+``breakaway`` (bool),
 ``privileged_observables`` (bool).
 """
 
@@ -26,7 +27,8 @@ DOMAINS = {"grasp": tuple(SCENARIOS)}
 ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task in tasks)
 
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
-               "beta", "contact_count", "lift_probability", "breakaway", "privileged_observables")
+               "beta", "contact_count", "lift_probability", "train_hold_steps",
+               "breakaway", "privileged_observables")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

@@ -352,6 +352,12 @@ def test_training_lift_share_of_episodes_lifts_and_holds_for_2_s():
   assert len(heights) == grasp.GRASP_STEPS + grasp.LIFT_STEPS + grasp.TRAIN_HOLD_STEPS
   assert heights[-1] - heights[grasp.GRASP_STEPS - 1] == pytest.approx(0.2, abs=0.01)
   assert metrics["lift"] is True and metrics["terminated_by"] is None
+  env = suite.load("grasp", "train", seed=0, task_kwargs={
+      "mount": "floating", "lift_probability": 1.0, "train_hold_steps": 250})
+  env.reset()
+  assert env.task.episode_steps == grasp.GRASP_STEPS + grasp.LIFT_STEPS + 250
+  with pytest.raises(ValueError, match="train_hold_steps"):
+    suite.load("grasp", "train", task_kwargs={"lift_probability": 1.0, "train_hold_steps": 0})
 
 
 def test_training_lift_without_a_grasp_drops_and_ends_with_discount_zero():

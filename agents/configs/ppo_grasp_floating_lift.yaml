@@ -1,11 +1,13 @@
-# The long run's config: the floating mount (faster, no arm limits), half of
-# the training episodes going on into a lift and a 2 s hold, and the object
+# The long run's config: the floating mount (faster, no arm limits), every
+# training episode going on into the lift and a 5 s hold, and the object
 # velocity penalty at -10 instead of the paper's -2 (docs/training.md).
+# runs/ppo_floating_lift/README.md lists the settings of each stretch.
 defaults_from: ppo_grasp.yaml
 env:
   task_kwargs:
     mount: floating
-    lift_probability: 0.5
+    lift_probability: 1.0
+    train_hold_steps: 250
     reward_weights:
       obj_vel: -10.0
 logging:

@@ -53,7 +53,7 @@ CONTACT_COUNTS = ("regions", "points")
 # the lift (1 s) and a short hold, so that the policy experiences the lift it
 # is evaluated on. The paper's learning path is the 400-step grasp phase alone
 # (lift_probability 0, the default); docs/training.md says why and measures.
-TRAIN_HOLD_STEPS = 100  # 2 s of hold after the 1 s lift
+TRAIN_HOLD_STEPS = 100  # default: 2 s of hold after the 1 s lift
 # A stable grasp, for the recovery time: pads of F3 and of F1 or F2 touch the
 # object (opposition) and the object moves slower than this.
 STABLE_SPEED = 0.1  # m/s
@@ -98,12 +98,15 @@ class GraspTask(GraspWorld):
     lift_probability: training only: share of episodes that continue into a
       lift and a :data:`TRAIN_HOLD_STEPS` hold (dropping the object there
       ends the episode with discount 0).
+    train_hold_steps: control steps of that hold (default
+      :data:`TRAIN_HOLD_STEPS`).
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
   def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
-               lift_probability: float = 0.0, **world_kwargs):
+               lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
+               **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -117,6 +120,8 @@ class GraspTask(GraspWorld):
       raise ValueError(f"unknown contact_count {contact_count!r}; valid: {', '.join(CONTACT_COUNTS)}")
     if not 0.0 <= lift_probability <= 1.0:
       raise ValueError(f"lift_probability must lie in [0, 1], got {lift_probability}")
+    if int(train_hold_steps) < 1:
+      raise ValueError(f"train_hold_steps must be at least 1, got {train_hold_steps}")
     if lift_probability > 0 and test != scenarios.TEST_NONE:
       raise ValueError("lift_probability is for training episodes; it needs test='none'")
     super().__init__(**world_kwargs)
@@ -127,7 +132,7 @@ class GraspTask(GraspWorld):
     self._lift_probability = float(lift_probability)
     self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
-                                  ("hold", TRAIN_HOLD_STEPS, 0.0)]
+                                  ("hold", int(train_hold_steps), 0.0)]
     self._phases = self._grasp_only_phases
     self._episode_steps = sum(steps for _, steps, _ in self._phases)
     self._perception = perception or PerceptionSettings()

@@ -369,3 +369,26 @@ def test_training_lift_without_a_grasp_drops_and_ends_with_discount_zero():
     steps += 1
   assert steps == grasp.GRASP_STEPS + grasp.LIFT_STEPS + 1
   assert timestep.discount == 0.0 and env.task.episode_metrics["terminated_by"] == "dropped"
+
+
+@pytest.mark.parametrize("motion", ["robot", "policy"])
+def test_in_the_test_phases_the_robot_holds_the_hands_planar_pose_unless_told(motion):
+  env = suite.load("grasp", "static", seed=0, task_kwargs={
+      "test": "lift", "mount": "floating", "privileged_observables": True,
+      "test_hand_motion": motion})
+  assert env.task.test_hand_motion == motion
+  policy, timestep = ScriptedGrasper(), env.reset()
+  for _ in range(grasp.GRASP_STEPS):
+    timestep = env.step(policy(timestep.observation))
+  start = timestep.observation["privileged/palm_position"].copy()
+  for _ in range(grasp.LIFT_STEPS + 50):  # a steady sideways command through lift and hold
+    timestep = env.step(np.array([0.3, 0.0, 0.5, 2.0, 2.0, 2.0]))
+  end = timestep.observation["privileged/palm_position"]
+  moved = np.linalg.norm(end[:2] - start[:2])
+  assert end[2] - start[2] == pytest.approx(0.2, abs=0.01)  # lifted either way
+  if motion == "robot":
+    assert moved < 0.005
+  else:
+    assert moved > 0.2
+  with pytest.raises(ValueError, match="valid: robot, policy"):
+    suite.load("grasp", "static", task_kwargs={"test_hand_motion": "both"})

@@ -4,8 +4,11 @@ One :class:`GraspTask` class serves every scenario of
 :mod:`graspsuite.tasks.scenarios`. An episode is a grasp phase of exactly 400
 control steps (8 s) and, when a test is chosen, the test phases after it:
 
-* lift: the task raises the hand 0.2 m in 1 s while the policy stays in the
-  loop, then holds for 10 s; success if the object stays up all along.
+* lift: the task raises the hand 0.2 m in 1 s, then holds it there for
+  10 s; success if the object stays up all along. The robot moves the hand
+  in the test phases (the paper: "the robot first lifts up the hand"); the
+  policy stays in the loop for the fingers. ``test_hand_motion="policy"``
+  lets the policy's planar hand velocities act in the test phases too.
 * shake 12 N / 15 N: the lift, then 10 s with a 0.3 s push of 12 N (15 N) on
   the object's centre at the start of every second, in a random direction.
 * lift_and_shake: lift hold, 12 N shake and 15 N shake, one after the other.
@@ -29,7 +32,7 @@ from dm_control.composer.observation import observable
 from graspsuite.per_model import PerModel
 from graspsuite.tasks import initial_states, rewards, scenarios
 from graspsuite.tasks.contacts import count_contacts, count_touching_geoms, geom_mask
-from graspsuite.tasks.grasp_world import GraspWorld
+from graspsuite.tasks.grasp_world import ACTION_MINIMUM, GraspWorld
 from graspsuite.tasks.perception import (PerceptionSettings, centre_in_hand_frame,
                                          observe_key_points)
 
@@ -42,6 +45,13 @@ HELD_HEIGHT = 0.5 * LIFT_HEIGHT  # m above the resting height while held
 # Training: probability of the normal initial state (the paper's beta; not
 # given there). 0.8 leaves one episode in ten to each special state.
 DEFAULT_BETA = 0.8
+# Who moves the hand in the plane during the test phases (lift, hold, shake):
+# "robot" (the default) holds its planar position and yaw while it lifts, the
+# policy driving the fingers; "policy" keeps the policy's v_x, v_y and yaw
+# rate acting. The policy's state has no hand position in the workspace, so
+# under "policy" a small constant velocity bias walks a held object out of
+# the workspace over the 30 s of lift and shake tests (docs/training.md).
+TEST_HAND_MOTIONS = ("robot", "policy")
 # How r_contact (n_con) and p_collision (n_c) count contacts with the object.
 # "regions": the hand's sensing regions that touch it, at most 7 inner (palm
 # pad, six finger pads) and 10 outer (hand base, three knuckles, six link
@@ -61,6 +71,7 @@ STABLE_SPEED = 0.1  # m/s
 OBJECT_BOUNDS_X = (0.25, 0.90)
 OBJECT_BOUNDS_Y = (-0.45, 0.45)
 
+_PLANAR = slice(0, 3)  # v_x, v_y, yaw rate in the action
 _LATERAL_DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
 
 
@@ -100,13 +111,15 @@ class GraspTask(GraspWorld):
       ends the episode with discount 0).
     train_hold_steps: control steps of that hold (default
       :data:`TRAIN_HOLD_STEPS`).
+    test_hand_motion: who moves the hand in the plane after the grasp phase
+      (:data:`TEST_HAND_MOTIONS`).
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
   def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
-               **world_kwargs):
+               test_hand_motion: str = "robot", **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -120,6 +133,9 @@ class GraspTask(GraspWorld):
       raise ValueError(f"unknown contact_count {contact_count!r}; valid: {', '.join(CONTACT_COUNTS)}")
     if not 0.0 <= lift_probability <= 1.0:
       raise ValueError(f"lift_probability must lie in [0, 1], got {lift_probability}")
+    if test_hand_motion not in TEST_HAND_MOTIONS:
+      raise ValueError(f"unknown test_hand_motion {test_hand_motion!r}; valid: "
+                       f"{', '.join(TEST_HAND_MOTIONS)}")
     if int(train_hold_steps) < 1:
       raise ValueError(f"train_hold_steps must be at least 1, got {train_hold_steps}")
     if lift_probability > 0 and test != scenarios.TEST_NONE:
@@ -130,6 +146,7 @@ class GraspTask(GraspWorld):
     self._count = count_touching_geoms if contact_count == "regions" else count_contacts
     self._contact_count = contact_count
     self._lift_probability = float(lift_probability)
+    self._test_hand_motion = test_hand_motion
     self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
                                   ("hold", int(train_hold_steps), 0.0)]
@@ -217,6 +234,10 @@ class GraspTask(GraspWorld):
   @property
   def lift_probability(self):
     return self._lift_probability
+
+  @property
+  def test_hand_motion(self):
+    return self._test_hand_motion
 
   @property
   def episode_steps(self):
@@ -326,6 +347,10 @@ class GraspTask(GraspWorld):
 
   def before_step(self, physics, action, random_state):
     self.lift_velocity = LIFT_SPEED if self.phase == "lift" else 0.0
+    if (self._test_hand_motion == "robot" and self.phase != "grasp"
+        and np.shape(action) == ACTION_MINIMUM.shape):
+      action = np.array(action, dtype=float)
+      action[_PLANAR] = 0.0  # the robot holds the hand's planar pose; fingers as commanded
     super().before_step(physics, action, random_state)
     self._apply_pushes(physics)
 

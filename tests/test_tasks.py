@@ -381,14 +381,15 @@ def test_in_the_test_phases_the_robot_holds_the_hands_planar_pose_unless_told(mo
   for _ in range(grasp.GRASP_STEPS):
     timestep = env.step(policy(timestep.observation))
   start = timestep.observation["privileged/palm_position"].copy()
-  for _ in range(grasp.LIFT_STEPS + 50):  # a steady sideways command through lift and hold
-    timestep = env.step(np.array([0.3, 0.0, 0.5, 2.0, 2.0, 2.0]))
+  for _ in range(grasp.LIFT_STEPS + 25):  # a steady sideways command through lift and hold
+    timestep = env.step(np.array([0.0, 0.1, 0.2, 2.0, 2.0, 2.0]))
+    assert not timestep.last()
   end = timestep.observation["privileged/palm_position"]
   moved = np.linalg.norm(end[:2] - start[:2])
   assert end[2] - start[2] == pytest.approx(0.2, abs=0.01)  # lifted either way
   if motion == "robot":
     assert moved < 0.005
   else:
-    assert moved > 0.2
+    assert moved > 0.1  # 0.1 m/s for 1.5 s
   with pytest.raises(ValueError, match="valid: robot, policy"):
     suite.load("grasp", "static", task_kwargs={"test_hand_motion": "both"})

@@ -62,6 +62,16 @@ def read_progress(csv_path):
     return list(csv.DictReader(handle))
 
 
+def run_weights(run_dir):
+  """The reward weights of a run, from its checkpoint's config (paper weights without one)."""
+  checkpoint = pathlib.Path(run_dir) / "checkpoint.pt"
+  if not checkpoint.is_file():
+    return RewardWeights()
+  from agents.checkpoint import load_checkpoint  # pylint: disable=import-outside-toplevel
+  task_kwargs = load_checkpoint(checkpoint)["config"]["env"].get("task_kwargs", {})
+  return RewardWeights.from_mapping(task_kwargs.get("reward_weights"))
+
+
 def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None):
   """One line per weighted reward term (mean per-episode sum) and their total."""
   import matplotlib  # pylint: disable=import-outside-toplevel
@@ -70,7 +80,8 @@ def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None
   rows = [r for r in read_progress(csv_path) if r["episodes"] not in ("", "0")]
   weights = weights or RewardWeights()
   frames = [float(r["frames"]) / 1e6 for r in rows]
-  figure, axis = plt.subplots(figsize=(7, 4.2), dpi=120)
+  figure, (axis, lower) = plt.subplots(2, 1, figsize=(7, 5.6), dpi=120, sharex=True,
+                                      gridspec_kw={"height_ratios": (3, 1.3)})
   axis.plot(frames, [float(r["episode_return"]) for r in rows], color="tab:blue", linewidth=2.2,
             label="total (sum of terms)")
   colours = ("tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink")
@@ -78,11 +89,15 @@ def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None
     weight = getattr(weights, name)
     axis.plot(frames, [weight * float(r[f"term_{name}"]) for r in rows], color=colour,
               linewidth=1.2, label=f"{weight:g} x {name}")
-  axis.set_xlabel("environment frames (millions)")
   axis.set_ylabel("per-episode reward")
   axis.set_title("Learning curve (weighted reward terms)")
   axis.grid(alpha=0.3)
   axis.legend(fontsize=7, loc="upper left")
+  lower.plot(frames, [float(r["success_rate"]) for r in rows], color="tab:green", linewidth=1.2)
+  lower.set_ylim(0, 1)
+  lower.set_ylabel("episodes ending\nin a stable grasp", fontsize=8)
+  lower.set_xlabel("environment frames (millions)")
+  lower.grid(alpha=0.3)
   figure.tight_layout()
   figure.savefig(png_path)
   plt.close(figure)
@@ -98,7 +113,8 @@ def main(argv=None):
   parser.add_argument("--png", default=None, help="default: RUN_DIR/learning_curve.png")
   args = parser.parse_args(argv)
   run = pathlib.Path(args.run_dir)
-  print(plot_learning_curve(run / "progress.csv", args.png or run / "learning_curve.png"))
+  print(plot_learning_curve(run / "progress.csv", args.png or run / "learning_curve.png",
+                            run_weights(run)))
   return 0
 
 

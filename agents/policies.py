@@ -14,7 +14,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.checkpoint import load_checkpoint
+from agents.checkpoint import CheckpointError, load_checkpoint
 from agents.networks import build_networks
 from agents.scripted import ScriptedGrasper
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
@@ -31,7 +31,10 @@ class TrainedPolicy:
 
   def __init__(self, checkpoint=SHIPPED_CHECKPOINT):
     state = load_checkpoint(checkpoint)
-    network = state["config"]["network"]
+    network = state["config"].get("network")
+    if not isinstance(network, dict) or "module.0.module.0.loc" not in state["actor"]:
+      raise CheckpointError(f"not a graspsuite checkpoint ({checkpoint}): no PPO actor and "
+                            "network config in it")
     from torchrl.data import Bounded  # pylint: disable=import-outside-toplevel
     spec = Bounded(low=torch.tensor(ACTION_MINIMUM, dtype=torch.float32),
                    high=torch.tensor(ACTION_MAXIMUM, dtype=torch.float32), shape=(6,),
@@ -40,7 +43,12 @@ class TrainedPolicy:
     self.actor, _, _ = build_networks(size, spec, hidden=tuple(network["hidden"]),
                                       activation=network["activation"],
                                       initial_std=float(network["initial_std"]))
-    self.actor.load_state_dict(state["actor"])
+    try:
+      self.actor.load_state_dict(state["actor"])
+    except RuntimeError as error:
+      raise CheckpointError(f"checkpoint {checkpoint}: its actor does not fit the network its "
+                            f"config names (hidden {network['hidden']}): "
+                            f"{str(error).splitlines()[0]}") from None
     self.actor.eval()
     self.iteration = state["iteration"]
     self.frames = state["frames"]

@@ -56,3 +56,15 @@ def test_the_shipped_checkpoint_loads_with_tensors_only():
   state = load_checkpoint(SHIPPED_CHECKPOINT)
   assert isinstance(state["config"], dict) and state["frames"] > 0
   assert TrainedPolicy(SHIPPED_CHECKPOINT).frames == state["frames"]
+
+
+def test_an_actor_that_does_not_fit_its_config_says_what_differs(tmp_path):
+  state = load_checkpoint(SHIPPED_CHECKPOINT)
+  state["config"]["network"]["hidden"] = [32, 32]
+  save_checkpoint(tmp_path / "mismatch.pt", state)
+  with pytest.raises(CheckpointError, match=r"does not fit the network its config names \(hidden \[32, 32\]\)"):
+    TrainedPolicy(tmp_path / "mismatch.pt")
+  save_checkpoint(tmp_path / "foreign.pt", {"actor": {"w": torch.zeros(2)}, "config": {},
+                                            "iteration": 0, "frames": 0})
+  with pytest.raises(CheckpointError, match="no PPO actor"):
+    TrainedPolicy(tmp_path / "foreign.pt")

@@ -32,6 +32,9 @@ def garbage_checkpoint(tmp_path_factory):
     (("agents.render", "--policy", "scripted", "--prop", "banana", "--output",
       "/tmp/graspsuite_cli_test/x.mp4"), "unknown prop 'banana'"),
     (("agents.training_log", "no/such/run"), "no/such/run"),
+    (("agents.demo", "--trials", "0"), "--trials must be at least 1"),
+    (("agents.demo", "--policy", "scripted", "--mount", "wall"), "invalid choice: 'wall'"),
+    (("agents.demo", "--checkpoint", "no/such.pt", "--no-video"), "no checkpoint at"),
 ])
 def test_bad_input_ends_with_one_line_and_status_2(args, message):
   result = _run(*args)

@@ -1,5 +1,8 @@
-# PPO on grasp/train, the paper's training distribution, arm mount.
-# Every field can be overridden from the command line, e.g.
+# PPO on grasp/train, the paper's training distribution, with the recipe that
+# trained the shipped policy (docs/training.md): the floating mount, every
+# episode going on into the lift and a 5 s hold, p_objVel weighted -10.
+# ppo_grasp_paper.yaml is the paper's literal set-up. Every field can be
+# overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
@@ -8,8 +11,12 @@ init_from: null             # a checkpoint to fine-tune from (weights and normal
 env:
   task: train               # a task of graspsuite.suite.ALL_TASKS
   task_kwargs:
-    mount: arm              # arm | floating
+    mount: floating         # arm | floating (faster; the policy transfers to the arm)
     prop: cube
+    lift_probability: 1.0   # share of episodes that go on into the lift (paper: 0)
+    train_hold_steps: 250   # 5 s of hold after the 1 s lift
+    reward_weights:
+      obj_vel: -10.0        # paper: -2; the other five weights are the paper's
 
 collector:
   kind: multisync           # single | multisync | ray (see docs/performance.md, docs/training.md)

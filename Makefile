@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test venv clean
+.PHONY: demo test venv videos clean
 
 venv: $(VENV)/.installed
 
@@ -19,6 +19,15 @@ $(VENV)/.installed: setup.cfg pyproject.toml
 # Scripted reach-close-lift demo: writes outputs/demo/demo.mp4 and results.json.
 demo: venv
 	$(PY) -m agents.demo --output outputs/demo
+
+# The shipped policy on each of the six scenarios of Table I, with the lift test
+# (320x240, 25 fps, seed 0): docs/videos/<scenario>.mp4.
+SCENARIOS := static dynamic_5n dynamic_8n close_finger_regrasp shallow_regrasp dynamic_regrasp
+videos: venv
+	for s in $(SCENARIOS); do \
+	  $(PY) -m agents.render --task $$s --policy trained --test lift --width 320 --height 240 \
+	    --fps 25 --output docs/videos/$$s.mp4 || exit 1; \
+	done
 
 test: venv
 	$(PY) -m pytest -q tests

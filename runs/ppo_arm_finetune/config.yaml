@@ -1,4 +1,4 @@
-# The full config of the latest checkpoint (iteration 693, 2772000 frames).
+# The full config of the latest checkpoint (iteration 1028, 4112000 frames).
 seed: 0
 torch_threads: 1
 init_from: runs/ppo_floating_lift/checkpoint.pt

@@ -225,7 +225,7 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   # Load and check the policy (and its checkpoint) once here, before any
   # worker starts: a bad file is one clear error, not a pool of failing workers.
   from agents.policies import make_policy  # pylint: disable=import-outside-toplevel
-  make_policy(policy, checkpoint)
+  checked_policy = make_policy(policy, checkpoint)
   jobs = [(row, seed + k, None, False) for row in rows for k in range(trials)]
   if props:
     jobs += [("static", seed + k, prop, False) for prop in UNSEEN_PROPS for k in range(trials)]
@@ -236,7 +236,11 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   if workers > 1:
     records = _run_in_workers(jobs, workers, init, progress)
   else:
-    _worker_init(*init)
+    # In this process: the policy loaded above, and SIGINT/SIGTERM left to the caller
+    # (_worker_init would make this process ignore SIGINT, as a worker does).
+    import torch  # pylint: disable=import-outside-toplevel
+    torch.set_num_threads(1)
+    _WORKER.update(policy=checked_policy, task_kwargs=task_kwargs, envs={})
     records = [_run(job) for job in tqdm(jobs, disable=not progress, desc="trials")]
   canonical = None
   if plot:

@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import torch
 
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_LAYOUT
+
 # key: (log-compressed, centre, scale). Centre and scale apply after the log.
 PHYSICAL_SCALES = {
     "object_position": (False, 0.0, 0.2),
@@ -36,9 +38,8 @@ PHYSICAL_SCALES = {
     "fingertip_distances": (False, 0.15, 0.15),
     "contact_forces": (True, 0.0, 2.0),
 }
-# The paper's state S = {X_r, theta, q, d, F}, as GraspTask.policy_observation_keys.
-OBSERVATION_LAYOUT = (("object_position", 3), ("hand_yaw", 1), ("finger_angles", 3),
-                      ("fingertip_distances", 3), ("contact_forces", 7))
+# The paper's state S = {X_r, theta, q, d, F}, as the task lays it out.
+OBSERVATION_LAYOUT = POLICY_OBSERVATION_LAYOUT
 
 
 def physical_statistics(layout=OBSERVATION_LAYOUT):

@@ -17,10 +17,9 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from agents.checkpoint import CheckpointError, load_checkpoint
 from agents.networks import build_networks
 from agents.scripted import ScriptedGrasper
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_KEYS
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
-POLICY_OBSERVATION_KEYS = ("object_position", "hand_yaw", "finger_angles", "fingertip_distances",
-                           "contact_forces")
 # The checkpoint shipped with the repository (see docs/training.md).
 SHIPPED_CHECKPOINT = pathlib.Path(__file__).resolve().parent / "checkpoints" / "ppo_grasp.pt"
 POLICY_KINDS = ("trained", "scripted", "random")

@@ -28,13 +28,17 @@ from tqdm import tqdm
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.networks import build_networks, collect_normalizer_statistics
 from agents.observation_scales import physical_statistics
+from agents.ppo_loss import LeanClipPPOLoss
 from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import make_grasp_env
+from agents.torchrl_env import BACKENDS, make_grasp_env
 from agents.training_log import TrainingLog, plot_learning_curve
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
 COLLECTOR_KINDS = ("single", "multisync", "ray")
+# ppo.loss: "lean" (agents.ppo_loss, plain tensors) or "torchrl" (ClipPPOLoss
+# on tensordicts); the same losses and gradients (tests/test_ppo_loss.py).
+LOSS_KINDS = ("lean", "torchrl")
 NORMALIZATION_KINDS = ("physical", "random_steps")
 
 
@@ -74,9 +78,9 @@ class EpisodeTracker:
 
 
 def _collector(config, actor, frames_left, seed):
-  env_kwargs = {"task": config.env.task, "task_kwargs": OmegaConf.to_container(config.env.task_kwargs),
-                "num_envs": int(config.collector.envs_per_worker)}
   kind, workers = config.collector.kind, int(config.collector.workers)
+  env_kwargs = {"task": config.env.task, "task_kwargs": OmegaConf.to_container(config.env.task_kwargs),
+                "num_envs": int(config.collector.envs_per_worker), **backend_kwargs(config)}
   stride = int(config.collector.envs_per_worker)  # seeds: seed + i for every environment
   if kind not in COLLECTOR_KINDS:
     raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
@@ -96,6 +100,19 @@ def _collector(config, actor, frames_left, seed):
       cat_results="stack",
       # Workers act with the weights of the last update_policy_weights_() only.
       weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
+
+
+def backend_kwargs(config):
+  """``backend`` and ``physics_threads`` of the config's environment. The
+  physics threads default to one per core in a single process and one per
+  worker process otherwise (the workers already fill the cores)."""
+  backend = config.env.get("backend", "composer")
+  if backend not in BACKENDS:
+    raise ValueError(f"unknown env.backend {backend!r}; valid: {', '.join(BACKENDS)}")
+  threads = config.env.get("physics_threads")
+  if threads is None and config.collector.kind != "single":
+    threads = 1
+  return {"backend": backend, "physics_threads": None if threads is None else int(threads)}
 
 
 def _ray_collector(config, policy, env_kwargs, workers, stride, seed, common):
@@ -139,6 +156,48 @@ def _check_same_networks(config, state, path):
     raise ValueError(f"checkpoint {path} was written by another network ({detail})")
 
 
+def _torchrl_update(loss_module, optimizer, buffer, data, epochs, updates_per_epoch, max_grad_norm):
+  """Epochs of ClipPPOLoss updates on minibatches drawn without replacement
+  from a replay buffer; [[objective, critic, entropy]] per minibatch."""
+  buffer.empty()
+  buffer.extend(data)
+  losses = []
+  for _ in range(epochs):
+    for _ in range(updates_per_epoch):
+      loss = loss_module(buffer.sample())
+      entropy = loss.get("loss_entropy", torch.zeros(()))
+      total = loss["loss_objective"] + loss["loss_critic"] + entropy
+      optimizer.zero_grad()
+      total.backward()
+      torch.nn.utils.clip_grad_norm_(loss_module.parameters(), max_grad_norm)
+      optimizer.step()
+      losses.append([loss["loss_objective"].item(), loss["loss_critic"].item(), entropy.item()])
+  return losses
+
+
+def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_norm):
+  """The same epochs with :class:`LeanClipPPOLoss` on plain tensors: each
+  epoch a fresh permutation of the batch cut into minibatches (a short last
+  one is dropped, as the replay buffer's sampler does)."""
+  columns = (data["observation"], data["action"], data["action_log_prob"], data["advantage"],
+             data["value_target"])
+  size = columns[0].shape[0]
+  minibatch_size = min(minibatch_size, size)
+  parameters = list(loss_module.parameters())
+  history = []
+  for _ in range(epochs):
+    order = torch.randperm(size)
+    for start in range(0, size - minibatch_size + 1, minibatch_size):
+      index = order[start:start + minibatch_size]
+      objective, critic, entropy = loss_module(*(column[index] for column in columns))
+      optimizer.zero_grad()
+      (objective + critic + entropy).backward()
+      torch.nn.utils.clip_grad_norm_(parameters, max_grad_norm)
+      optimizer.step()
+      history.append(torch.stack([objective.detach(), critic.detach(), entropy.detach()]))
+  return torch.stack(history).tolist()
+
+
 def train(config, resume=False, progress=True):
   """Runs PPO as configured; returns a summary dict. See agents/configs/ppo_grasp.yaml."""
   out = pathlib.Path(config.logging.output_dir)
@@ -149,14 +208,25 @@ def train(config, resume=False, progress=True):
   probe_env = make_grasp_env(config.env.task, seed=int(config.seed), task_kwargs=task_kwargs)
   actor, critic, normalizer = build_agent(config, probe_env)
   ppo = config.ppo
-  loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
-                            entropy_bonus=float(ppo.entropy_coeff) > 0,
-                            entropy_coeff=float(ppo.entropy_coeff),
-                            critic_coeff=float(ppo.critic_coeff), loss_critic_type="l2",
-                            normalize_advantage=bool(ppo.normalize_advantage))
+  loss_kind = ppo.get("loss", "torchrl")
+  if loss_kind not in LOSS_KINDS:
+    raise ValueError(f"unknown ppo.loss {loss_kind!r}; valid: {', '.join(LOSS_KINDS)}")
+  if loss_kind == "lean":
+    loss_module = LeanClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
+                                  entropy_coeff=float(ppo.entropy_coeff),
+                                  critic_coeff=float(ppo.critic_coeff),
+                                  normalize_advantage=bool(ppo.normalize_advantage))
+  else:
+    loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
+                              entropy_bonus=float(ppo.entropy_coeff) > 0,
+                              entropy_coeff=float(ppo.entropy_coeff),
+                              critic_coeff=float(ppo.critic_coeff), loss_critic_type="l2",
+                              normalize_advantage=bool(ppo.normalize_advantage))
   advantage = GAE(gamma=float(ppo.gamma), lmbda=float(ppo.lmbda), value_network=critic,
                   average_gae=False)
-  optimizer = torch.optim.Adam(loss_module.parameters(), lr=float(ppo.lr))
+  # fused: one kernel for all parameters instead of a loop over them (the
+  # same update rule; per-tensor overhead dominates at this network size).
+  optimizer = torch.optim.Adam(loss_module.parameters(), lr=float(ppo.lr), fused=True)
   tracker = EpisodeTracker()
   iteration, frames = 0, 0
   checkpoint_path = out / CHECKPOINT_NAME
@@ -222,21 +292,12 @@ def train(config, resume=False, progress=True):
       data["next", "reward"] = data["next", "reward"] * reward_scale
       with torch.no_grad():
         advantage(data)
-      buffer.empty()
-      buffer.extend(data.reshape(-1))
-      losses = []
-      for _ in range(int(ppo.epochs)):
-        for _ in range(updates_per_epoch):
-          minibatch = buffer.sample()
-          loss = loss_module(minibatch)
-          total = loss["loss_objective"] + loss["loss_critic"] + loss.get(
-              "loss_entropy", torch.zeros(()))
-          optimizer.zero_grad()
-          total.backward()
-          torch.nn.utils.clip_grad_norm_(loss_module.parameters(), float(ppo.max_grad_norm))
-          optimizer.step()
-          losses.append([loss["loss_objective"].item(), loss["loss_critic"].item(),
-                         loss.get("loss_entropy", torch.zeros(())).item()])
+      if loss_kind == "lean":
+        losses = _lean_update(loss_module, optimizer, data.reshape(-1), int(ppo.epochs),
+                              int(ppo.minibatch_size), float(ppo.max_grad_norm))
+      else:
+        losses = _torchrl_update(loss_module, optimizer, buffer, data.reshape(-1),
+                                 int(ppo.epochs), updates_per_epoch, float(ppo.max_grad_norm))
       collector.update_policy_weights_()
       update_seconds = time.perf_counter() - update_start
       iteration += 1

@@ -10,10 +10,12 @@ logging), ``stable_grasp`` (1 while the hand holds the object stably) and
 Failures end an episode as ``terminated``; the time limit as ``truncated``.
 
 With ``num_envs > 1`` one process steps that many independent environments
-in turn and returns stacked tensors (batch size ``[num_envs]``), so TorchRL's
+and returns stacked tensors (batch size ``[num_envs]``), so TorchRL's
 per-step overhead (policy call, tensordict handling) is paid once per batch.
 Environment ``i`` is seeded with ``seed + i``: the transitions are those of
-``num_envs`` separate single environments with those seeds.
+``num_envs`` separate single environments with those seeds, whichever
+``backend`` steps them (:data:`BACKENDS`; ``"batched"`` advances the physics
+of all of them in one call on all cores, :mod:`graspsuite.batched`).
 """
 
 from __future__ import annotations
@@ -24,12 +26,17 @@ from tensordict import TensorDict
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from graspsuite import suite
+from graspsuite.batched import BatchedGraspEnvironment, SequentialWorlds
 from graspsuite.tasks.rewards import TERM_NAMES
+
+# How the worlds are stepped: "composer" (each environment's own step, in
+# turn) or "batched" (graspsuite.batched: every world's physics in one call on
+# all cores, the same transitions bit for bit).
+BACKENDS = ("composer", "batched")
 
 
 def make_grasp_env(task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu",
-                   torch_seed=None):
+                   torch_seed=None, backend="composer", physics_threads=None):
   """Module-level factory (picklable for collector workers).
 
   ``torch_seed`` also seeds the calling process's torch generator: a collector
@@ -38,22 +45,28 @@ def make_grasp_env(task="train", seed=0, task_kwargs=None, num_envs=1, device="c
   """
   if torch_seed is not None:
     torch.manual_seed(int(torch_seed))
-  return GraspEnv(task=task, seed=seed, task_kwargs=task_kwargs, num_envs=num_envs, device=device)
+  return GraspEnv(task=task, seed=seed, task_kwargs=task_kwargs, num_envs=num_envs, device=device,
+                  backend=backend, physics_threads=physics_threads)
 
 
 class GraspEnv(EnvBase):
   """TorchRL view of ``num_envs`` copies of ``graspsuite.suite.load("grasp", task)``."""
 
-  def __init__(self, task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu"):
+  def __init__(self, task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu",
+               backend="composer", physics_threads=None):
     if num_envs < 1:
       raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+    if backend not in BACKENDS:
+      raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    self._backend = backend
+    self._physics_threads = physics_threads
     self._num_envs = int(num_envs)
     batch = torch.Size([num_envs]) if num_envs > 1 else torch.Size([])
     super().__init__(device=device, batch_size=batch)
     self._task_name = task
     self._task_kwargs = dict(task_kwargs or {})
     self._build(seed)
-    spec = self._envs[0].action_spec()
+    spec = self.composer_env.action_spec()
     self.observation_spec = Composite(
         observation=Unbounded(shape=batch + (self._observation_size,), dtype=torch.float32,
                               device=device),
@@ -72,90 +85,73 @@ class GraspEnv(EnvBase):
 
   def _build(self, seed):
     self._seed = int(seed)
-    self._envs = [suite.load("grasp", self._task_name, seed=self._seed + i,
-                             task_kwargs=self._task_kwargs) for i in range(self._num_envs)]
-    self._keys = self._envs[0].task.policy_observation_keys
-    shapes = self._envs[0].observation_spec()
-    sizes = [int(np.prod(shapes[key].shape)) for key in self._keys]
-    ends = np.cumsum(sizes).tolist()
-    self._slices = list(zip([0] + ends[:-1], ends))
-    self._observation_size = ends[-1]
-    # The latest observation of each environment (kept for partial resets).
-    self._last_obs = np.zeros((self._num_envs, self._observation_size), dtype=np.float32)
+    if self._backend == "batched":
+      self._worlds = BatchedGraspEnvironment(self._task_name, self._num_envs, self._seed,
+                                             self._task_kwargs,
+                                             physics_threads=self._physics_threads)
+    else:
+      self._worlds = SequentialWorlds(self._task_name, self._num_envs, self._seed,
+                                      self._task_kwargs)
+    self._observation_size = self._worlds.observation_size
+
+  @property
+  def backend(self):
+    return self._backend
+
+  @property
+  def worlds(self):
+    """The :class:`~graspsuite.batched.GraspWorlds` behind this environment."""
+    return self._worlds
 
   @property
   def composer_env(self):
     """The (first) composer environment."""
-    return self._envs[0]
+    return self._worlds.environments[0]
 
   @property
   def task(self):
-    return self._envs[0].task
-
-  def _write_observation(self, timestep, row):
-    """The policy observables of ``timestep``, concatenated into ``row``."""
-    observation = timestep.observation
-    for key, (start, stop) in zip(self._keys, self._slices):
-      row[start:stop] = np.ravel(observation[key])
-
-  def _new_arrays(self):
-    """Fresh per-step arrays (the returned tensors share their memory)."""
-    n = self._num_envs
-    return (np.empty((n, self._observation_size), dtype=np.float32),
-            np.empty((n, len(TERM_NAMES)), dtype=np.float32),
-            np.zeros((n, 1), dtype=np.float32), np.zeros((n, 1), dtype=np.float32),
-            np.zeros((n, 1), dtype=np.float32),
-            np.zeros((n, 1), dtype=bool), np.zeros((n, 1), dtype=bool))
+    return self._worlds.tasks[0]
 
   def _pack(self, observation, terms, stable, physics_error, reward, done, terminated):
-    """Wraps the per-step arrays in a tensordict of the env's batch size."""
+    """Wraps per-world arrays in a tensordict of the env's batch size."""
+    n = self._num_envs
     data = {
-        "observation": torch.from_numpy(observation),
-        "reward_terms": torch.from_numpy(terms),
-        "stable_grasp": torch.from_numpy(stable),
-        "physics_error": torch.from_numpy(physics_error),
-        "done": torch.from_numpy(done),
-        "terminated": torch.from_numpy(terminated),
-        "truncated": torch.from_numpy(done & ~terminated),
-        "reward": torch.from_numpy(reward),
+        "observation": torch.as_tensor(observation, dtype=torch.float32),
+        "reward_terms": torch.as_tensor(terms, dtype=torch.float32),
+        "stable_grasp": torch.as_tensor(stable, dtype=torch.float32).reshape(n, 1),
+        "physics_error": torch.as_tensor(physics_error, dtype=torch.float32).reshape(n, 1),
+        "done": torch.as_tensor(done).reshape(n, 1),
+        "terminated": torch.as_tensor(terminated).reshape(n, 1),
+        "reward": torch.as_tensor(reward, dtype=torch.float32).reshape(n, 1),
     }
-    if self._num_envs == 1:
+    data["truncated"] = data["done"] & ~data["terminated"]
+    if n == 1:
       data = {k: v[0] for k, v in data.items()}
     return TensorDict(data, batch_size=self.batch_size)
 
   def _reset(self, tensordict=None, **kwargs):
+    n = self._num_envs
     mask = None
     if tensordict is not None and "_reset" in tensordict.keys():
-      mask = tensordict["_reset"].reshape(-1).tolist()
-    observation, terms, stable, physics_error, reward, done, terminated = self._new_arrays()
-    for i, env in enumerate(self._envs):
-      if mask is None or mask[i]:
-        self._write_observation(env.reset(), self._last_obs[i])
-        terms[i] = 0.0
-      else:  # Not reset: keep its current observation.
-        terms[i] = env.task.reward_term_array
-        stable[i] = float(env.task.stable_grasp_now)
-      observation[i] = self._last_obs[i]
-    return self._pack(observation, terms, stable, physics_error, reward, done,
-                      terminated).exclude("reward")
+      mask = tensordict["_reset"].reshape(-1).numpy().astype(bool)
+    observation = self._worlds.reset(mask)
+    terms = np.zeros((n, len(TERM_NAMES)))
+    stable = np.zeros(n)
+    if mask is not None:  # worlds not reset keep their current read-outs
+      for i in np.flatnonzero(~mask):
+        task = self._worlds.tasks[i]
+        terms[i] = task.reward_term_array
+        stable[i] = float(task.stable_grasp_now)
+    flags = np.zeros(n, dtype=bool)
+    return self._pack(observation, terms, stable, np.zeros(n), np.zeros(n), flags,
+                      flags.copy()).exclude("reward")
 
   def _step(self, tensordict):
     actions = tensordict["action"].detach().cpu().numpy().astype(np.float64).reshape(
         self._num_envs, -1)
-    observation, terms, stable, physics_error, reward, done, terminated = self._new_arrays()
-    for i, (env, action) in enumerate(zip(self._envs, actions)):
-      timestep = env.step(action)
-      self._write_observation(timestep, observation[i])
-      task = env.task
-      terms[i] = task.reward_term_array
-      stable[i] = float(task.stable_grasp_now)
-      reward[i] = timestep.reward
-      if timestep.last():
-        done[i] = True
-        terminated[i] = timestep.discount == 0.0
-        physics_error[i] = float(task.physics_failed)
-    self._last_obs[:] = observation
-    return self._pack(observation, terms, stable, physics_error, reward, done, terminated)
+    out = self._worlds.step(actions)
+    return self._pack(out.observation, out.reward_terms, out.stable_grasp, out.physics_error,
+                      out.reward, out.last, out.terminated)
 
   def _set_seed(self, seed):
     # A composer environment draws everything from the random state it was

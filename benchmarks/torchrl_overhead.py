@@ -52,7 +52,7 @@ def main():
   ratios = {(n, name): [] for n in sizes for name in policies}
   for _ in tqdm.trange(args.repeats, desc="rounds"):
     for (n, name), measured in ratios.items():
-      composer_envs = envs[n]._envs  # pylint: disable=protected-access
+      composer_envs = list(envs[n].worlds.environments)
       before = plain_rate(composer_envs, args.frames)
       rate = collector_over(envs[n], policies[name], args.frames)
       after = plain_rate(composer_envs, args.frames)

@@ -23,6 +23,10 @@ the episode with reward 0 and discount 0, as composer does, and a task with a
 ``physics_diverged()`` method is told, so that it can record why the episode
 ended (:class:`~graspsuite.tasks.grasp.GraspTask` sets
 ``terminated_by="physics"``).
+
+A batched driver (:class:`~graspsuite.batched.BatchedGraspEnvironment`) runs
+the same step in two halves around its own physics call for many worlds:
+:meth:`GraspEnvironment.begin_step` and :meth:`GraspEnvironment.end_step`.
 """
 
 from __future__ import annotations
@@ -76,6 +80,47 @@ class GraspEnvironment(composer.Environment):
     else:
       physics_is_divergent = self._advance_physics(lambda: self._substep_loop(action))
     return self._finish_step(physics_is_divergent)
+
+  # A control step in two halves, for a driver that advances the physics of
+  # many worlds itself (graspsuite.batched). Together with the driver's
+  # physics call they do what step() does, minus composer's observation
+  # buffers: the driver reads the task's policy observation directly.
+
+  def begin_step(self, action):
+    """The first half of :meth:`step`: the before-step hooks. The caller then
+    advances the physics by :attr:`n_sub_steps` (as ``physics.step`` does) and
+    calls :meth:`end_step`. Composer's observation buffers are not updated by
+    the halves: a world stepped this way is reset before :meth:`step` is used
+    again."""
+    if self._reset_next_step:
+      raise RuntimeError("the episode has ended: reset the environment before stepping it")
+    self._hooks.before_step(self._physics_proxy, action, self._random_state)
+
+  def end_step(self, physics_is_divergent):
+    """The second half: after-step hooks, reward, discount and episode end,
+    exactly as :meth:`step`; returns ``(reward, discount, last)``."""
+    self._hooks.after_step(self._physics_proxy, self._random_state)
+    if physics_is_divergent:
+      if hasattr(self._task, "physics_diverged"):
+        self._task.physics_diverged()
+      self._reset_next_step = True
+      return 0.0, 0.0, True
+    reward = self._task.get_reward(self._physics_proxy)
+    discount = self._task.get_discount(self._physics_proxy)
+    last = bool(self._task.should_terminate_episode(self._physics_proxy)
+                or self._physics.time() >= self._time_limit)
+    self._reset_next_step = last
+    return reward, discount, last
+
+  @property
+  def n_sub_steps(self):
+    """Physics steps per control step."""
+    return self._n_sub_steps
+
+  @property
+  def episode_ended(self):
+    """True once the current episode has ended (the next step would reset)."""
+    return self._reset_next_step
 
   def _single_call(self):
     self._physics.step(self._n_sub_steps)

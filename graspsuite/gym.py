@@ -38,11 +38,11 @@ import numpy as np
 from gymnasium import spaces
 
 from graspsuite import suite
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_LAYOUT
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
 MOUNTS = ("arm", "floating")
-OBSERVATION_LAYOUT = (("object_position", 3), ("hand_yaw", 1), ("finger_angles", 3),
-                      ("fingertip_distances", 3), ("contact_forces", 7))
+OBSERVATION_LAYOUT = POLICY_OBSERVATION_LAYOUT
 CAMERAS = ("front", "side", "top")
 
 

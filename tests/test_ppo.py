@@ -180,3 +180,32 @@ def test_two_ray_iterations_on_a_local_instance_with_two_workers(tmp_path, monke
   assert [int(r["frames"]) for r in _rows(tmp_path)] == [200, 400]
   state = load_checkpoint(tmp_path / "checkpoint.pt")
   assert state["frames"] == 400 and state["config"]["collector"]["kind"] == "ray"
+
+
+def _weights_after(tmp_path, name, extra):
+  out = tmp_path / name
+  config = load_config(overrides=TINY + ["collector.envs_per_worker=2", "collector.total_frames=400",
+                                         f"logging.output_dir={out}"] + extra)
+  train(config, progress=False)
+  return load_checkpoint(out / "checkpoint.pt")["actor"]
+
+
+def test_batched_and_composer_backends_train_to_the_same_weights(tmp_path):
+  # Same transitions bit for bit, same sampling noise: the same update.
+  composer = _weights_after(tmp_path, "composer", ["env.backend=composer"])
+  batched = _weights_after(tmp_path, "batched", ["env.backend=batched"])
+  assert composer.keys() == batched.keys()
+  for key in composer:
+    torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
+
+
+def test_torchrl_loss_still_trains(tmp_path):
+  weights = _weights_after(tmp_path, "torchrl", ["ppo.loss=torchrl"])
+  assert all(torch.isfinite(value).all() for value in weights.values())
+
+
+def test_unknown_backend_and_loss_are_refused(tmp_path):
+  for override, match in (("env.backend=gpu", "env.backend"), ("ppo.loss=fast", "ppo.loss")):
+    config = load_config(overrides=TINY + [override, f"logging.output_dir={tmp_path}"])
+    with pytest.raises(ValueError, match=match):
+      train(config, progress=False)

@@ -63,8 +63,31 @@ def test_an_unstable_episode_is_flagged_and_the_batch_goes_on():
   env = GraspEnv(task="train", seed=0, task_kwargs={"mount": "floating"}, num_envs=2)
   td = env.reset()
   td["action"] = torch.zeros(2, 6)
-  env._envs[1].physics.data.qvel[:] = 1e12  # pylint: disable=protected-access
+  env.worlds.environments[1].physics.data.qvel[:] = 1e12
   out = env.step(td)["next"]
   assert out["physics_error"].flatten().tolist() == [0.0, 1.0]
   assert out["terminated"].flatten().tolist() == [False, True]
   assert torch.isfinite(out["observation"][0]).all()
+
+
+def test_batched_backend_passes_check_env_specs():
+  check_env_specs(GraspEnv("train", seed=0, num_envs=3, backend="batched",
+                           task_kwargs={"mount": "floating"}), seed=0)
+
+
+def test_backends_return_the_same_rollout():
+  kwargs = {"mount": "floating"}
+  torch.manual_seed(0)
+  composer = GraspEnv("train", seed=2, num_envs=3, task_kwargs=kwargs).rollout(
+      450, break_when_any_done=False)
+  torch.manual_seed(0)
+  batched = GraspEnv("train", seed=2, num_envs=3, task_kwargs=kwargs, backend="batched").rollout(
+      450, break_when_any_done=False)
+  assert composer["next", "done"].any()  # the rollout crossed an episode end
+  for key in ("observation", "reward", "reward_terms", "stable_grasp", "done", "terminated"):
+    np.testing.assert_array_equal(composer["next", key], batched["next", key], err_msg=key)
+
+
+def test_unknown_backend_is_refused():
+  with pytest.raises(ValueError, match="backend"):
+    GraspEnv("train", backend="gpu")

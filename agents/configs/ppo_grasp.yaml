@@ -10,6 +10,8 @@ init_from: null             # a checkpoint to fine-tune from (weights and normal
 
 env:
   task: train               # a task of graspsuite.suite.ALL_TASKS
+  backend: batched          # batched (graspsuite.batched) | composer: the same transitions bit for bit
+  physics_threads: null     # batched: physics threads per process (null: 1 per worker, all cores if single)
   task_kwargs:
     mount: floating         # arm | floating (faster; the policy transfers to the arm)
     prop: cube
@@ -47,6 +49,7 @@ ppo:
   max_grad_norm: 0.5
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
+  loss: lean                # lean (plain tensors, agents/ppo_loss.py) | torchrl (ClipPPOLoss): same gradients
 
 logging:
   output_dir: outputs/ppo_grasp

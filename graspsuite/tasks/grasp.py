@@ -71,6 +71,13 @@ STABLE_SPEED = 0.1  # m/s
 OBJECT_BOUNDS_X = (0.25, 0.90)
 OBJECT_BOUNDS_Y = (-0.45, 0.45)
 
+# The paper's state S = {X_r, theta, q, d, F}: the policy observables, in
+# order, with their sizes (17 values in all).
+POLICY_OBSERVATION_LAYOUT = (("object_position", 3), ("hand_yaw", 1), ("finger_angles", 3),
+                             ("fingertip_distances", 3), ("contact_forces", 7))
+POLICY_OBSERVATION_KEYS = tuple(key for key, _ in POLICY_OBSERVATION_LAYOUT)
+POLICY_OBSERVATION_SIZE = sum(size for _, size in POLICY_OBSERVATION_LAYOUT)
+
 _PLANAR = slice(0, 3)  # v_x, v_y, yaw rate in the action
 _LATERAL_DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
 
@@ -202,8 +209,18 @@ class GraspTask(GraspWorld):
   @property
   def policy_observation_keys(self):
     """Keys of the paper's state, in order: X_r, theta, q, d, F."""
-    return ("object_position", "hand_yaw", "finger_angles", "fingertip_distances",
-            "contact_forces")
+    return POLICY_OBSERVATION_KEYS
+
+  def policy_observation(self, physics):
+    """The policy observables of the current step concatenated in
+    :data:`POLICY_OBSERVATION_LAYOUT` order, (17,) float64: the values
+    composer's observation holds under those keys (the same calls, so the same
+    noise draw), for drivers that skip composer's observation buffers."""
+    index, data = self._indices(physics), physics.data
+    return np.concatenate([self._object_position_in_hand_frame(physics),
+                           self.hand.palm_yaw(physics), data.qpos[index["finger_qpos"]],
+                           self._fingertip_distances(physics),
+                           data.sensordata[index["inner_sensors"]]])
 
   # Accessors.
 
@@ -548,6 +565,7 @@ class GraspTask(GraspWorld):
     velocity = int(model.sensor_adr[physics.bind(prop.velocity_sensor).element_id])
     return {
         "inner_sensors": model.sensor_adr[touch],  # touch sensors are 1-D
+        "finger_qpos": np.array(physics.bind(hand.proximal_joints).qposadr),
         "velocity": np.arange(velocity, velocity + 3),
         "grasp_sites": ids(hand.grasp_keypoint_sites), "hull_sites": ids(hand.hull_sites),
         "tip_sites": ids(hand.fingertip_sites), "palm_site": int(ids([hand.palm_site])[0]),

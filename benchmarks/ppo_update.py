@@ -1,0 +1,99 @@
+"""PPO update cost: ClipPPOLoss on tensordicts against the lean loss on tensors.
+
+One real batch of the default config (grasp/train, 4000 frames collected by
+the initial policy, advantages from GAE), then the same update (10 epochs x
+8 minibatches of 500, Adam, gradient clipping) from the same weights, in
+turn over rounds: TorchRL's ClipPPOLoss through a replay buffer with
+per-parameter Adam (the update before), and the lean loss on tensors with
+fused Adam (the training default); prints seconds per update, microseconds
+per frame, and the ratio measured in each round.
+
+    python benchmarks/ppo_update.py [--rounds 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import time
+
+import torch
+from omegaconf import OmegaConf
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+from agents.config import load_config
+from agents.observation_scales import physical_statistics
+from agents.ppo import _lean_update, _torchrl_update, build_agent
+from agents.ppo_loss import LeanClipPPOLoss
+from agents.sampling_policy import SamplingPolicy
+from agents.torchrl_env import make_grasp_env
+
+
+def _batch(config):
+  kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  env = make_grasp_env(config.env.task, seed=0, task_kwargs=kwargs, num_envs=16,
+                       backend="batched")
+  actor, critic, normalizer = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
+  normalizer.set_physical_scales(*physical_statistics())
+  frames = int(config.collector.frames_per_batch)
+  collector = Collector(env, SamplingPolicy(actor), frames_per_batch=frames, total_frames=frames)
+  data = next(iter(collector))
+  collector.shutdown()
+  ppo = config.ppo
+  data["next", "reward"] = data["next", "reward"] * float(ppo.reward_scale)
+  with torch.no_grad():
+    GAE(gamma=float(ppo.gamma), lmbda=float(ppo.lmbda), value_network=critic,
+        average_gae=False)(data)
+  return actor, critic, data.reshape(-1)
+
+
+def _time_update(kind, actor, critic, data, config):
+  actor, critic = copy.deepcopy(actor), copy.deepcopy(critic)
+  ppo = config.ppo
+  common = dict(clip_epsilon=float(ppo.clip_epsilon), entropy_coeff=float(ppo.entropy_coeff),
+                critic_coeff=float(ppo.critic_coeff),
+                normalize_advantage=bool(ppo.normalize_advantage))
+  minibatch, epochs = int(ppo.minibatch_size), int(ppo.epochs)
+  if kind == "lean":
+    loss = LeanClipPPOLoss(actor, critic, **common)
+  else:
+    loss = ClipPPOLoss(actor, critic, entropy_bonus=common.pop("entropy_coeff") > 0,
+                       loss_critic_type="l2", **common)
+  optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=kind == "lean")
+  start = time.perf_counter()
+  if kind == "lean":
+    _lean_update(loss, optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
+  else:
+    buffer = ReplayBuffer(storage=LazyTensorStorage(data.numel()),
+                          sampler=SamplerWithoutReplacement(), batch_size=minibatch)
+    _torchrl_update(loss, optimizer, buffer, data, epochs, data.numel() // minibatch,
+                    float(ppo.max_grad_norm))
+  return time.perf_counter() - start
+
+
+def main():
+  parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  parser.add_argument("--rounds", type=int, default=3)
+  args = parser.parse_args()
+  torch.set_num_threads(1)
+  torch.manual_seed(0)
+  config = load_config()
+  actor, critic, data = _batch(config)
+  frames = data.numel()
+  print(f"PPO update of one {frames}-frame batch ({config.ppo.epochs} epochs x "
+        f"{frames // int(config.ppo.minibatch_size)} minibatches of {config.ppo.minibatch_size}), "
+        "one torch thread")
+  print("round  torchrl s  us/frame   lean s  us/frame   torchrl / lean")
+  for k in range(args.rounds):
+    slow = _time_update("torchrl", actor, critic, data, config)
+    fast = _time_update("lean", actor, critic, data, config)
+    print(f"{k + 1:5d}  {slow:9.3f}  {slow / frames * 1e6:8.1f}  {fast:7.3f}  "
+          f"{fast / frames * 1e6:8.1f}   {slow / fast:14.2f}")
+
+
+if __name__ == "__main__":
+  main()

@@ -1,0 +1,71 @@
+"""N grasp worlds whose physics runs together, outside the GIL.
+
+:class:`BatchedGraspEnvironment` drives the same composer environments as
+:class:`~graspsuite.batched.sequential.SequentialWorlds`, with the same task
+code, in the same order per world; only the physics call changes. A control
+step is
+
+1. every world's before-step half (:meth:`GraspEnvironment.begin_step`: the
+   task's action handling, IK, set-points and pushes),
+2. one call that advances every world's physics by its ten substeps on
+   numba's threads, holding no Python lock
+   (:class:`~graspsuite.batched.physics.MultiWorldStepper`),
+3. every world's after-step half (:meth:`GraspEnvironment.end_step`: phases,
+   safety, reward, episode end) and its policy observation
+   (:meth:`GraspTask.policy_observation`).
+
+So the physics of all worlds spreads over the cores while the task code stays
+the one definition, shared with the composer tasks; the transitions equal
+those of the composer environments bit for bit (``tests/test_batched.py``).
+Composer's observation buffers are skipped: the observation is read from the
+task directly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from graspsuite.batched.physics import MultiWorldStepper
+from graspsuite.batched.worlds import ComposerWorlds
+
+
+class BatchedGraspEnvironment(ComposerWorlds):
+  """N worlds of one grasp task stepped together (see the module docstring).
+
+  Args:
+    task, num_worlds, seed, task_kwargs: as :class:`ComposerWorlds`.
+    physics_threads: threads for the physics (default: one per core).
+  """
+
+  def __init__(self, task="train", num_worlds=1, seed=0, task_kwargs=None, physics_threads=None):
+    super().__init__(task, num_worlds, seed, task_kwargs)
+    self._physics_threads = physics_threads
+    self._stepper = None
+    self._stepped_datas = None
+
+  def _after_reset(self, mask):
+    # Composer keeps a world's physics across resets unless it recompiles
+    # the model; rebuild the stepper only when some world's data changed.
+    datas = [env.physics.data.ptr for env in self._envs]
+    if self._stepped_datas is None or any(a is not b for a, b in zip(datas, self._stepped_datas)):
+      models = [env.physics.model.ptr for env in self._envs]
+      self._stepper = MultiWorldStepper(models, datas, self._envs[0].n_sub_steps,
+                                        threads=self._physics_threads)
+      self._stepped_datas = datas
+
+  def step(self, actions):
+    actions = self._check_actions(actions)
+    envs = self._envs
+    for i, env in enumerate(envs):
+      if env.episode_ended:
+        raise RuntimeError(f"world {i}'s episode has ended: reset it before stepping")
+    for env, action in zip(envs, actions):
+      env.begin_step(action)
+    diverged = self._stepper.advance()
+    out = self._new_step()
+    for i, env in enumerate(envs):
+      reward, discount, last = env.end_step(bool(diverged[i]))
+      out.observation[i] = env.task.policy_observation(env.physics)
+      self._record_world(out, i, reward, discount, last)
+    self._last_observation[:] = out.observation
+    return out

@@ -1,0 +1,140 @@
+"""Physics of many worlds at once, without the GIL.
+
+MuJoCo's Python bindings release the GIL inside ``mj_step``, but a Python
+loop over worlds takes it back between calls, and the small calls around a
+step serialise on it. Here the loop itself is compiled (numba) and calls
+``libmujoco``'s C functions directly on each world's ``mjModel`` and
+``mjData`` (their addresses), so a whole control step of every world runs in
+one call that holds no Python lock, spread over numba's threads.
+
+Each world is advanced exactly as ``dm_control``'s ``Physics.step(n)`` does
+with ``legacy_step`` (composer's default): ``mj_step2``, ``n - 1`` full
+``mj_step`` calls and a closing ``mj_step1`` (plain ``mj_step`` calls and a
+closing ``mj_step1`` for RK4), so the trajectories are bit for bit the
+composer environment's. A world whose MuJoCo warning counters grew during the
+step (a bad acceleration, a non-finite state) is reported as diverged, the
+test ``Physics.check_invalid_state`` makes.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import glob
+import os
+
+import mujoco
+import numba
+import numpy as np
+from numba import typed
+
+
+@functools.lru_cache(maxsize=None)
+def _library():
+  """The MuJoCo shared library the Python bindings load."""
+  folder = os.path.dirname(mujoco.__file__)
+  candidates = sorted(glob.glob(os.path.join(folder, "libmujoco.so*"))
+                      + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
+                      + glob.glob(os.path.join(folder, "mujoco*.dll")))
+  if not candidates:
+    raise ImportError(f"no MuJoCo shared library next to {mujoco.__file__}")
+  library = ctypes.CDLL(candidates[0])
+  for name in ("mj_step", "mj_step1", "mj_step2"):
+    function = getattr(library, name)
+    function.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    function.restype = None
+  return library
+
+
+def _kernels():
+  """(parallel kernel, serial kernel), compiled on first use (ctypes calls
+  cannot go into numba's on-disk cache)."""
+  library = _library()
+  mj_step, mj_step1, mj_step2 = library.mj_step, library.mj_step1, library.mj_step2
+
+  def advance_one(model, data, warnings, substeps, rk4):
+    before = warnings.copy()
+    if rk4:
+      for _ in range(substeps):
+        mj_step(model, data)
+    else:
+      mj_step2(model, data)
+      for _ in range(substeps - 1):
+        mj_step(model, data)
+    mj_step1(model, data)
+    for k in range(warnings.shape[0]):
+      if warnings[k] > before[k]:
+        return True
+    return False
+
+  advance_one = numba.njit(nogil=True)(advance_one)
+
+  @numba.njit(nogil=True, parallel=True)
+  def advance_parallel(models, datas, warnings, substeps, rk4, worlds, diverged):
+    for k in numba.prange(worlds.shape[0]):
+      i = worlds[k]
+      diverged[i] = advance_one(models[i], datas[i], warnings[i], substeps, rk4)
+
+  @numba.njit(nogil=True)
+  def advance_serial(models, datas, warnings, substeps, rk4, worlds, diverged):
+    for k in range(worlds.shape[0]):
+      i = worlds[k]
+      diverged[i] = advance_one(models[i], datas[i], warnings[i], substeps, rk4)
+
+  return advance_parallel, advance_serial
+
+
+_compiled = functools.lru_cache(maxsize=None)(_kernels)
+
+
+class MultiWorldStepper:
+  """Advances a fixed set of (MjModel, MjData) pairs by ``substeps`` physics steps.
+
+  Args:
+    models: one ``mujoco.MjModel`` per world (the same object may repeat).
+    datas: one ``mujoco.MjData`` per world.
+    substeps: physics steps per control step.
+    threads: numba threads for :meth:`advance` (default: numba's, one per core).
+  """
+
+  def __init__(self, models, datas, substeps, threads=None):
+    if len(models) != len(datas) or not datas:
+      raise ValueError(f"need one model per data and at least one world, got {len(models)} "
+                       f"models and {len(datas)} datas")
+    if int(substeps) < 1:
+      raise ValueError(f"substeps must be at least 1, got {substeps}")
+    self._keep = (list(models), list(datas))  # the addresses below stay valid while these live
+    self._models = np.array([m._address for m in models], dtype=np.int64)  # pylint: disable=protected-access
+    self._datas = np.array([d._address for d in datas], dtype=np.int64)  # pylint: disable=protected-access
+    self._warnings = typed.List([d.warning.number for d in datas])  # views into each mjData
+    self._substeps = int(substeps)
+    self._rk4 = all(m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 for m in models)
+    if not self._rk4 and any(m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 for m in models):
+      raise ValueError("all worlds must use the same kind of integrator (RK4 or not)")
+    self._threads = None if threads is None else max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+    self._all = np.arange(len(datas), dtype=np.int64)
+    self._diverged = np.zeros(len(datas), dtype=np.bool_)
+
+  @property
+  def num_worlds(self):
+    return len(self._datas)
+
+  def advance(self, worlds=None):
+    """Steps ``worlds`` (indices; default all) on numba's threads; returns the
+    diverged flags of every world (valid for the stepped ones)."""
+    parallel, _ = _compiled()
+    worlds = self._all if worlds is None else np.asarray(worlds, dtype=np.int64)
+    if self._threads is not None:
+      numba.set_num_threads(self._threads)
+    parallel(self._models, self._datas, self._warnings, self._substeps, self._rk4, worlds,
+             self._diverged)
+    return self._diverged
+
+  def advance_serial(self, worlds=None):
+    """Steps ``worlds`` one after the other in the calling thread, without the GIL
+    (for a caller that runs its own threads)."""
+    _, serial = _compiled()
+    worlds = self._all if worlds is None else np.asarray(worlds, dtype=np.int64)
+    serial(self._models, self._datas, self._warnings, self._substeps, self._rk4, worlds,
+           self._diverged)
+    return self._diverged

@@ -1,0 +1,98 @@
+"""N composer environments of one grasp task: construction, seeding and resets.
+
+The base of both ways of stepping them (:mod:`graspsuite.batched.sequential`,
+:mod:`graspsuite.batched.environment`). World ``i`` is
+``graspsuite.suite.load("grasp", task, seed=seed + i, task_kwargs=...)``, so
+its episodes are those of that single environment.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from graspsuite import suite
+from graspsuite.batched.interface import empty_step
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_KEYS, POLICY_OBSERVATION_SIZE
+from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
+
+
+class ComposerWorlds:
+  """``num_worlds`` grasp environments, reset by composer.
+
+  Args:
+    task: a task of ``graspsuite.suite.DOMAINS["grasp"]``.
+    num_worlds: how many worlds.
+    seed: world ``i`` is seeded with ``seed + i``.
+    task_kwargs: as ``graspsuite.suite.load``.
+  """
+
+  action_minimum = ACTION_MINIMUM
+  action_maximum = ACTION_MAXIMUM
+  observation_size = POLICY_OBSERVATION_SIZE
+
+  def __init__(self, task="train", num_worlds=1, seed=0, task_kwargs=None):
+    if int(num_worlds) < 1:
+      raise ValueError(f"num_worlds must be at least 1, got {num_worlds}")
+    self._task_name = task
+    self._task_kwargs = dict(task_kwargs or {})
+    self._seed = int(seed)
+    self._envs = [suite.load("grasp", task, seed=self._seed + i, task_kwargs=self._task_kwargs)
+                  for i in range(int(num_worlds))]
+    self._last_observation = np.zeros((len(self._envs), self.observation_size))
+    self._started = np.zeros(len(self._envs), dtype=bool)
+
+  @property
+  def num_worlds(self):
+    return len(self._envs)
+
+  @property
+  def environments(self):
+    """The composer environments, world by world (for inspection)."""
+    return tuple(self._envs)
+
+  @property
+  def tasks(self):
+    return tuple(env.task for env in self._envs)
+
+  @property
+  def seed(self):
+    return self._seed
+
+  def reset(self, mask=None):
+    """New episodes where ``mask`` is True (all by default); every world's observation."""
+    mask = np.ones(self.num_worlds, dtype=bool) if mask is None else np.asarray(mask, bool)
+    if mask.shape != (self.num_worlds,):
+      raise ValueError(f"reset mask must have shape ({self.num_worlds},), got {mask.shape}")
+    for i in np.flatnonzero(mask):
+      timestep = self._envs[i].reset()
+      observation = timestep.observation
+      self._last_observation[i] = np.concatenate(
+          [np.ravel(observation[key]) for key in POLICY_OBSERVATION_KEYS])
+      self._started[i] = True
+    self._after_reset(mask)
+    return self._last_observation.copy()
+
+  def _after_reset(self, mask):
+    """Hook for subclasses (the physics of a reset world may be new)."""
+
+  def _check_actions(self, actions):
+    actions = np.asarray(actions, dtype=float)
+    if actions.shape != (self.num_worlds, len(ACTION_MINIMUM)):
+      raise ValueError(f"actions must have shape ({self.num_worlds}, {len(ACTION_MINIMUM)}), "
+                       f"got {actions.shape}")
+    if not self._started.all():
+      raise RuntimeError("reset every world before the first step")
+    return actions
+
+  def _new_step(self):
+    return empty_step(self.num_worlds, self.observation_size)
+
+  def _record_world(self, out, i, reward, discount, last):
+    """Reward, episode end and task read-outs of world ``i`` after its step."""
+    task = self._envs[i].task
+    out.reward[i] = reward
+    out.discount[i] = discount
+    out.last[i] = last
+    out.reward_terms[i] = task.reward_term_array
+    out.stable_grasp[i] = task.stable_grasp_now
+    out.physics_error[i] = last and task.physics_failed

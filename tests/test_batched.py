@@ -1,0 +1,101 @@
+"""The batched backend: the composer environments' transitions, bit for bit."""
+
+import numpy as np
+import pytest
+
+from graspsuite.batched import BatchedGraspEnvironment, SequentialWorlds
+from graspsuite.batched.physics import MultiWorldStepper
+from graspsuite.tasks.grasp import GRASP_STEPS
+
+
+def _drive(worlds_a, worlds_b, steps, seed=0, forward_from=None):
+  """Steps both with the same actions; returns what the episodes went through.
+
+  From step ``forward_from`` on, every hand drives forward at full speed
+  with closed fingers (it pushes the object out of the workspace: a
+  termination)."""
+  rng = np.random.default_rng(seed)
+  n = worlds_a.num_worlds
+  np.testing.assert_array_equal(worlds_a.reset(), worlds_b.reset())
+  seen = {"terminated": 0, "truncated": 0, "initial_states": set(), "longest": 0, "pushes": 0}
+  length = np.zeros(n, dtype=int)
+  for t in range(steps):
+    actions = rng.uniform(worlds_a.action_minimum, worlds_a.action_maximum, size=(n, 6))
+    if forward_from is not None and t >= forward_from:
+      actions[:, :3] = (1.0, 0.0, 0.0)
+      actions[:, 3:] = 2.0
+    a, b = worlds_a.step(actions), worlds_b.step(actions)
+    for field in a._fields:
+      np.testing.assert_array_equal(getattr(a, field), getattr(b, field),
+                                    err_msg=f"{field} differs at step {t}")
+    length += 1
+    if a.last.any():
+      for i in np.flatnonzero(a.last):
+        task = worlds_a.tasks[i]
+        seen["initial_states"].add(str(task.episode_metrics["initial_state"]))
+        seen["pushes"] += len(task.disturbance_log)
+        seen["longest"] = max(seen["longest"], int(length[i]))
+      seen["terminated"] += int(a.terminated.sum())
+      seen["truncated"] += int((a.last & ~a.terminated).sum())
+      length[a.last] = 0
+      np.testing.assert_array_equal(worlds_a.reset(a.last), worlds_b.reset(b.last))
+  return seen
+
+
+def test_training_distribution_matches_composer_bit_for_bit():
+  # Special initial states, pushes, training lifts, truncations and a
+  # termination, on the floating mount.
+  kwargs = {"mount": "floating", "beta": 0.3, "lift_probability": 0.5, "train_hold_steps": 20}
+  seen = _drive(SequentialWorlds("train", 4, seed=3, task_kwargs=kwargs),
+                BatchedGraspEnvironment("train", 4, seed=3, task_kwargs=kwargs),
+                steps=1300, forward_from=1000)
+  assert seen["terminated"] >= 1 and seen["truncated"] >= 1
+  assert {"random", "close_finger", "shallow"} <= seen["initial_states"]
+  assert seen["pushes"] >= seen["terminated"] + seen["truncated"]  # one push an episode
+  assert seen["longest"] > GRASP_STEPS  # an episode went on into the lift
+
+
+@pytest.mark.parametrize("task", ["dynamic_regrasp", "dynamic_8n"])
+def test_evaluation_rows_on_the_arm_match_composer(task):
+  # The arm's IK, the move-out push (drawn mid-episode) and the initial push.
+  kwargs = {"mount": "arm"}
+  seen = _drive(SequentialWorlds(task, 2, seed=7, task_kwargs=kwargs),
+                BatchedGraspEnvironment(task, 2, seed=7, task_kwargs=kwargs), steps=420)
+  assert seen["terminated"] + seen["truncated"] >= 2
+
+
+def test_diverged_physics_ends_the_episode_as_in_composer():
+  a = SequentialWorlds("static", 2, seed=0, task_kwargs={"mount": "floating"})
+  b = BatchedGraspEnvironment("static", 2, seed=0, task_kwargs={"mount": "floating"})
+  a.reset(), b.reset()
+  for worlds in (a, b):
+    worlds.environments[1].physics.data.qvel[:] = 1e12  # world 1 blows up
+  actions = np.zeros((2, 6))
+  sa, sb = a.step(actions), b.step(actions)
+  for field in sa._fields:
+    np.testing.assert_array_equal(getattr(sa, field), getattr(sb, field))
+  assert sb.physics_error.tolist() == [False, True]
+  assert sb.last.tolist() == [False, True] and sb.discount[1] == 0.0
+  assert b.tasks[1].episode_metrics["terminated_by"] == "physics"
+
+
+def test_bad_use_is_refused_with_a_clear_error():
+  with pytest.raises(ValueError, match="num_worlds"):
+    BatchedGraspEnvironment("static", 0)
+  worlds = BatchedGraspEnvironment("static", 2, task_kwargs={"mount": "floating"})
+  with pytest.raises(RuntimeError, match="reset"):
+    worlds.step(np.zeros((2, 6)))
+  worlds.reset()
+  with pytest.raises(ValueError, match="shape"):
+    worlds.step(np.zeros((3, 6)))
+  with pytest.raises(ValueError, match="mask"):
+    worlds.reset(np.ones(3, dtype=bool))
+  worlds.environments[0].physics.data.qvel[:] = 1e12
+  assert worlds.step(np.zeros((2, 6))).last[0]
+  with pytest.raises(RuntimeError, match="world 0"):
+    worlds.step(np.zeros((2, 6)))
+
+
+def test_stepper_checks_its_arguments():
+  with pytest.raises(ValueError, match="one model per data"):
+    MultiWorldStepper([], [], 10)

@@ -99,3 +99,24 @@ def test_bad_use_is_refused_with_a_clear_error():
 def test_stepper_checks_its_arguments():
   with pytest.raises(ValueError, match="one model per data"):
     MultiWorldStepper([], [], 10)
+
+
+def test_serial_and_threaded_physics_calls_agree_with_dm_control():
+  # Three copies of one state: dm_control's Physics.step, the stepper's
+  # threaded call and its serial call give the same next state.
+  worlds = BatchedGraspEnvironment("static", 1, seed=0, task_kwargs={"mount": "floating"})
+  worlds.reset()
+  physics = worlds.environments[0].physics
+  physics.data.qvel[:3] = (0.3, -0.2, 0.1)
+  copies = [physics.copy(share_model=True) for _ in range(2)]
+  models = [c.model.ptr for c in copies]
+  stepper = MultiWorldStepper(models, [c.data.ptr for c in copies], substeps=10)
+  before = physics.data.qpos.copy()
+  physics.step(10)
+  stepper.advance(np.array([0]))
+  stepper.advance_serial(np.array([1]))
+  for other in copies:
+    np.testing.assert_array_equal(other.data.qpos, physics.data.qpos)
+    np.testing.assert_array_equal(other.data.qvel, physics.data.qvel)
+    np.testing.assert_array_equal(other.data.sensordata, physics.data.sensordata)
+  assert not np.array_equal(before, physics.data.qpos)  # the state moved

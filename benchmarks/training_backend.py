@@ -1,0 +1,184 @@
+"""Training throughput against the physics limit, measured in one run.
+
+1. States: the default config's training task under the shipped policy,
+   acting stochastically as in training (16 worlds of the batched backend,
+   ``--record-steps`` control steps each); every world's physics state is
+   recorded after every control step (the hand closed on the object in most).
+2. The limit: those states replayed on one core with raw MuJoCo (set the
+   state, ten 2 ms ``mj_step``s, the same compiled model), times the number
+   of cores: ``limit = cores x raw control steps/s``. Measured before and
+   after the set-ups below; their mean is the reference.
+3. Collection: frames/s of the training collector of the default config
+   (no update), the same policy, with each backend, and with the batched
+   backend in one process (as many worlds, its physics on every core), in
+   turn over rounds.
+4. Training: ``agents.train`` with the default config, starting from the
+   shipped weights (``init_from``) so that it visits the states of step 1,
+   for ``--iterations`` iterations; frames/s over the iterations after the
+   first (startup excluded), collection and update included. Then the same
+   with the composer backend and TorchRL's ClipPPOLoss (the set-up the
+   shipped policy was trained with).
+
+    python benchmarks/training_backend.py [--weights shipped|initial] [--rounds 2] [--iterations 12]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import pathlib
+import tempfile
+import time
+
+import mujoco
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from agents.checkpoint import load_checkpoint
+from agents.config import load_config
+from agents.observation_scales import physical_statistics
+from agents.policies import SHIPPED_CHECKPOINT
+from agents.ppo import _collector, build_agent, train
+from agents.sampling_policy import SamplingPolicy
+from agents.torchrl_env import make_grasp_env
+from graspsuite.batched import BatchedGraspEnvironment
+
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _shipped_actor(config):
+  kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  actor, _, _ = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
+  actor.load_state_dict(load_checkpoint(SHIPPED_CHECKPOINT)["actor"])
+  return actor
+
+
+def _initial_actor(config):
+  kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  actor, _, normalizer = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
+  normalizer.set_physical_scales(*physical_statistics())
+  return actor
+
+
+def record_states(config, actor, steps, worlds=16):
+  """(model, states): physics states of a stochastic rollout of ``actor``."""
+  kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  env = BatchedGraspEnvironment(config.env.task, worlds, seed=123, task_kwargs=kwargs)
+  observation = env.reset()
+  model = env.environments[0].physics.model.ptr
+  states = []
+  policy = SamplingPolicy(actor)
+  with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+    for _ in range(steps):
+      td = TensorDict({"observation": torch.as_tensor(observation, dtype=torch.float32)},
+                      batch_size=[worlds])
+      out = env.step(policy(td)["action"].numpy().astype(np.float64))
+      for world in env.environments:
+        data = world.physics.data.ptr
+        state = np.empty(mujoco.mj_stateSize(model, _STATE))
+        mujoco.mj_getState(model, data, state, _STATE)
+        states.append(state)
+      observation = env.reset(out.last) if out.last.any() else out.observation
+  return model, np.array(states)
+
+
+def raw_rate(model, states, substeps=10):
+  """Control steps/s of raw MuJoCo replaying ``states`` on one core."""
+  data = mujoco.MjData(model)
+  start = time.perf_counter()
+  for state in states:
+    mujoco.mj_setState(model, data, state, _STATE)
+    mujoco.mj_step(model, data, substeps)
+  return len(states) / (time.perf_counter() - start)
+
+
+def collection_rate(config, actor, batches):
+  """Frames/s of the config's collector over ``batches`` batches after the first."""
+  frames = int(config.collector.frames_per_batch)
+  collector = _collector(config, actor, frames * (batches + 1), seed=0)
+  count, start = 0, None
+  for i, data in enumerate(collector):
+    if i == 0:
+      start = time.perf_counter()  # workers started, first batch in
+      continue
+    count += data.numel()
+  rate = count / (time.perf_counter() - start)
+  collector.shutdown()
+  return rate
+
+
+def training_rate(iterations, overrides=(), from_shipped=True):
+  """Frames/s of agents.train over its iterations after the first."""
+  with tempfile.TemporaryDirectory() as folder:
+    config = load_config(overrides=[
+        f"collector.total_frames={4000 * iterations}", f"logging.output_dir={folder}",
+        "logging.tensorboard=false", f"logging.checkpoint_every={iterations}",
+        *([f"init_from={SHIPPED_CHECKPOINT}"] if from_shipped else []), *overrides])
+    train(config, progress=False)
+    with open(pathlib.Path(folder) / "progress.csv", newline="") as handle:
+      rows = list(csv.DictReader(handle))[1:]
+  frames = sum(4000 for _ in rows)
+  collect = sum(float(r["collect_seconds"]) for r in rows)
+  update = sum(float(r["update_seconds"]) for r in rows)
+  return frames / (collect + update), collect / len(rows), update / len(rows)
+
+
+def main():
+  parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  parser.add_argument("--rounds", type=int, default=2)
+  parser.add_argument("--batches", type=int, default=4, help="timed batches per collection")
+  parser.add_argument("--iterations", type=int, default=12)
+  parser.add_argument("--record-steps", type=int, default=300)
+  parser.add_argument("--weights", choices=("shipped", "initial"), default="shipped",
+                      help="policy of the recorded states and collections: the shipped "
+                           "checkpoint (grasping states; training starts from it) or a fresh "
+                           "network (the calm states of a run's first minutes; training "
+                           "starts from scratch)")
+  args = parser.parse_args()
+  torch.set_num_threads(1)
+  cores = os.cpu_count()
+  config = load_config()
+  actor = _shipped_actor(config) if args.weights == "shipped" else _initial_actor(config)
+  model, states = record_states(config, actor, args.record_steps)
+  raws = [raw_rate(model, states)]
+  print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.weights} weights, "
+        f"{len(states)} recorded states, "
+        f"{cores} cores; default config: {config.collector.kind}, "
+        f"{config.collector.workers} workers x {config.collector.envs_per_worker} worlds, "
+        f"{config.collector.frames_per_batch} frames a batch")
+  workers = int(config.collector.workers) * int(config.collector.envs_per_worker)
+  variants = {
+      "composer backend": ["env.backend=composer"],
+      "batched backend": ["env.backend=batched"],
+      f"batched, 1 process x {workers}": ["env.backend=batched", "collector.kind=single",
+                                          f"collector.envs_per_worker={workers}"],
+  }
+  rates = {}
+  for _ in range(args.rounds):
+    for name, overrides in variants.items():
+      rates.setdefault(name, []).append(
+          collection_rate(load_config(overrides=overrides), actor, args.batches))
+    raws.append(raw_rate(model, states))
+  shipped = args.weights == "shipped"
+  trainings = {"training, default config": training_rate(args.iterations, from_shipped=shipped),
+               "training, composer + ClipPPOLoss": training_rate(
+                   args.iterations, ["env.backend=composer", "ppo.loss=torchrl"], shipped)}
+  raws.append(raw_rate(model, states))
+  limit = cores * float(np.mean(raws))
+  print(f"raw MuJoCo, one core: {' '.join(f'{r:.0f}' for r in raws)} control steps/s; "
+        f"limit {limit:.0f} frames/s")
+  print("set-up                                           frames/s   / limit")
+  for name, values in rates.items():
+    for k, value in enumerate(values):
+      print(f"collection, {name:24s} round {k + 1}  {value:8.0f}   {value / limit:6.2f}")
+  for name, (fps, collect, update) in trainings.items():
+    print(f"{name:47s}  {fps:8.0f}   {fps / limit:6.2f}   (per iteration: collection "
+          f"{collect:.2f} s, update {update:.2f} s; {args.iterations - 1} iterations)")
+
+
+if __name__ == "__main__":
+  main()

@@ -175,10 +175,13 @@ def _torchrl_update(loss_module, optimizer, buffer, data, epochs, updates_per_ep
   return losses
 
 
-def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_norm):
+def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_norm,
+                 losses_of=None):
   """The same epochs with :class:`LeanClipPPOLoss` on plain tensors: each
   epoch a fresh permutation of the batch cut into minibatches (a short last
-  one is dropped, as the replay buffer's sampler does)."""
+  one is dropped, as the replay buffer's sampler does). ``losses_of``: the
+  callable that computes the losses (the loss module, or its compiled form)."""
+  losses_of = loss_module if losses_of is None else losses_of
   columns = (data["observation"], data["action"], data["action_log_prob"], data["advantage"],
              data["value_target"])
   size = columns[0].shape[0]
@@ -189,7 +192,7 @@ def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_
     order = torch.randperm(size)
     for start in range(0, size - minibatch_size + 1, minibatch_size):
       index = order[start:start + minibatch_size]
-      objective, critic, entropy = loss_module(*(column[index] for column in columns))
+      objective, critic, entropy = losses_of(*(column[index] for column in columns))
       optimizer.zero_grad()
       (objective + critic + entropy).backward()
       torch.nn.utils.clip_grad_norm_(parameters, max_grad_norm)
@@ -216,6 +219,9 @@ def train(config, resume=False, progress=True):
                                   entropy_coeff=float(ppo.entropy_coeff),
                                   critic_coeff=float(ppo.critic_coeff),
                                   normalize_advantage=bool(ppo.normalize_advantage))
+    # torch.compile fuses the loss's small operations into a few kernels
+    # (compiled once, in the first update: about 20 s here).
+    compiled_loss = torch.compile(loss_module) if ppo.get("compile", False) else loss_module
   else:
     loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                               entropy_bonus=float(ppo.entropy_coeff) > 0,
@@ -294,7 +300,8 @@ def train(config, resume=False, progress=True):
         advantage(data)
       if loss_kind == "lean":
         losses = _lean_update(loss_module, optimizer, data.reshape(-1), int(ppo.epochs),
-                              int(ppo.minibatch_size), float(ppo.max_grad_norm))
+                              int(ppo.minibatch_size), float(ppo.max_grad_norm),
+                              losses_of=compiled_loss)
       else:
         losses = _torchrl_update(loss_module, optimizer, buffer, data.reshape(-1),
                                  int(ppo.epochs), updates_per_epoch, float(ppo.max_grad_norm))

@@ -4,9 +4,10 @@ One real batch of the default config (grasp/train, 4000 frames collected by
 the initial policy, advantages from GAE), then the same update (10 epochs x
 8 minibatches of 500, Adam, gradient clipping) from the same weights, in
 turn over rounds: TorchRL's ClipPPOLoss through a replay buffer with
-per-parameter Adam (the update before), and the lean loss on tensors with
-fused Adam (the training default); prints seconds per update, microseconds
-per frame, and the ratio measured in each round.
+per-parameter Adam (the update before), the lean loss on tensors with fused
+Adam, and the same compiled with ``torch.compile`` (the training default;
+its one-time compilation is timed apart); prints seconds per update,
+microseconds per frame, and the ratios measured in each round.
 
     python benchmarks/ppo_update.py [--rounds 3]
 """
@@ -51,22 +52,31 @@ def _batch(config):
   return actor, critic, data.reshape(-1)
 
 
-def _time_update(kind, actor, critic, data, config):
+def _time_update(kind, actor, critic, data, config, compiled=None):
   actor, critic = copy.deepcopy(actor), copy.deepcopy(critic)
   ppo = config.ppo
   common = dict(clip_epsilon=float(ppo.clip_epsilon), entropy_coeff=float(ppo.entropy_coeff),
                 critic_coeff=float(ppo.critic_coeff),
                 normalize_advantage=bool(ppo.normalize_advantage))
   minibatch, epochs = int(ppo.minibatch_size), int(ppo.epochs)
-  if kind == "lean":
+  if kind in ("lean", "compiled"):
     loss = LeanClipPPOLoss(actor, critic, **common)
   else:
     loss = ClipPPOLoss(actor, critic, entropy_bonus=common.pop("entropy_coeff") > 0,
                        loss_critic_type="l2", **common)
-  optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=kind == "lean")
+  optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=kind != "torchrl")
+  losses_of = None
+  if kind == "compiled":  # compile in a one-epoch warm-up (timed apart), then start over
+    losses_of = torch.compile(loss)
+    initial = copy.deepcopy(loss.state_dict())
+    start = time.perf_counter()
+    _lean_update(loss, optimizer, data, 1, minibatch, float(ppo.max_grad_norm), losses_of)
+    compiled["seconds"] = time.perf_counter() - start
+    loss.load_state_dict(initial)
+    optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
   start = time.perf_counter()
-  if kind == "lean":
-    _lean_update(loss, optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
+  if kind in ("lean", "compiled"):
+    _lean_update(loss, optimizer, data, epochs, minibatch, float(ppo.max_grad_norm), losses_of)
   else:
     buffer = ReplayBuffer(storage=LazyTensorStorage(data.numel()),
                           sampler=SamplerWithoutReplacement(), batch_size=minibatch)
@@ -87,12 +97,16 @@ def main():
   print(f"PPO update of one {frames}-frame batch ({config.ppo.epochs} epochs x "
         f"{frames // int(config.ppo.minibatch_size)} minibatches of {config.ppo.minibatch_size}), "
         "one torch thread")
-  print("round  torchrl s  us/frame   lean s  us/frame   torchrl / lean")
+  print("round  torchrl s  us/frame   lean s  us/frame   compiled s  us/frame   "
+        "torchrl / lean   torchrl / compiled   (compiling s)")
   for k in range(args.rounds):
+    compiled = {}
     slow = _time_update("torchrl", actor, critic, data, config)
     fast = _time_update("lean", actor, critic, data, config)
+    fastest = _time_update("compiled", actor, critic, data, config, compiled)
     print(f"{k + 1:5d}  {slow:9.3f}  {slow / frames * 1e6:8.1f}  {fast:7.3f}  "
-          f"{fast / frames * 1e6:8.1f}   {slow / fast:14.2f}")
+          f"{fast / frames * 1e6:8.1f}  {fastest:11.3f}  {fastest / frames * 1e6:8.1f}   "
+          f"{slow / fast:14.2f}   {slow / fastest:18.2f}   ({compiled['seconds']:.1f})")
 
 
 if __name__ == "__main__":

@@ -140,6 +140,7 @@ def main():
                            "starts from scratch)")
   args = parser.parse_args()
   torch.set_num_threads(1)
+  torch.manual_seed(0)  # the recorded rollout's sampling noise
   cores = os.cpu_count()
   config = load_config()
   actor = _shipped_actor(config) if args.weights == "shipped" else _initial_actor(config)

@@ -16,7 +16,7 @@ from graspsuite import suite
 TINY = ["collector.kind=single", "collector.envs_per_worker=1", "collector.frames_per_batch=200",
         "ppo.minibatch_size=100", "ppo.epochs=2", "normalization.init_steps=100",
         "logging.tensorboard=false", "logging.checkpoint_every=1",
-        "env.task_kwargs.mount=floating"]
+        "env.task_kwargs.mount=floating", "ppo.compile=false"]
 
 
 @pytest.fixture(scope="module")
@@ -209,3 +209,12 @@ def test_unknown_backend_and_loss_are_refused(tmp_path):
     config = load_config(overrides=TINY + [override, f"logging.output_dir={tmp_path}"])
     with pytest.raises(ValueError, match=match):
       train(config, progress=False)
+
+
+def test_compiled_loss_trains(tmp_path):
+  # The config default: the lean loss compiled (the tiny runs above switch it off).
+  weights = _weights_after(tmp_path, "compiled", ["ppo.compile=true"])
+  eager = _weights_after(tmp_path, "eager", ["ppo.compile=false"])
+  assert all(torch.isfinite(value).all() for value in weights.values())
+  for key in weights:  # the same update up to float rounding of the fused kernels
+    torch.testing.assert_close(weights[key], eager[key], rtol=1e-4, atol=1e-5, msg=key)

@@ -16,7 +16,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY_TRAIN = ["--no-progress", "collector.kind=multisync", "collector.workers=2",
               "collector.envs_per_worker=1", "collector.frames_per_batch=200",
               "ppo.minibatch_size=100", "ppo.epochs=1", "logging.tensorboard=false",
-              "logging.checkpoint_every=1", "env.task_kwargs.mount=floating"]
+              "logging.checkpoint_every=1", "env.task_kwargs.mount=floating", "ppo.compile=false"]
 
 
 def _start(*args):

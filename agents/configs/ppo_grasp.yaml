@@ -50,6 +50,7 @@ ppo:
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
   loss: lean                # lean (plain tensors, agents/ppo_loss.py) | torchrl (ClipPPOLoss): same gradients
+  compile: true             # lean only: torch.compile the loss (about 20 s once; 2x faster steps)
 
 logging:
   output_dir: outputs/ppo_grasp

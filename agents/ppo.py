@@ -1,4 +1,6 @@
-"""PPO as the paper trains it, with TorchRL's collectors, GAE and ClipPPOLoss.
+"""PPO as the paper trains it, with TorchRL's collectors and GAE and
+ClipPPOLoss's objective (computed on plain tensors by default,
+:mod:`agents.ppo_loss`).
 
 ``train(config)`` runs the loop of Algorithm 1: collect a batch with the
 current stochastic policy, estimate advantages with GAE, then several epochs
@@ -28,7 +30,7 @@ from tqdm import tqdm
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.networks import build_networks, collect_normalizer_statistics
 from agents.observation_scales import physical_statistics
-from agents.ppo_loss import LeanClipPPOLoss
+from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import BACKENDS, make_grasp_env
 from agents.training_log import TrainingLog, plot_learning_curve
@@ -221,7 +223,7 @@ def train(config, resume=False, progress=True):
                                   normalize_advantage=bool(ppo.normalize_advantage))
     # torch.compile fuses the loss's small operations into a few kernels
     # (compiled once, in the first update: about 20 s here).
-    compiled_loss = torch.compile(loss_module) if ppo.get("compile", False) else loss_module
+    compiled_loss = compiled_losses(loss_module) if ppo.get("compile", False) else loss_module
   else:
     loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                               entropy_bonus=float(ppo.entropy_coeff) > 0,

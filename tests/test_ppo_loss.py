@@ -86,3 +86,21 @@ def test_compiled_lean_loss_gives_the_same_numbers(batch):
   for a, b in zip(torch.autograd.grad(sum(eager), parameters),
                   torch.autograd.grad(sum(compiled), parameters)):
     torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
+
+
+def test_a_failed_compilation_falls_back_to_the_eager_loss(batch, monkeypatch):
+  from agents import ppo_loss  # pylint: disable=import-outside-toplevel
+  actor, critic, data = batch
+  lean = LeanClipPPOLoss(actor, critic, clip_epsilon=0.2, critic_coeff=0.5)
+
+  def broken(*args):
+    raise RuntimeError("no C++ compiler")
+
+  monkeypatch.setattr(ppo_loss.torch, "compile", lambda module: broken)
+  losses = ppo_loss.compiled_losses(lean)
+  columns = (data["observation"], data["action"], data["action_log_prob"], data["advantage"],
+             data["value_target"])
+  with pytest.warns(UserWarning, match="runs eagerly"):
+    got = losses(*columns)
+  for a, b in zip(got, lean(*columns)):
+    assert torch.equal(a, b)

@@ -1,9 +1,10 @@
 """Soak: resident memory over many episodes and many training iterations.
 
-    python benchmarks/soak.py [--episodes 2000] [--iterations 200] [--mount floating]
+    python benchmarks/soak.py [--episodes 2000] [--iterations 200] [--mount floating] [--backend batched]
 
 1. ``--episodes`` episodes of grasp/train with random actions in this one
-   process; the resident set size (RSS) every ``--every-episodes`` episodes.
+   process (8 worlds stepped by ``--backend``); the resident set size (RSS)
+   every ``--every-episodes`` episodes.
 2. ``--iterations`` PPO iterations of ``python -m agents.train`` with its
    collector workers (the default config with small batches); the RSS of the
    trainer and of the trainer plus all its workers, sampled from /proc every
@@ -61,22 +62,27 @@ def growth(samples):
   return 100.0 * (samples[-1] - first) / first
 
 
-def soak_episodes(episodes, every, mount):
-  from graspsuite import suite  # pylint: disable=import-outside-toplevel
-  env = suite.load("grasp", "train", seed=0, task_kwargs={"mount": mount})
+def soak_episodes(episodes, every, mount, backend, worlds=8):
+  from graspsuite.batched import BatchedGraspEnvironment, SequentialWorlds  # pylint: disable=import-outside-toplevel
+  kind = BatchedGraspEnvironment if backend == "batched" else SequentialWorlds
+  env = kind("train", worlds, seed=0, task_kwargs={"mount": mount})
   rng = np.random.default_rng(0)
-  low, high = env.action_spec().minimum, env.action_spec().maximum
-  samples, steps, start = [], 0, time.perf_counter()
-  print(f"episodes of grasp/train ({mount}), random actions, one process")
+  samples, steps, ended, start = [], 0, 0, time.perf_counter()
+  print(f"episodes of grasp/train ({mount}), random actions, one process, {backend} backend, "
+        f"{worlds} worlds")
   print("episodes  steps     RSS MiB")
-  for episode in range(1, episodes + 1):
-    timestep = env.reset()
-    while not timestep.last():
-      timestep = env.step(rng.uniform(low, high))
-      steps += 1
-    if episode % every == 0:
+  env.reset()
+  next_sample = every
+  while ended < episodes:
+    out = env.step(rng.uniform(env.action_minimum, env.action_maximum, size=(worlds, 6)))
+    steps += worlds
+    if out.last.any():
+      ended += int(out.last.sum())
+      env.reset(out.last)
+    if ended >= next_sample:
       samples.append(rss_mib(os.getpid()))
-      print(f"{episode:8d}  {steps:8d}  {samples[-1]:8.1f}", flush=True)
+      print(f"{ended:8d}  {steps:8d}  {samples[-1]:8.1f}", flush=True)
+      next_sample += every
   print(f"RSS growth, end of first tenth -> end: {growth(samples):+.1f} % "
         f"({time.perf_counter() - start:.0f} s)")
   return samples
@@ -119,9 +125,11 @@ def main():
   parser.add_argument("--iterations", type=int, default=200)
   parser.add_argument("--every-iterations", type=int, default=20)
   parser.add_argument("--mount", default="floating", choices=("arm", "floating"))
+  parser.add_argument("--backend", default="batched", choices=("batched", "composer"),
+                      help="how the episodes of step 1 are stepped (training uses batched)")
   args = parser.parse_args()
   if args.episodes:
-    soak_episodes(args.episodes, args.every_episodes, args.mount)
+    soak_episodes(args.episodes, args.every_episodes, args.mount, args.backend)
   if args.iterations:
     soak_training(args.iterations, args.every_iterations, args.mount)
 

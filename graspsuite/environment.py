@@ -50,15 +50,22 @@ class GraspEnvironment(composer.Environment):
   def single_call_substeps(self):
     return self._single_call_substeps
 
-  def _substeps_unobserved(self):
-    """True if no hook or observable needs the intermediate substeps."""
+  @property
+  def substep_hooks_needed(self):
+    """True if the task or an entity acts between physics substeps (the
+    breakaway clutch): then no single physics call may cover a control step."""
     if getattr(self._task, "substep_hooks_needed", True):
-      return False
+      return True
     hooks = self._hooks
     # pylint: disable=protected-access
-    for hook in (hooks._before_substep, hooks._after_substep):
-      if hook.entity_hooks or hook.extra_hooks:
-        return False
+    return any(hook.entity_hooks or hook.extra_hooks
+               for hook in (hooks._before_substep, hooks._after_substep))
+
+  def _substeps_unobserved(self):
+    """True if no hook or observable needs the intermediate substeps."""
+    if self.substep_hooks_needed:
+      return False
+    # pylint: disable=protected-access
     updater = self._observation_updater
     last = updater._step_counter + self._n_sub_steps
     for enabled in updater._enabled_list:

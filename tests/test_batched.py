@@ -96,6 +96,13 @@ def test_bad_use_is_refused_with_a_clear_error():
     worlds.step(np.zeros((2, 6)))
 
 
+def test_worlds_with_substep_hooks_are_refused():
+  # The breakaway clutch acts between substeps: one call per control step cannot.
+  with pytest.raises(ValueError, match="composer backend"):
+    BatchedGraspEnvironment("static", 1, task_kwargs={"mount": "floating", "breakaway": True})
+  SequentialWorlds("static", 1, task_kwargs={"mount": "floating", "breakaway": True}).reset()
+
+
 def test_stepper_checks_its_arguments():
   with pytest.raises(ValueError, match="one model per data"):
     MultiWorldStepper([], [], 10)

@@ -39,6 +39,10 @@ class BatchedGraspEnvironment(ComposerWorlds):
 
   def __init__(self, task="train", num_worlds=1, seed=0, task_kwargs=None, physics_threads=None):
     super().__init__(task, num_worlds, seed, task_kwargs)
+    if self._envs[0].substep_hooks_needed:
+      raise ValueError("these worlds act between physics substeps (breakaway=True), which a "
+                       "single physics call per control step cannot do: use the composer "
+                       "backend (SequentialWorlds, env.backend=composer)")
     self._physics_threads = physics_threads
     self._stepper = None
     self._stepped_datas = None

@@ -211,6 +211,9 @@ def train(config, resume=False, progress=True):
   torch.set_num_threads(int(config.torch_threads))
   task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
   probe_env = make_grasp_env(config.env.task, seed=int(config.seed), task_kwargs=task_kwargs)
+  if backend_kwargs(config)["backend"] == "batched" and probe_env.composer_env.substep_hooks_needed:
+    raise ValueError("env.backend=batched cannot step worlds that act between physics substeps "
+                     "(breakaway): set env.backend=composer")
   actor, critic, normalizer = build_agent(config, probe_env)
   ppo = config.ppo
   loss_kind = ppo.get("loss", "torchrl")

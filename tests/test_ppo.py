@@ -205,7 +205,8 @@ def test_torchrl_loss_still_trains(tmp_path):
 
 
 def test_unknown_backend_and_loss_are_refused(tmp_path):
-  for override, match in (("env.backend=gpu", "env.backend"), ("ppo.loss=fast", "ppo.loss")):
+  for override, match in (("env.backend=gpu", "env.backend"), ("ppo.loss=fast", "ppo.loss"),
+                          ("env.task_kwargs.breakaway=true", "breakaway")):
     config = load_config(overrides=TINY + [override, f"logging.output_dir={tmp_path}"])
     with pytest.raises(ValueError, match=match):
       train(config, progress=False)

@@ -1,0 +1,134 @@
+"""Where a collector worker's control step goes, with the batched backend.
+
+One process as a training worker runs it: ``--worlds`` worlds of the
+default config's task, one physics thread, the default network's policy
+(fresh weights, stochastic: calm states). Prints, per world and control
+step, the time of each part measured in place (the task's before-step half,
+the physics call, the after-step half, the policy observation, the
+read-outs), and per step of all worlds a plain loop (policy + worlds) against
+TorchRL's ``Collector`` over the same environment.
+
+    python benchmarks/worker_profile.py [--worlds 8] [--steps 600]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+from torchrl.collectors import Collector
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from agents.config import load_config
+from agents.observation_scales import physical_statistics
+from agents.ppo import build_agent
+from agents.sampling_policy import SamplingPolicy
+from agents.torchrl_env import make_grasp_env
+
+PARTS = ("before-step half", "physics", "after-step half", "policy observation", "read-outs")
+
+
+def _policy(config):
+  kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  actor, _, normalizer = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
+  normalizer.set_physical_scales(*physical_statistics())
+  return SamplingPolicy(actor)
+
+
+def _act(policy, observation):
+  td = TensorDict({"observation": torch.as_tensor(observation, dtype=torch.float32)},
+                  batch_size=[observation.shape[0]])
+  return policy(td)["action"].numpy().astype(np.float64)
+
+
+def profile_parts(env, policy, steps):
+  """Microseconds per world-step of each part of BatchedGraspEnvironment.step."""
+  worlds = env.worlds
+  envs, n = worlds.environments, worlds.num_worlds
+  observation = worlds.reset()
+  worlds.step(_act(policy, observation))  # compiles the physics kernel
+  observation = worlds.reset()
+  totals = dict.fromkeys(PARTS, 0.0)
+  for _ in range(steps):
+    actions = _act(policy, observation)
+    start = time.perf_counter()
+    for world, action in zip(envs, actions):
+      world.begin_step(action)
+    physics = time.perf_counter()
+    diverged = worlds._stepper.advance()  # pylint: disable=protected-access
+    after = time.perf_counter()
+    out = worlds._new_step()  # pylint: disable=protected-access
+    halves = observe = record = 0.0
+    for i, world in enumerate(envs):
+      a = time.perf_counter()
+      reward, discount, last = world.end_step(bool(diverged[i]))
+      b = time.perf_counter()
+      out.observation[i] = world.task.policy_observation(world.physics)
+      c = time.perf_counter()
+      worlds._record_world(out, i, reward, discount, last)  # pylint: disable=protected-access
+      record += time.perf_counter() - c
+      halves += b - a
+      observe += c - b
+    for part, seconds in zip(PARTS, (physics - start, after - physics, halves, observe, record)):
+      totals[part] += seconds
+    observation = worlds.reset(out.last) if out.last.any() else out.observation
+  return {part: seconds / steps / n * 1e6 for part, seconds in totals.items()}
+
+
+def plain_loop(env, policy, steps):
+  """Microseconds per step of all worlds: policy and worlds, nothing else."""
+  worlds = env.worlds
+  observation = worlds.reset()
+  start = time.perf_counter()
+  for _ in range(steps):
+    out = worlds.step(_act(policy, observation))
+    observation = worlds.reset(out.last) if out.last.any() else out.observation
+  return (time.perf_counter() - start) / steps * 1e6
+
+
+def collector_loop(env, policy, steps):
+  """Microseconds per step of all worlds through TorchRL's Collector."""
+  frames = env.batch_size[0] * steps
+  collector = Collector(env, policy, frames_per_batch=frames, total_frames=2 * frames)
+  batches = iter(collector)
+  next(batches)  # warm-up batch
+  start = time.perf_counter()
+  next(batches)
+  elapsed = time.perf_counter() - start
+  collector.shutdown()
+  return elapsed / steps * 1e6
+
+
+def main():
+  parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+  parser.add_argument("--worlds", type=int, default=8)
+  parser.add_argument("--steps", type=int, default=600)
+  args = parser.parse_args()
+  torch.set_num_threads(1)
+  torch.manual_seed(0)
+  config = load_config()
+  kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  policy = _policy(config)
+  env = make_grasp_env(config.env.task, seed=0, task_kwargs=kwargs, num_envs=args.worlds,
+                       backend="batched", physics_threads=1)
+  with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+    parts = profile_parts(env, policy, args.steps)
+    plain = [plain_loop(env, policy, args.steps) for _ in range(2)]
+  collected = [collector_loop(env, policy, args.steps) for _ in range(2)]
+  print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.worlds} worlds, one physics "
+        f"thread, fresh stochastic policy, {args.steps} control steps")
+  print("part                  us per world-step")
+  for part, micros in parts.items():
+    print(f"{part:20s}  {micros:8.1f}")
+  print(f"{'sum':20s}  {sum(parts.values()):8.1f}")
+  print(f"step of all {args.worlds} worlds, plain loop with the policy: "
+        f"{' '.join(f'{v:.0f}' for v in plain)} us; TorchRL Collector: "
+        f"{' '.join(f'{v:.0f}' for v in collected)} us")
+
+
+if __name__ == "__main__":
+  main()

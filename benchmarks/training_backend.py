@@ -15,9 +15,10 @@
 4. Training: ``agents.train`` with the default config, starting from the
    shipped weights (``init_from``) so that it visits the states of step 1,
    for ``--iterations`` iterations; frames/s over the iterations after the
-   first (startup excluded), collection and update included. Then the same
-   with the composer backend and TorchRL's ClipPPOLoss (the set-up the
-   shipped policy was trained with).
+   first (startup excluded), collection and update included, for three
+   set-ups: the batched backend with the lean compiled loss, the batched
+   backend with TorchRL's ClipPPOLoss (the default config), and the composer
+   backend with ClipPPOLoss (the set-up the shipped policy was trained with).
 
     python benchmarks/training_backend.py [--weights shipped|initial] [--rounds 2] [--iterations 12]
 """
@@ -165,9 +166,13 @@ def main():
           collection_rate(load_config(overrides=overrides), actor, args.batches))
     raws.append(raw_rate(model, states))
   shipped = args.weights == "shipped"
-  trainings = {"training, default config": training_rate(args.iterations, from_shipped=shipped),
-               "training, composer + ClipPPOLoss": training_rate(
-                   args.iterations, ["env.backend=composer", "ppo.loss=torchrl"], shipped)}
+  trainings = {
+      "training, batched + lean compiled loss": training_rate(
+          args.iterations, ["env.backend=batched", "ppo.loss=lean", "ppo.compile=true"], shipped),
+      "training, batched + ClipPPOLoss": training_rate(
+          args.iterations, ["env.backend=batched", "ppo.loss=torchrl"], shipped),
+      "training, composer + ClipPPOLoss": training_rate(
+          args.iterations, ["env.backend=composer", "ppo.loss=torchrl"], shipped)}
   raws.append(raw_rate(model, states))
   limit = cores * float(np.mean(raws))
   print(f"raw MuJoCo, one core: {' '.join(f'{r:.0f}' for r in raws)} control steps/s; "

@@ -199,8 +199,8 @@ def test_batched_and_composer_backends_train_to_the_same_weights(tmp_path):
     torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
 
 
-def test_torchrl_loss_still_trains(tmp_path):
-  weights = _weights_after(tmp_path, "torchrl", ["ppo.loss=torchrl"])
+def test_lean_loss_trains(tmp_path):
+  weights = _weights_after(tmp_path, "lean", ["ppo.loss=lean"])
   assert all(torch.isfinite(value).all() for value in weights.values())
 
 
@@ -212,10 +212,9 @@ def test_unknown_backend_and_loss_are_refused(tmp_path):
       train(config, progress=False)
 
 
-def test_compiled_loss_trains(tmp_path):
-  # The config default: the lean loss compiled (the tiny runs above switch it off).
-  weights = _weights_after(tmp_path, "compiled", ["ppo.compile=true"])
-  eager = _weights_after(tmp_path, "eager", ["ppo.compile=false"])
+def test_compiled_lean_loss_trains(tmp_path):
+  weights = _weights_after(tmp_path, "compiled", ["ppo.loss=lean", "ppo.compile=true"])
+  eager = _weights_after(tmp_path, "eager", ["ppo.loss=lean", "ppo.compile=false"])
   assert all(torch.isfinite(value).all() for value in weights.values())
   for key in weights:  # the same update up to float rounding of the fused kernels
     torch.testing.assert_close(weights[key], eager[key], rtol=1e-4, atol=1e-5, msg=key)

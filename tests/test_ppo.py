@@ -218,3 +218,12 @@ def test_compiled_lean_loss_trains(tmp_path):
   assert all(torch.isfinite(value).all() for value in weights.values())
   for key in weights:  # the same update up to float rounding of the fused kernels
     torch.testing.assert_close(weights[key], eager[key], rtol=1e-4, atol=1e-5, msg=key)
+
+
+def test_backends_train_to_the_same_weights_with_worker_processes(tmp_path):
+  # The default collector: worker processes, each with its own worlds.
+  workers = ["collector.kind=multisync", "collector.workers=2"]
+  composer = _weights_after(tmp_path, "composer_ms", workers + ["env.backend=composer"])
+  batched = _weights_after(tmp_path, "batched_ms", workers + ["env.backend=batched"])
+  for key in composer:
+    torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)

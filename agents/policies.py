@@ -17,7 +17,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from agents.checkpoint import CheckpointError, load_checkpoint
 from agents.networks import build_networks
 from agents.scripted import ScriptedGrasper
-from graspsuite.tasks.grasp import POLICY_OBSERVATION_KEYS
+from graspsuite.tasks.grasp import flat_policy_observation
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
 # The checkpoint shipped with the repository (see docs/training.md).
@@ -57,8 +57,7 @@ class TrainedPolicy:
     pass
 
   def __call__(self, observation):
-    flat = np.concatenate([np.asarray(observation[k], dtype=np.float32).reshape(-1)
-                           for k in POLICY_OBSERVATION_KEYS])
+    flat = flat_policy_observation(observation).astype(np.float32)
     with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
       td = self.actor(TensorDict({"observation": torch.from_numpy(flat)}, batch_size=()))
     return td["action"].numpy().astype(np.float64)

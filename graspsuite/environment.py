@@ -106,16 +106,8 @@ class GraspEnvironment(composer.Environment):
   def end_step(self, physics_is_divergent):
     """The second half: after-step hooks, reward, discount and episode end,
     exactly as :meth:`step`; returns ``(reward, discount, last)``."""
-    self._hooks.after_step(self._physics_proxy, self._random_state)
-    if physics_is_divergent:
-      if hasattr(self._task, "physics_diverged"):
-        self._task.physics_diverged()
-      self._reset_next_step = True
-      return 0.0, 0.0, True
-    reward = self._task.get_reward(self._physics_proxy)
-    discount = self._task.get_discount(self._physics_proxy)
-    last = bool(self._task.should_terminate_episode(self._physics_proxy)
-                or self._physics.time() >= self._time_limit)
+    self._after_physics(physics_is_divergent)
+    reward, discount, last = self._score(physics_is_divergent)
     self._reset_next_step = last
     return reward, discount, last
 
@@ -151,22 +143,29 @@ class GraspEnvironment(composer.Environment):
       return True
     return False
 
-  def _finish_step(self, physics_is_divergent):
-    """After-step hooks, the last observation update, reward and step type,
-    exactly as ``composer.Environment.step``."""
+  def _after_physics(self, physics_is_divergent):
+    """The after-step hooks; a task that records unstable physics is told."""
     self._hooks.after_step(self._physics_proxy, self._random_state)
     if physics_is_divergent and hasattr(self._task, "physics_diverged"):
       self._task.physics_diverged()
+
+  def _score(self, physics_is_divergent):
+    """``(reward, discount, last)`` of the step, as ``composer.Environment.step``
+    computes them (0, 0, True when the physics diverged)."""
+    if physics_is_divergent:
+      return 0.0, 0.0, True
+    reward = self._task.get_reward(self._physics_proxy)
+    discount = self._task.get_discount(self._physics_proxy)
+    last = bool(self._task.should_terminate_episode(self._physics_proxy)
+                or self._physics.time() >= self._time_limit)
+    return reward, discount, last
+
+  def _finish_step(self, physics_is_divergent):
+    """After-step hooks, the last observation update, reward and step type,
+    exactly as ``composer.Environment.step``."""
+    self._after_physics(physics_is_divergent)
     self._observation_updater.update()
-    if not physics_is_divergent:
-      reward = self._task.get_reward(self._physics_proxy)
-      discount = self._task.get_discount(self._physics_proxy)
-      terminating = (self._task.should_terminate_episode(self._physics_proxy)
-                     or self._physics.time() >= self._time_limit)
-    else:
-      reward = 0.0
-      discount = 0.0
-      terminating = True
+    reward, discount, terminating = self._score(physics_is_divergent)
     observation = self._observation_updater.get_observation()
     if not terminating:
       return dm_env.TimeStep(dm_env.StepType.MID, reward, discount, observation)

@@ -60,9 +60,6 @@ class BatchedGraspEnvironment(ComposerWorlds):
   def step(self, actions):
     actions = self._check_actions(actions)
     envs = self._envs
-    for i, env in enumerate(envs):
-      if env.episode_ended:
-        raise RuntimeError(f"world {i}'s episode has ended: reset it before stepping")
     for env, action in zip(envs, actions):
       env.begin_step(action)
     diverged = self._stepper.advance()

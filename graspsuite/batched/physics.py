@@ -46,7 +46,8 @@ def _library():
   return library
 
 
-def _kernels():
+@functools.lru_cache(maxsize=None)
+def _compiled():
   """(parallel kernel, serial kernel), compiled on first use (ctypes calls
   cannot go into numba's on-disk cache)."""
   library = _library()
@@ -83,8 +84,6 @@ def _kernels():
 
   return advance_parallel, advance_serial
 
-
-_compiled = functools.lru_cache(maxsize=None)(_kernels)
 
 
 class MultiWorldStepper:

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from graspsuite.batched.worlds import ComposerWorlds
-from graspsuite.tasks.grasp import POLICY_OBSERVATION_KEYS
+from graspsuite.tasks.grasp import flat_policy_observation
 
 
 class SequentialWorlds(ComposerWorlds):
@@ -15,12 +13,8 @@ class SequentialWorlds(ComposerWorlds):
     actions = self._check_actions(actions)
     out = self._new_step()
     for i, env in enumerate(self._envs):
-      if env.episode_ended:
-        raise RuntimeError(f"world {i}'s episode has ended: reset it before stepping")
       timestep = env.step(actions[i])
-      observation = timestep.observation
-      out.observation[i] = np.concatenate(
-          [np.ravel(observation[key]) for key in POLICY_OBSERVATION_KEYS])
+      out.observation[i] = flat_policy_observation(timestep.observation)
       self._record_world(out, i, timestep.reward, timestep.discount, timestep.last())
     self._last_observation[:] = out.observation
     return out

@@ -12,7 +12,7 @@ import numpy as np
 
 from graspsuite import suite
 from graspsuite.batched.interface import empty_step
-from graspsuite.tasks.grasp import POLICY_OBSERVATION_KEYS, POLICY_OBSERVATION_SIZE
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE, flat_policy_observation
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
 
@@ -39,7 +39,6 @@ class ComposerWorlds:
     self._envs = [suite.load("grasp", task, seed=self._seed + i, task_kwargs=self._task_kwargs)
                   for i in range(int(num_worlds))]
     self._last_observation = np.zeros((len(self._envs), self.observation_size))
-    self._started = np.zeros(len(self._envs), dtype=bool)
 
   @property
   def num_worlds(self):
@@ -64,11 +63,7 @@ class ComposerWorlds:
     if mask.shape != (self.num_worlds,):
       raise ValueError(f"reset mask must have shape ({self.num_worlds},), got {mask.shape}")
     for i in np.flatnonzero(mask):
-      timestep = self._envs[i].reset()
-      observation = timestep.observation
-      self._last_observation[i] = np.concatenate(
-          [np.ravel(observation[key]) for key in POLICY_OBSERVATION_KEYS])
-      self._started[i] = True
+      self._last_observation[i] = flat_policy_observation(self._envs[i].reset().observation)
     self._after_reset(mask)
     return self._last_observation.copy()
 
@@ -76,12 +71,15 @@ class ComposerWorlds:
     """Hook for subclasses (the physics of a reset world may be new)."""
 
   def _check_actions(self, actions):
+    """``actions`` as an (N, 6) float array, once every world has a running episode."""
     actions = np.asarray(actions, dtype=float)
     if actions.shape != (self.num_worlds, len(ACTION_MINIMUM)):
       raise ValueError(f"actions must have shape ({self.num_worlds}, {len(ACTION_MINIMUM)}), "
                        f"got {actions.shape}")
-    if not self._started.all():
-      raise RuntimeError("reset every world before the first step")
+    for i, env in enumerate(self._envs):
+      if env.episode_ended:  # also before a world's first reset
+        raise RuntimeError(f"world {i} has no running episode (never reset, or its episode "
+                           "ended): reset it before stepping")
     return actions
 
   def _new_step(self):

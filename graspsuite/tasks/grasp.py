@@ -78,6 +78,12 @@ POLICY_OBSERVATION_LAYOUT = (("object_position", 3), ("hand_yaw", 1), ("finger_a
 POLICY_OBSERVATION_KEYS = tuple(key for key, _ in POLICY_OBSERVATION_LAYOUT)
 POLICY_OBSERVATION_SIZE = sum(size for _, size in POLICY_OBSERVATION_LAYOUT)
 
+
+def flat_policy_observation(observation):
+  """The policy observables of a composer observation (a mapping by key), as
+  one (17,) vector in :data:`POLICY_OBSERVATION_LAYOUT` order."""
+  return np.concatenate([np.ravel(observation[key]) for key in POLICY_OBSERVATION_KEYS])
+
 _PLANAR = slice(0, 3)  # v_x, v_y, yaw rate in the action
 _LATERAL_DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
 

@@ -1,6 +1,7 @@
 """PPO as the paper trains it, with TorchRL's collectors and GAE and
-ClipPPOLoss's objective (computed on plain tensors by default,
-:mod:`agents.ppo_loss`).
+ClipPPOLoss's objective, computed on plain tensors by default
+(:mod:`agents.ppo_loss`; ``ppo.loss=torchrl`` runs ClipPPOLoss itself, and
+trains to the same weights).
 
 ``train(config)`` runs the loop of Algorithm 1: collect a batch with the
 current stochastic policy, estimate advantages with GAE, then several epochs
@@ -181,8 +182,17 @@ def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_
                  losses_of=None):
   """The same epochs with :class:`LeanClipPPOLoss` on plain tensors: each
   epoch a fresh permutation of the batch cut into minibatches (a short last
-  one is dropped, as the replay buffer's sampler does). ``losses_of``: the
-  callable that computes the losses (the loss module, or its compiled form)."""
+  one is dropped). ``losses_of``: the callable that computes the losses (the
+  loss module, or its compiled form).
+
+  The minibatches are drawn from torch's generator exactly as
+  :func:`_torchrl_update`'s ``SamplerWithoutReplacement`` draws them when the
+  minibatch size divides the batch: one ``randperm`` per epoch, plus the one
+  the sampler draws as its last pass runs out. So, seed for seed, a run of
+  either update sees the same minibatches and trains to the same weights
+  (``tests/test_ppo.py``); the draw order is a second seed of a run, and a
+  different one changes its learning curve as much as another seed does.
+  """
   losses_of = loss_module if losses_of is None else losses_of
   columns = (data["observation"], data["action"], data["action_log_prob"], data["advantage"],
              data["value_target"])
@@ -200,6 +210,7 @@ def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_
       torch.nn.utils.clip_grad_norm_(parameters, max_grad_norm)
       optimizer.step()
       history.append(torch.stack([objective.detach(), critic.detach(), entropy.detach()]))
+  torch.randperm(size)  # the sampler's next pass, drawn as its last one runs out
   return torch.stack(history).tolist()
 
 
@@ -216,7 +227,7 @@ def train(config, resume=False, progress=True):
                      "(breakaway): set env.backend=composer")
   actor, critic, normalizer = build_agent(config, probe_env)
   ppo = config.ppo
-  loss_kind = ppo.get("loss", "torchrl")
+  loss_kind = ppo.get("loss", "lean")
   if loss_kind not in LOSS_KINDS:
     raise ValueError(f"unknown ppo.loss {loss_kind!r}; valid: {', '.join(LOSS_KINDS)}")
   if loss_kind == "lean":
@@ -276,8 +287,10 @@ def train(config, resume=False, progress=True):
   # A resumed run draws new episodes: its environments are seeded past the old ones.
   collector = _collector(config, actor, frames_left, int(config.seed) + 1000 * (iteration + 1))
   batch = int(config.collector.frames_per_batch)
-  buffer = ReplayBuffer(storage=LazyTensorStorage(batch), sampler=SamplerWithoutReplacement(),
-                        batch_size=int(ppo.minibatch_size))
+  buffer = None
+  if loss_kind == "torchrl":  # the lean update slices the batch itself
+    buffer = ReplayBuffer(storage=LazyTensorStorage(batch), sampler=SamplerWithoutReplacement(),
+                          batch_size=int(ppo.minibatch_size))
   log = TrainingLog(out, tensorboard=bool(config.logging.tensorboard),
                     resume_iteration=iteration if resume else None)
   updates_per_epoch = max(batch // int(ppo.minibatch_size), 1)

@@ -15,10 +15,11 @@
 4. Training: ``agents.train`` with the default config, starting from the
    shipped weights (``init_from``) so that it visits the states of step 1,
    for ``--iterations`` iterations; frames/s over the iterations after the
-   first (startup excluded), collection and update included, for three
-   set-ups: the batched backend with the lean compiled loss, the batched
-   backend with TorchRL's ClipPPOLoss (the default config), and the composer
-   backend with ClipPPOLoss (the set-up the shipped policy was trained with).
+   first (startup excluded), collection and update included, for four
+   set-ups: the batched backend with the lean loss (the default config), the
+   same compiled, the batched backend with TorchRL's ClipPPOLoss (the same
+   run as the default, seed for seed), and the composer backend with
+   ClipPPOLoss (the set-up the shipped policy was trained with).
 
     python benchmarks/training_backend.py [--weights shipped|initial] [--rounds 2] [--iterations 12]
 """
@@ -167,6 +168,8 @@ def main():
     raws.append(raw_rate(model, states))
   shipped = args.weights == "shipped"
   trainings = {
+      "training, batched + lean loss (default config)": training_rate(
+          args.iterations, ["env.backend=batched", "ppo.loss=lean", "ppo.compile=false"], shipped),
       "training, batched + lean compiled loss": training_rate(
           args.iterations, ["env.backend=batched", "ppo.loss=lean", "ppo.compile=true"], shipped),
       "training, batched + ClipPPOLoss": training_rate(

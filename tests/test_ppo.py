@@ -199,9 +199,15 @@ def test_batched_and_composer_backends_train_to_the_same_weights(tmp_path):
     torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
 
 
-def test_lean_loss_trains(tmp_path):
-  weights = _weights_after(tmp_path, "lean", ["ppo.loss=lean"])
-  assert all(torch.isfinite(value).all() for value in weights.values())
+def test_lean_and_torchrl_losses_train_to_the_same_weights(tmp_path):
+  # The same gradients on the same minibatches, drawn from the same generator
+  # stream: seed for seed the same run. Two iterations, so that the second
+  # update's minibatches depend on how many permutations the first one drew.
+  lean = _weights_after(tmp_path, "lean", ["ppo.loss=lean"])
+  torchrl = _weights_after(tmp_path, "torchrl", ["ppo.loss=torchrl"])
+  assert all(torch.isfinite(value).all() for value in lean.values())
+  for key in lean:
+    torch.testing.assert_close(lean[key], torchrl[key], rtol=0, atol=0, msg=key)
 
 
 def test_unknown_backend_and_loss_are_refused(tmp_path):

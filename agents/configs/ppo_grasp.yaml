@@ -49,10 +49,10 @@ ppo:
   max_grad_norm: 0.5
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
-  # torchrl (ClipPPOLoss) | lean (agents/ppo_loss.py: the same gradients on plain tensors, 1.5-2.5x
-  # cheaper, but it learned less in the comparison of docs/performance.md: not the default)
-  loss: torchrl
-  compile: false            # lean only: torch.compile the loss (8-20 s once; a further 1.3x)
+  # lean (agents/ppo_loss.py: ClipPPOLoss's gradients on plain tensors, minibatches drawn as its
+  # replay buffer draws them: seed for seed the same run, 1.5-1.9x cheaper updates) | torchrl
+  loss: lean
+  compile: false            # lean only: torch.compile the loss (8-20 s once; a further 1.3x; rounds differently)
 
 logging:
   output_dir: outputs/ppo_grasp

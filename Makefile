@@ -16,7 +16,7 @@ $(VENV)/.installed: setup.cfg pyproject.toml
 	$(PY) -m pip install -q -e '.[test,train,ik,gym,ray]'
 	touch $@
 
-# Scripted reach-close-lift demo: writes outputs/demo/demo.mp4 and results.json.
+# The shipped policy on dynamic re-grasp with the lift test: writes outputs/demo/demo.mp4 and results.json.
 demo: venv
 	$(PY) -m agents.demo --output outputs/demo
 

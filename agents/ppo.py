@@ -148,6 +148,21 @@ def build_agent(config, env):
                         initial_std=float(config.network.initial_std))
 
 
+def make_agent(config, checkpoint=None):
+  """(actor, critic) of the config's networks for its training task: as a
+  fresh run with the default normaliser (fixed physical scales) starts them,
+  or with the actor, critic and normaliser saved in ``checkpoint``."""
+  probe_env = make_grasp_env(config.env.task, task_kwargs=OmegaConf.to_container(config.env.task_kwargs))
+  actor, critic, normalizer = build_agent(config, probe_env)
+  if checkpoint is None:
+    normalizer.set_physical_scales(*physical_statistics())
+  else:
+    state = load_checkpoint(checkpoint)
+    actor.load_state_dict(state["actor"])
+    critic.load_state_dict(state["critic"])
+  return actor, critic
+
+
 def _check_same_networks(config, state, path):
   """A checkpoint's networks must be the config's: else say what differs."""
   saved = state["config"].get("network", {})

@@ -3,11 +3,12 @@
 One real batch of the default config (grasp/train, 4000 frames collected by
 the initial policy, advantages from GAE), then the same update (10 epochs x
 8 minibatches of 500, Adam, gradient clipping) from the same weights, in
-turn over rounds: TorchRL's ClipPPOLoss through a replay buffer with
-per-parameter Adam (the update before), the lean loss on tensors with fused
-Adam, and the same compiled with ``torch.compile`` (the training default;
-its one-time compilation is timed apart); prints seconds per update,
-microseconds per frame, and the ratios measured in each round.
+turn over rounds, each with fused Adam as training runs it: TorchRL's
+ClipPPOLoss through a replay buffer (``ppo.loss=torchrl``), the lean loss on
+tensors (``ppo.loss=lean``, the default), and the same compiled with
+``torch.compile`` (``ppo.compile=true``; its one-time compilation is timed
+apart); prints seconds per update, microseconds per frame, and the ratios
+measured in each round.
 
     python benchmarks/ppo_update.py [--rounds 3]
 """
@@ -27,8 +28,7 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
 from agents.config import load_config
-from agents.observation_scales import physical_statistics
-from agents.ppo import _lean_update, _torchrl_update, build_agent
+from agents.ppo import _lean_update, _torchrl_update, make_agent
 from agents.ppo_loss import LeanClipPPOLoss
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
@@ -38,8 +38,7 @@ def _batch(config):
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
   env = make_grasp_env(config.env.task, seed=0, task_kwargs=kwargs, num_envs=16,
                        backend="batched")
-  actor, critic, normalizer = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
-  normalizer.set_physical_scales(*physical_statistics())
+  actor, critic = make_agent(config)
   frames = int(config.collector.frames_per_batch)
   collector = Collector(env, SamplingPolicy(actor), frames_per_batch=frames, total_frames=frames)
   data = next(iter(collector))
@@ -64,7 +63,7 @@ def _time_update(kind, actor, critic, data, config, compiled=None):
   else:
     loss = ClipPPOLoss(actor, critic, entropy_bonus=common.pop("entropy_coeff") > 0,
                        loss_critic_type="l2", **common)
-  optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=kind != "torchrl")
+  optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
   losses_of = None
   if kind == "compiled":  # compile in a one-epoch warm-up (timed apart), then start over
     losses_of = torch.compile(loss)

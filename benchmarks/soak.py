@@ -2,12 +2,14 @@
 
     python benchmarks/soak.py [--episodes 2000] [--iterations 200] [--mount floating] [--backend batched]
 
+(psutil, of the test extra, reads the memory and the worker processes.)
+
 1. ``--episodes`` episodes of grasp/train with random actions in this one
    process (8 worlds stepped by ``--backend``); the resident set size (RSS)
    every ``--every-episodes`` episodes.
 2. ``--iterations`` PPO iterations of ``python -m agents.train`` with its
    collector workers (the default config with small batches); the RSS of the
-   trainer and of the trainer plus all its workers, sampled from /proc every
+   trainer and of the trainer plus all its workers, sampled with psutil every
    ``--every-iterations`` iterations of its progress.csv.
 
 Printed: each sample, and the growth from the end of the first tenth of the
@@ -25,34 +27,25 @@ import tempfile
 import time
 
 import numpy as np
-
-PAGE = os.sysconf("SC_PAGE_SIZE")
-
+import psutil
 
 def rss_mib(pid):
   """Resident memory of ``pid`` in MiB (0 if it has gone)."""
   try:
-    return int(pathlib.Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE / 2**20
-  except (OSError, IndexError):
+    return psutil.Process(pid).memory_info().rss / 2**20
+  except psutil.NoSuchProcess:
     return 0.0
 
 
 def descendants(pid):
-  """All live descendants of ``pid``."""
-  parents = {}
-  for entry in pathlib.Path("/proc").iterdir():
-    if entry.name.isdigit():
-      try:
-        fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-      except OSError:
-        continue
-      if fields[0] != "Z":
-        parents.setdefault(int(fields[1]), []).append(int(entry.name))
-  found, stack = [], [pid]
-  while stack:
-    for child in parents.get(stack.pop(), []):
-      found.append(child)
-      stack.append(child)
+  """All live (not zombie) descendants of ``pid``."""
+  found = []
+  for child in psutil.Process(pid).children(recursive=True):
+    try:
+      if child.status() != psutil.STATUS_ZOMBIE:
+        found.append(child.pid)
+    except psutil.NoSuchProcess:
+      pass
   return found
 
 

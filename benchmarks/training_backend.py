@@ -40,30 +40,13 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.checkpoint import load_checkpoint
 from agents.config import load_config
-from agents.observation_scales import physical_statistics
 from agents.policies import SHIPPED_CHECKPOINT
-from agents.ppo import _collector, build_agent, train
+from agents.ppo import _collector, make_agent, train
 from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import make_grasp_env
 from graspsuite.batched import BatchedGraspEnvironment
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
-def _shipped_actor(config):
-  kwargs = OmegaConf.to_container(config.env.task_kwargs)
-  actor, _, _ = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
-  actor.load_state_dict(load_checkpoint(SHIPPED_CHECKPOINT)["actor"])
-  return actor
-
-
-def _initial_actor(config):
-  kwargs = OmegaConf.to_container(config.env.task_kwargs)
-  actor, _, normalizer = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
-  normalizer.set_physical_scales(*physical_statistics())
-  return actor
 
 
 def record_states(config, actor, steps, worlds=16):
@@ -145,7 +128,7 @@ def main():
   torch.manual_seed(0)  # the recorded rollout's sampling noise
   cores = os.cpu_count()
   config = load_config()
-  actor = _shipped_actor(config) if args.weights == "shipped" else _initial_actor(config)
+  actor, _ = make_agent(config, SHIPPED_CHECKPOINT if args.weights == "shipped" else None)
   model, states = record_states(config, actor, args.record_steps)
   raws = [raw_rate(model, states)]
   print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.weights} weights, "

@@ -24,8 +24,7 @@ from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from agents.config import load_config
-from agents.observation_scales import physical_statistics
-from agents.ppo import build_agent
+from agents.ppo import make_agent
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
 
@@ -33,10 +32,7 @@ PARTS = ("before-step half", "physics", "after-step half", "policy observation",
 
 
 def _policy(config):
-  kwargs = OmegaConf.to_container(config.env.task_kwargs)
-  actor, _, normalizer = build_agent(config, make_grasp_env(config.env.task, task_kwargs=kwargs))
-  normalizer.set_physical_scales(*physical_statistics())
-  return SamplingPolicy(actor)
+  return SamplingPolicy(make_agent(config)[0])
 
 
 def _act(policy, observation):

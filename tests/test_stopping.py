@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import psutil
 import pytest
 
 from agents.checkpoint import load_checkpoint
@@ -25,26 +26,17 @@ def _start(*args):
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
 
 
-def _children(pid):
-  """Live (non-zombie) child processes of ``pid``."""
-  found = []
-  for entry in pathlib.Path("/proc").iterdir():
-    if entry.name.isdigit():
-      try:
-        fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-      except OSError:
-        continue
-      if int(fields[1]) == pid and fields[0] != "Z":
-        found.append(int(entry.name))
-  return found
-
-
 def _alive(pid):
+  """True while ``pid`` runs (a zombie, ended but not yet reaped, does not)."""
   try:
-    fields = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-  except OSError:
+    return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+  except psutil.NoSuchProcess:
     return False
-  return fields[0] != "Z"
+
+
+def _children(pid):
+  """Live child processes of ``pid``."""
+  return [child.pid for child in psutil.Process(pid).children() if _alive(child.pid)]
 
 
 def _wait_for(condition, timeout, what):
@@ -63,12 +55,21 @@ def _checkpointed_iteration(path):
     return 0
 
 
+def _workers(pid):
+  """Live multiprocessing workers (spawned children) of ``pid``."""
+  found = []
+  for child in _children(pid):
+    try:
+      if any("spawn_main" in part for part in psutil.Process(child).cmdline()):
+        found.append(child)
+    except psutil.NoSuchProcess:
+      pass
+  return found
+
+
 def _wait_for_workers(process, count, timeout=90):
-  _wait_for(lambda: len([c for c in _children(process.pid)
-                         if "spawn_main" in pathlib.Path(f"/proc/{c}/cmdline").read_text()])
-            >= count, timeout, f"{count} workers")
-  return [c for c in _children(process.pid)
-          if "spawn_main" in pathlib.Path(f"/proc/{c}/cmdline").read_text()]
+  _wait_for(lambda: len(_workers(process.pid)) >= count, timeout, f"{count} workers")
+  return _workers(process.pid)
 
 
 def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path):

@@ -233,3 +233,22 @@ def test_backends_train_to_the_same_weights_with_worker_processes(tmp_path):
   batched = _weights_after(tmp_path, "batched_ms", workers + ["env.backend=batched"])
   for key in composer:
     torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
+
+
+@pytest.mark.parametrize("path", sorted(CONFIG_DIR.glob("*.yaml")), ids=lambda path: path.name)
+def test_every_config_loads(path):
+  config = load_config(path)
+  assert ("grasp", config.env.task) in suite.ALL_TASKS and int(config.collector.total_frames) > 0
+
+
+@pytest.mark.parametrize("config_name", ["ppo_grasp_floating_lift.yaml", "ppo_grasp_arm_finetune.yaml",
+                                         "ppo_grasp_contact_first.yaml"])
+def test_each_committed_run_resumes_with_its_config(config_name):
+  # `python -m agents.train --resume --config C` continues runs/<name>: the
+  # config writes there, and its networks are those of the checkpoint.
+  from agents.ppo import _check_same_networks  # pylint: disable=import-outside-toplevel
+  config = load_config(CONFIG_DIR / config_name)
+  run = CONFIG_DIR.parents[1] / config.logging.output_dir
+  assert run.parent.name == "runs" and (run / "README.md").exists()
+  checkpoint = run / "checkpoint.pt"
+  _check_same_networks(config, load_checkpoint(checkpoint), checkpoint)

@@ -1,0 +1,20 @@
+# The recipe with contact found first (docs/training.md, "How much the seed
+# matters"): the object velocity penalty at the paper's -2 for the first
+# 480 k frames, then at -10, which is this file's setting. Stage 1 is this
+# config with the stage-1 weight and budget on the command line:
+#   python -m agents.train --config agents/configs/ppo_grasp_contact_first.yaml \
+#       env.task_kwargs.reward_weights.obj_vel=-2.0 collector.total_frames=480000
+#   python -m agents.train --config agents/configs/ppo_grasp_contact_first.yaml --resume
+# runs/ppo_contact_first/README.md lists the stretches of the run.
+defaults_from: ppo_grasp.yaml
+seed: 2
+env:
+  task_kwargs:
+    mount: floating
+    lift_probability: 1.0
+    train_hold_steps: 250
+    reward_weights:
+      obj_vel: -10.0
+logging:
+  output_dir: runs/ppo_contact_first
+  tensorboard: false

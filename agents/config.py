@@ -12,6 +12,7 @@ DEFAULT_CONFIG = CONFIG_DIR / "ppo_grasp.yaml"
 
 # Sections whose keys are open: any task kwarg (reward_weights, beta, ...) may
 # be added by a variant config or on the command line; the task checks them.
+# So are the task kwargs of each curriculum stage (agents/curriculum.py).
 OPEN_SECTIONS = ("env.task_kwargs",)
 
 
@@ -29,22 +30,35 @@ def _load_tree(path):
 
 def load_config(path=DEFAULT_CONFIG, overrides=()):
   """The config at ``path`` (a variant may name its base with ``defaults_from``)
-  merged with dotted overrides; unknown override keys raise a ValueError,
-  except under :data:`OPEN_SECTIONS`."""
+  with dotted overrides applied in order (``ppo.lr=1e-4``; list items by
+  index, ``curriculum.0.until_frames=240000``); unknown override keys raise a
+  ValueError, except under :data:`OPEN_SECTIONS` and in curriculum stages."""
   config = _load_tree(path)
   OmegaConf.set_struct(config, True)
+  _open_sections(config)
+  for override in overrides:
+    if "=" not in override:
+      raise ValueError(f"bad override {override!r}: write key=value")
+    key, raw = override.split("=", 1)
+    try:
+      value = OmegaConf.from_dotlist([f"value={raw}"])["value"]
+      old = OmegaConf.select(config, key)
+      OmegaConf.update(config, key, value, merge=True)
+    except Exception as error:  # omegaconf raises its own ConfigKeyError and friends
+      raise ValueError(f"bad override {override!r}: {str(error).splitlines()[0]}") from None
+    _check_type(key, old, OmegaConf.select(config, key))
+    _open_sections(config)  # stages an override just wrote are open too
+  return config
+
+
+def _open_sections(config):
   for section in OPEN_SECTIONS:
     node = OmegaConf.select(config, section)
     if node is not None:
       OmegaConf.set_struct(node, False)
-  try:
-    merged = OmegaConf.merge(config, OmegaConf.from_dotlist(list(overrides)))
-  except Exception as error:  # omegaconf raises its own ConfigKeyError
-    raise ValueError(f"bad override in {list(overrides)}: {str(error).splitlines()[0]}") from None
-  for override in overrides:
-    key = override.split("=", 1)[0]
-    _check_type(key, OmegaConf.select(config, key), OmegaConf.select(merged, key))
-  return merged
+  for stage in config.get("curriculum") or ():
+    if OmegaConf.is_dict(stage):
+      OmegaConf.set_struct(stage, False)
 
 
 def _kind(value):

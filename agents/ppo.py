@@ -29,6 +29,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
 from agents.checkpoint import load_checkpoint, save_checkpoint
+from agents.curriculum import stages
 from agents.networks import build_networks, collect_normalizer_statistics
 from agents.observation_scales import physical_statistics
 from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
@@ -46,7 +47,8 @@ NORMALIZATION_KINDS = ("physical", "random_steps")
 
 
 class EpisodeTracker:
-  """Running per-environment sums of reward and reward terms across batches."""
+  """Running per-environment sums of reward and reward terms across the
+  batches of one collector (a new collector resets its worlds: a new tracker)."""
 
   def __init__(self):
     self._sums = None
@@ -73,16 +75,10 @@ class EpisodeTracker:
         self._sums[e] = 0
     return torch.stack(finished) if finished else None
 
-  def state_dict(self):
-    return {"sums": self._sums}
 
-  def load_state_dict(self, state):
-    self._sums = state["sums"]
-
-
-def _collector(config, actor, frames_left, seed):
+def _collector(config, actor, frames_left, seed, task_kwargs):
   kind, workers = config.collector.kind, int(config.collector.workers)
-  env_kwargs = {"task": config.env.task, "task_kwargs": OmegaConf.to_container(config.env.task_kwargs),
+  env_kwargs = {"task": config.env.task, "task_kwargs": task_kwargs,
                 "num_envs": int(config.collector.envs_per_worker), **backend_kwargs(config)}
   stride = int(config.collector.envs_per_worker)  # seeds: seed + i for every environment
   if kind not in COLLECTOR_KINDS:
@@ -229,6 +225,26 @@ def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_
   return torch.stack(history).tolist()
 
 
+def _progress_row(iteration, frames, batch_frames, collect_seconds, update_seconds, losses,
+                  finished):
+  """One row of progress.csv: counters, timing, mean losses and, when
+  episodes ended in the batch, their mean return, length and reward terms."""
+  row = {"iteration": iteration, "frames": frames,
+         "fps": round(batch_frames / (collect_seconds + update_seconds), 1),
+         "collect_seconds": round(collect_seconds, 3), "update_seconds": round(update_seconds, 3)}
+  mean_losses = np.mean(losses, axis=0)
+  row.update(loss_objective=mean_losses[0], loss_critic=mean_losses[1], loss_entropy=mean_losses[2])
+  if finished is None:
+    row.update(episodes=0, physics_errors=0)
+    return row
+  row.update(episodes=len(finished), physics_errors=int(finished[:, -2].sum().item()),
+             episode_return=finished[:, 0].mean().item(), episode_length=finished[:, 1].mean().item(),
+             success_rate=finished[:, -1].mean().item())
+  for k, name in enumerate(TERM_NAMES):
+    row[f"term_{name}"] = finished[:, 2 + k].mean().item()
+  return row
+
+
 def train(config, resume=False, progress=True):
   """Runs PPO as configured; returns a summary dict. See agents/configs/ppo_grasp.yaml."""
   out = pathlib.Path(config.logging.output_dir)
@@ -236,10 +252,14 @@ def train(config, resume=False, progress=True):
   torch.manual_seed(int(config.seed))
   torch.set_num_threads(int(config.torch_threads))
   task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  run_stages = stages(config)  # [(end frames, task kwargs)]: one stage unless a curriculum
   probe_env = make_grasp_env(config.env.task, seed=int(config.seed), task_kwargs=task_kwargs)
-  if backend_kwargs(config)["backend"] == "batched" and probe_env.composer_env.substep_hooks_needed:
-    raise ValueError("env.backend=batched cannot step worlds that act between physics substeps "
-                     "(breakaway): set env.backend=composer")
+  for _, stage_kwargs in run_stages:  # every stage's task kwargs are checked before any work
+    stage_env = (probe_env if stage_kwargs == task_kwargs
+                 else make_grasp_env(config.env.task, task_kwargs=stage_kwargs))
+    if backend_kwargs(config)["backend"] == "batched" and stage_env.composer_env.substep_hooks_needed:
+      raise ValueError("env.backend=batched cannot step worlds that act between physics substeps "
+                       "(breakaway): set env.backend=composer")
   actor, critic, normalizer = build_agent(config, probe_env)
   ppo = config.ppo
   loss_kind = ppo.get("loss", "lean")
@@ -264,7 +284,6 @@ def train(config, resume=False, progress=True):
   # fused: one kernel for all parameters instead of a loop over them (the
   # same update rule; per-tensor overhead dominates at this network size).
   optimizer = torch.optim.Adam(loss_module.parameters(), lr=float(ppo.lr), fused=True)
-  tracker = EpisodeTracker()
   iteration, frames = 0, 0
   checkpoint_path = out / CHECKPOINT_NAME
   if resume and checkpoint_path.exists():
@@ -273,7 +292,6 @@ def train(config, resume=False, progress=True):
     actor.load_state_dict(state["actor"])
     critic.load_state_dict(state["critic"])
     optimizer.load_state_dict(state["optimizer"])
-    tracker.load_state_dict(state["tracker"])
     torch.set_rng_state(state["torch_rng"])
     iteration, frames = state["iteration"], state["frames"]
   elif config.get("init_from"):
@@ -295,12 +313,10 @@ def train(config, resume=False, progress=True):
       normalizer.set_statistics(observations)
   reward_scale = float(ppo.reward_scale)
   total_frames = int(config.collector.total_frames)
-  frames_left = max(total_frames - frames, 0)
   summary = {"iterations": iteration, "frames": frames, "checkpoint": str(checkpoint_path)}
-  if frames_left == 0:
+  remaining = [(end, kwargs) for end, kwargs in run_stages if end > frames]
+  if not remaining:
     return summary
-  # A resumed run draws new episodes: its environments are seeded past the old ones.
-  collector = _collector(config, actor, frames_left, int(config.seed) + 1000 * (iteration + 1))
   batch = int(config.collector.frames_per_batch)
   buffer = None
   if loss_kind == "torchrl":  # the lean update slices the batch itself
@@ -313,58 +329,52 @@ def train(config, resume=False, progress=True):
   def checkpoint():
     save_checkpoint(checkpoint_path, {
         "actor": actor.state_dict(), "critic": critic.state_dict(),
-        "optimizer": optimizer.state_dict(), "tracker": tracker.state_dict(),
-        "torch_rng": torch.get_rng_state(), "iteration": iteration, "frames": frames,
-        "config": OmegaConf.to_container(config)})
+        "optimizer": optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
+        "iteration": iteration, "frames": frames, "config": OmegaConf.to_container(config)})
 
   bar = tqdm(total=total_frames, initial=frames, unit="frames", disable=not progress,
              dynamic_ncols=True)
-  start = time.perf_counter()
   between_iterations = True  # the weights, counters and log agree (safe to checkpoint)
+  collector = None
   try:
-    for data in collector:
-      between_iterations = False
-      collect_seconds = time.perf_counter() - start
-      update_start = time.perf_counter()
-      finished = tracker.update(data)
-      # The critic learns scaled returns; the logs keep the task's reward.
-      data["next", "reward"] = data["next", "reward"] * reward_scale
-      with torch.no_grad():
-        advantage(data)
-      if loss_kind == "lean":
-        losses = _lean_update(loss_module, optimizer, data.reshape(-1), int(ppo.epochs),
-                              int(ppo.minibatch_size), float(ppo.max_grad_norm),
-                              losses_of=compiled_loss)
-      else:
-        losses = _torchrl_update(loss_module, optimizer, buffer, data.reshape(-1),
-                                 int(ppo.epochs), updates_per_epoch, float(ppo.max_grad_norm))
-      collector.update_policy_weights_()
-      update_seconds = time.perf_counter() - update_start
-      iteration += 1
-      frames += data.numel()
-      row = {"iteration": iteration, "frames": frames,
-             "fps": round(data.numel() / (collect_seconds + update_seconds), 1),
-             "collect_seconds": round(collect_seconds, 3),
-             "update_seconds": round(update_seconds, 3)}
-      mean_losses = np.mean(losses, axis=0)
-      row.update(loss_objective=mean_losses[0], loss_critic=mean_losses[1],
-                 loss_entropy=mean_losses[2])
-      if finished is not None:
-        row.update(episodes=len(finished), physics_errors=int(finished[:, -2].sum().item()),
-                   episode_return=finished[:, 0].mean().item(),
-                   episode_length=finished[:, 1].mean().item(),
-                   success_rate=finished[:, -1].mean().item())
-        for k, name in enumerate(TERM_NAMES):
-          row[f"term_{name}"] = finished[:, 2 + k].mean().item()
-      else:
-        row.update(episodes=0, physics_errors=0)
-      log.write(row)
-      bar.update(data.numel())
-      bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])
-      between_iterations = True
-      if iteration % int(config.logging.checkpoint_every) == 0:
-        checkpoint()
+    for stage_end, stage_kwargs in remaining:
+      # A fresh collector per stage (and per resumed run) resets its worlds,
+      # seeded past the episodes already drawn; no episode spans two collectors.
+      collector = _collector(config, actor, stage_end - frames,
+                             int(config.seed) + 1000 * (iteration + 1), stage_kwargs)
+      tracker = EpisodeTracker()
       start = time.perf_counter()
+      for data in collector:
+        between_iterations = False
+        collect_seconds = time.perf_counter() - start
+        update_start = time.perf_counter()
+        finished = tracker.update(data)
+        # The critic learns scaled returns; the logs keep the task's reward.
+        data["next", "reward"] = data["next", "reward"] * reward_scale
+        with torch.no_grad():
+          advantage(data)
+        if loss_kind == "lean":
+          losses = _lean_update(loss_module, optimizer, data.reshape(-1), int(ppo.epochs),
+                                int(ppo.minibatch_size), float(ppo.max_grad_norm),
+                                losses_of=compiled_loss)
+        else:
+          losses = _torchrl_update(loss_module, optimizer, buffer, data.reshape(-1),
+                                   int(ppo.epochs), updates_per_epoch, float(ppo.max_grad_norm))
+        collector.update_policy_weights_()
+        update_seconds = time.perf_counter() - update_start
+        iteration += 1
+        frames += data.numel()
+        row = _progress_row(iteration, frames, data.numel(), collect_seconds, update_seconds,
+                            losses, finished)
+        log.write(row)
+        bar.update(data.numel())
+        bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])
+        between_iterations = True
+        if iteration % int(config.logging.checkpoint_every) == 0:
+          checkpoint()
+        start = time.perf_counter()
+      collector.shutdown()
+      collector = None
   except KeyboardInterrupt:
     # SIGINT, or SIGTERM through agents.cli.stop_on_signals: keep the run
     # resumable. Between iterations (while collecting) the state is whole and
@@ -374,7 +384,8 @@ def train(config, resume=False, progress=True):
     raise
   finally:
     bar.close()
-    collector.shutdown()
+    if collector is not None:
+      collector.shutdown()
     log.close()
   checkpoint()
   weights = RewardWeights.from_mapping(task_kwargs.get("reward_weights"))

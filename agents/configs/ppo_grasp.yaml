@@ -20,6 +20,10 @@ env:
     reward_weights:
       obj_vel: -10.0        # paper: -2; the other five weights are the paper's
 
+# Stages of task kwargs by frame count (agents/curriculum.py), e.g.
+#   - {until_frames: 480000, task_kwargs: {reward_weights: {obj_vel: -2.0}}}
+curriculum: []
+
 collector:
   kind: multisync           # single | multisync | ray (see docs/performance.md, docs/training.md)
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance

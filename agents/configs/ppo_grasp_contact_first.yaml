@@ -1,10 +1,10 @@
 # The recipe with contact found first (docs/training.md, "How much the seed
 # matters"): the object velocity penalty at the paper's -2 for the first
-# 480 k frames, then at -10, which is this file's setting. Stage 1 is this
-# config with the stage-1 weight and budget on the command line:
-#   python -m agents.train --config agents/configs/ppo_grasp_contact_first.yaml \
-#       env.task_kwargs.reward_weights.obj_vel=-2.0 collector.total_frames=480000
-#   python -m agents.train --config agents/configs/ppo_grasp_contact_first.yaml --resume
+# 480 k frames, then at -10. One command trains both stages:
+#   python -m agents.train --config agents/configs/ppo_grasp_contact_first.yaml
+# (runs/ppo_contact_first trained them as two commands, stage 1 with
+# curriculum=[] env.task_kwargs.reward_weights.obj_vel=-2.0
+# collector.total_frames=480000, then --resume: the same run.)
 # runs/ppo_contact_first/README.md lists the stretches of the run.
 defaults_from: ppo_grasp.yaml
 seed: 2
@@ -15,6 +15,11 @@ env:
     train_hold_steps: 250
     reward_weights:
       obj_vel: -10.0
+curriculum:
+  - until_frames: 480000        # contact first: pushing the cube costs the paper's weight
+    task_kwargs:
+      reward_weights:
+        obj_vel: -2.0
 logging:
   output_dir: runs/ppo_contact_first
   tensorboard: false

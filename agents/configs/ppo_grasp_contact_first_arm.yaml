@@ -3,6 +3,7 @@
 # runs/ppo_contact_first/checkpoint.pt on the arm mount, at a lower step size.
 defaults_from: ppo_grasp_contact_first.yaml
 init_from: runs/ppo_contact_first/checkpoint.pt
+curriculum: []                  # contact was found on the floating mount: -10 throughout
 env:
   task_kwargs:
     mount: arm

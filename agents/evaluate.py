@@ -29,7 +29,7 @@ from tqdm import tqdm
 
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
 from graspsuite.tasks.grasp import GRASP_STEPS
-from graspsuite.tasks.scenarios import TABLE_I_ROWS
+from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
 
 UNSEEN_PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
 # The paper's Table I (Lift, Shake12, Shake15 in %, recovery in s) and Table III.
@@ -272,12 +272,16 @@ def main(argv=None):
   parser.add_argument("--prop", "--props", dest="props", action="store_true",
                       help="also the static task on the unseen props")
   parser.add_argument("--ycb-root", default=None, help="use the real YCB meshes from this folder")
+  parser.add_argument("--push-time", default="start", choices=PUSH_TIMES,
+                      help="when the dynamic rows' push acts: at t = 0, or drawn as in training")
   parser.add_argument("--no-plot", action="store_true")
   parser.add_argument("--output", default="outputs/evaluation")
   args = parser.parse_args(argv)
   if args.trials < 1:
     parser.error("--trials must be at least 1")
   task_kwargs = {"mount": args.mount}
+  if args.push_time != "start":
+    task_kwargs["push_time"] = args.push_time
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root
   try:

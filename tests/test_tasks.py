@@ -154,6 +154,37 @@ def test_dynamic_push_is_horizontal_and_lasts_0_3_s(name, force):
   assert np.all(applied[:, 2] == 0.0)
 
 
+def test_push_time_training_draws_the_dynamic_push_start_as_training_does():
+  at_start = suite.load("grasp", "dynamic_8n", seed=4, task_kwargs={"mount": "floating"})
+  drawn = suite.load("grasp", "dynamic_8n", seed=4,
+                     task_kwargs={"mount": "floating", "push_time": "training"})
+  at_start.reset()
+  drawn.reset()
+  ((start_0, _, force_0),), ((_, duration, force),) = (at_start.task.disturbance_log,
+                                                       drawn.task.disturbance_log)
+  assert start_0 == 0.0 and duration == pytest.approx(0.3)
+  np.testing.assert_array_equal(force, force_0)  # the same placement and direction, drawn first
+  starts = []
+  for _ in range(20):
+    drawn.reset()
+    ((start, _, _),) = drawn.task.disturbance_log
+    starts.append(start)
+  assert 0.0 <= min(starts) and max(starts) < 4.0 and np.std(starts) > 0.5
+  # The push acts from the first control step at or after its start, for 0.3 s.
+  drawn.reset()
+  ((start, _, _),) = drawn.task.disturbance_log
+  body = drawn.physics.bind(drawn.task.prop.root_body)
+  forces = []
+  while drawn.physics.data.time < start + 0.35:
+    began = drawn.physics.data.time
+    drawn.step(np.zeros(6))
+    forces.append((began, np.linalg.norm(body.xfrc_applied[:3])))
+  pushed = [t for t, f in forces if f > 0]  # control steps that carried the push, by start time
+  assert len(pushed) == 15 and start <= min(pushed) < start + 0.02
+  with pytest.raises(ValueError, match="push_time"):
+    suite.load("grasp", "dynamic_8n", task_kwargs={"push_time": "late"})
+
+
 def test_training_push_is_one_lateral_push_in_the_first_half():
   env = suite.load("grasp", "train", seed=0, task_kwargs={"mount": "floating"})
   for _ in range(20):

@@ -126,13 +126,16 @@ class GraspTask(GraspWorld):
       :data:`TRAIN_HOLD_STEPS`).
     test_hand_motion: who moves the hand in the plane after the grasp phase
       (:data:`TEST_HAND_MOTIONS`).
+    push_time: when a dynamic row's push acts (``scenarios.PUSH_TIMES``):
+      at t = 0 (default) or at a start drawn as the training pushes'.
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
   def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
-               test_hand_motion: str = "robot", **world_kwargs):
+               test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
+               **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -149,6 +152,8 @@ class GraspTask(GraspWorld):
     if test_hand_motion not in TEST_HAND_MOTIONS:
       raise ValueError(f"unknown test_hand_motion {test_hand_motion!r}; valid: "
                        f"{', '.join(TEST_HAND_MOTIONS)}")
+    if push_time not in scenarios.PUSH_TIMES:
+      raise ValueError(f"unknown push_time {push_time!r}; valid: {', '.join(scenarios.PUSH_TIMES)}")
     if int(train_hold_steps) < 1:
       raise ValueError(f"train_hold_steps must be at least 1, got {train_hold_steps}")
     if lift_probability > 0 and test != scenarios.TEST_NONE:
@@ -160,6 +165,7 @@ class GraspTask(GraspWorld):
     self._contact_count = contact_count
     self._lift_probability = float(lift_probability)
     self._test_hand_motion = test_hand_motion
+    self._push_time = push_time
     self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
                                   ("hold", int(train_hold_steps), 0.0)]
@@ -347,15 +353,19 @@ class GraspTask(GraspWorld):
 
   def _plan_disturbances(self, random_state):
     kind = self._scenario.disturbance
+    first_half = (0.0, 0.5 * GRASP_STEPS * self.control_timestep)  # the paper's training pushes
     if kind == scenarios.TRAINING_PUSH:
-      start = random_state.uniform(0.0, 0.5 * GRASP_STEPS * self.control_timestep)
+      start = random_state.uniform(*first_half)
       force = random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * _LATERAL_DIRECTIONS[
           random_state.randint(4)]
       self._pushes.append((start, scenarios.PUSH_DURATION, force))
     elif kind == scenarios.INITIAL_PUSH:
       angle = random_state.uniform(-np.pi, np.pi)
       force = self._scenario.push_force * np.array([np.cos(angle), np.sin(angle), 0.0])
-      self._pushes.append((0.0, scenarios.PUSH_DURATION, force))
+      start = 0.0
+      if self._push_time == scenarios.PUSH_AS_TRAINING:
+        start = random_state.uniform(*first_half)
+      self._pushes.append((start, scenarios.PUSH_DURATION, force))
     # Shake pushes of the test phases.
     start = GRASP_STEPS * self.control_timestep
     for name, steps, magnitude in self._phases[1:]:

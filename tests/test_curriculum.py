@@ -15,7 +15,8 @@ from tests.test_ppo import TINY
 
 # 400-step episodes, one environment, 200-frame batches: an episode ends
 # every second iteration; the first stage holds the first episode.
-STAGED = TINY + ["env.task_kwargs.lift_probability=0.0", "collector.total_frames=800"]
+STAGED = TINY + ["env.task_kwargs.lift_probability=0.0", "collector.total_frames=800",
+                 "curriculum=[]"]
 STAGE_ONE = ("curriculum=[{until_frames: 400, task_kwargs: {reward_weights: {obj_vel: -2.0}}}]")
 
 
@@ -27,10 +28,12 @@ def test_stages_merge_each_stage_onto_the_task_kwargs():
   assert one["reward_weights"] == {"obj_vel": -2.0} and two["reward_weights"] == {"obj_vel": -10.0}
   for kwargs in (one, two):  # the stage changes its key only
     assert kwargs["mount"] == "floating" and kwargs["lift_probability"] == 1.0
-  # A stage past the run's end is cut there; no curriculum: one stage.
+  # The default config has the same stages; a stage past the run's end is
+  # cut there; no curriculum: one stage.
+  assert [end for end, _ in stages(load_config())] == [480000, 20000000]
   short = load_config(CONFIG_DIR / "ppo_grasp_contact_first.yaml", ["collector.total_frames=1000"])
   assert [end for end, _ in stages(short)] == [1000]
-  assert [end for end, _ in stages(load_config())] == [20000000]
+  assert [end for end, _ in stages(load_config(overrides=["curriculum=[]"]))] == [20000000]
 
 
 def test_the_command_line_reaches_into_a_stage():

@@ -222,8 +222,11 @@ def test_compiled_lean_loss_trains(tmp_path):
   weights = _weights_after(tmp_path, "compiled", ["ppo.loss=lean", "ppo.compile=true"])
   eager = _weights_after(tmp_path, "eager", ["ppo.loss=lean", "ppo.compile=false"])
   assert all(torch.isfinite(value).all() for value in weights.values())
-  for key in weights:  # the same update up to float rounding of the fused kernels
-    torch.testing.assert_close(weights[key], eager[key], rtol=1e-4, atol=1e-5, msg=key)
+  # The same update up to float rounding of the fused kernels. Adam divides
+  # each step by the gradient's running scale, so where a gradient entry is
+  # near zero rounding can move that weight by up to about one step (lr 3e-4).
+  for key in weights:
+    torch.testing.assert_close(weights[key], eager[key], rtol=1e-4, atol=2e-4, msg=key)
 
 
 def test_backends_train_to_the_same_weights_with_worker_processes(tmp_path):

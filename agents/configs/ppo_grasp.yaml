@@ -1,7 +1,9 @@
-# PPO on grasp/train, the paper's training distribution, with the recipe that
-# trained the shipped policy (docs/training.md): the floating mount, every
-# episode going on into the lift and a 5 s hold, p_objVel weighted -10.
-# ppo_grasp_paper.yaml is the paper's literal set-up. Every field can be
+# PPO on grasp/train, the paper's training distribution, with the recipe of
+# docs/training.md: the floating mount, every episode going on into the lift
+# and a 5 s hold, p_objVel weighted -2 for the first 480 k frames and -10
+# after (contact first). The shipped policy's run had -10 throughout
+# (ppo_grasp_floating_lift.yaml); ppo_grasp_paper.yaml is the paper's
+# literal set-up. Every field can be
 # overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
 seed: 0
@@ -20,9 +22,16 @@ env:
     reward_weights:
       obj_vel: -10.0        # paper: -2; the other five weights are the paper's
 
-# Stages of task kwargs by frame count (agents/curriculum.py), e.g.
-#   - {until_frames: 480000, task_kwargs: {reward_weights: {obj_vel: -2.0}}}
-curriculum: []
+# Stages of task kwargs by frame count (agents/curriculum.py). Contact
+# first: p_objVel at the paper's -2 until the hand has learned to touch the
+# cube, then -10 (above); with -10 from the start two of four seeds never
+# touched it in 960 k frames, with this stage all four lift (docs/training.md,
+# "How much the seed matters"). A fine-tune (init_from) sets curriculum=[].
+curriculum:
+  - until_frames: 480000
+    task_kwargs:
+      reward_weights:
+        obj_vel: -2.0
 
 collector:
   kind: multisync           # single | multisync | ray (see docs/performance.md, docs/training.md)

@@ -1,6 +1,8 @@
 # The recipe with contact found first (docs/training.md, "How much the seed
 # matters"): the object velocity penalty at the paper's -2 for the first
-# 480 k frames, then at -10. One command trains both stages:
+# 480 k frames, then at -10: the default config's curriculum, here with
+# seed 2, one of the seeds that never found the cube without it. One command
+# trains both stages:
 #   python -m agents.train --config agents/configs/ppo_grasp_contact_first.yaml
 # (runs/ppo_contact_first trained them as two commands, stage 1 with
 # curriculum=[] env.task_kwargs.reward_weights.obj_vel=-2.0
@@ -15,11 +17,6 @@ env:
     train_hold_steps: 250
     reward_weights:
       obj_vel: -10.0
-curriculum:
-  - until_frames: 480000        # contact first: pushing the cube costs the paper's weight
-    task_kwargs:
-      reward_weights:
-        obj_vel: -2.0
 logging:
   output_dir: runs/ppo_contact_first
   tensorboard: false

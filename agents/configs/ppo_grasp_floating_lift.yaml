@@ -3,6 +3,7 @@
 # velocity penalty at -10 instead of the paper's -2 (docs/training.md).
 # runs/ppo_floating_lift/README.md lists the settings of each stretch.
 defaults_from: ppo_grasp.yaml
+curriculum: []                  # trained before the contact-first stage: -10 throughout
 env:
   task_kwargs:
     mount: floating

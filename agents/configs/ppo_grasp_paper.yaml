@@ -2,6 +2,7 @@
 # (1, 1, 2, 10, -1, -2), 400-step learning paths with no lift. Contacts are
 # still counted as regions (contact_count: points for the literal count).
 defaults_from: ppo_grasp.yaml
+curriculum: []                  # the paper: one weight (-2) throughout
 env:
   task_kwargs:
     mount: arm

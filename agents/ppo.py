@@ -338,6 +338,8 @@ def train(config, resume=False, progress=True):
   collector = None
   try:
     for stage_end, stage_kwargs in remaining:
+      if stage_end <= frames:  # a collector rounds its budget up to whole batches
+        continue
       # A fresh collector per stage (and per resumed run) resets its worlds,
       # seeded past the episodes already drawn; no episode spans two collectors.
       collector = _collector(config, actor, stage_end - frames,

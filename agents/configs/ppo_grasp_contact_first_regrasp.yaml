@@ -11,6 +11,6 @@ env:
   task_kwargs:
     beta: 0.5
 collector:
-  total_frames: 1200000
+  total_frames: 2400000
 logging:
   output_dir: runs/ppo_contact_first_regrasp

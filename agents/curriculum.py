@@ -22,11 +22,11 @@ from omegaconf import OmegaConf
 STAGE_KEYS = ("until_frames", "task_kwargs")
 
 
-def stages(config):
+def stages(config, total_frames=None):
   """[(end_frames, task_kwargs)] of the run, in order; the last ends at
-  ``collector.total_frames`` with ``env.task_kwargs``. Raises a ValueError
-  for a malformed curriculum."""
-  total = int(config.collector.total_frames)
+  ``total_frames`` (default ``collector.total_frames``) with
+  ``env.task_kwargs``. Raises a ValueError for a malformed curriculum."""
+  total = int(config.collector.total_frames) if total_frames is None else total_frames
   base = config.env.task_kwargs
   result, previous = [], 0
   for k, stage in enumerate(config.get("curriculum") or ()):

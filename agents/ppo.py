@@ -390,7 +390,8 @@ def train(config, resume=False, progress=True):
       collector.shutdown()
     log.close()
   checkpoint()
-  weights = RewardWeights.from_mapping(task_kwargs.get("reward_weights"))
+  weights = [(end, RewardWeights.from_mapping(kwargs.get("reward_weights")))
+             for end, kwargs in run_stages]  # each row weighed as its stage's reward was
   try:
     plot_learning_curve(log.csv_path, out / "learning_curve.png", weights)
   except (ValueError, IndexError):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import pathlib
 
 from agents.cli import reports_bad_input
@@ -63,22 +64,49 @@ def read_progress(csv_path):
 
 
 def run_weights(run_dir):
-  """The reward weights of a run, from its checkpoint's config (paper weights without one)."""
+  """The reward weights of a run, from its checkpoint's config (paper weights
+  without one); for a curriculum, those after its last stage."""
+  return run_weight_stages(run_dir)[-1][1]
+
+
+def run_weight_stages(run_dir):
+  """[(end frames, RewardWeights)] of a run's curriculum stages (the last
+  ends at infinity), from its checkpoint's config; the paper's weights
+  without a checkpoint."""
   checkpoint = pathlib.Path(run_dir) / "checkpoint.pt"
   if not checkpoint.is_file():
-    return RewardWeights()
+    return [(math.inf, RewardWeights())]
+  from omegaconf import OmegaConf  # pylint: disable=import-outside-toplevel
   from agents.checkpoint import load_checkpoint  # pylint: disable=import-outside-toplevel
-  task_kwargs = load_checkpoint(checkpoint)["config"]["env"].get("task_kwargs", {})
-  return RewardWeights.from_mapping(task_kwargs.get("reward_weights"))
+  from agents.curriculum import stages  # pylint: disable=import-outside-toplevel
+  config = OmegaConf.create(load_checkpoint(checkpoint)["config"])
+  config.setdefault("env", {}).setdefault("task_kwargs", {})
+  return [(end, RewardWeights.from_mapping(kwargs.get("reward_weights")))
+          for end, kwargs in stages(config, total_frames=math.inf)]
 
 
-def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None):
-  """One line per weighted reward term (mean per-episode sum) and their total."""
+def weights_of_rows(rows, weights):
+  """The RewardWeights each progress row was collected under: ``weights``
+  is one RewardWeights or the stages of :func:`run_weight_stages` (a row
+  belongs to the first stage that ends at or after its frame count)."""
+  if isinstance(weights, RewardWeights) or weights is None:
+    return [weights or RewardWeights()] * len(rows)
+  result = []
+  for row in rows:
+    frames = float(row["frames"])
+    result.append(next((w for end, w in weights if frames <= end), weights[-1][1]))
+  return result
+
+
+def plot_learning_curve(csv_path, png_path, weights=None):
+  """One line per weighted reward term (mean per-episode sum) and their
+  total. ``weights``: a RewardWeights, or a curriculum's stages
+  (:func:`run_weight_stages`), each row weighed with its own stage's."""
   import matplotlib  # pylint: disable=import-outside-toplevel
   matplotlib.use("Agg")
   import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
   rows = [r for r in read_progress(csv_path) if r["episodes"] not in ("", "0")]
-  weights = weights or RewardWeights()
+  row_weights = weights_of_rows(rows, weights)
   frames = [float(r["frames"]) / 1e6 for r in rows]
   figure, (axis, lower) = plt.subplots(2, 1, figsize=(7, 5.6), dpi=120, sharex=True,
                                       gridspec_kw={"height_ratios": (3, 1.3)})
@@ -86,9 +114,14 @@ def plot_learning_curve(csv_path, png_path, weights: RewardWeights | None = None
             label="total (sum of terms)")
   colours = ("tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink")
   for name, colour in zip(TERM_NAMES, colours):
-    weight = getattr(weights, name)
-    axis.plot(frames, [weight * float(r[f"term_{name}"]) for r in rows], color=colour,
-              linewidth=1.2, label=f"{weight:g} x {name}")
+    values = [getattr(w, name) for w in row_weights]
+    distinct = [f"{v:g}" for k, v in enumerate(values) if k == 0 or v != values[k - 1]]
+    axis.plot(frames, [v * float(r[f"term_{name}"]) for v, r in zip(values, rows)],
+              color=colour, linewidth=1.2, label=f"{' -> '.join(distinct) or '0'} x {name}")
+  if not isinstance(weights, RewardWeights) and weights is not None:
+    for end, _ in weights[:-1]:  # where a curriculum stage ended
+      for panel in (axis, lower):
+        panel.axvline(end / 1e6, color="grey", linestyle=":", linewidth=1)
   axis.set_ylabel("per-episode reward")
   axis.set_title("Learning curve (weighted reward terms)")
   axis.grid(alpha=0.3)
@@ -114,7 +147,7 @@ def main(argv=None):
   args = parser.parse_args(argv)
   run = pathlib.Path(args.run_dir)
   print(plot_learning_curve(run / "progress.csv", args.png or run / "learning_curve.png",
-                            run_weights(run)))
+                            run_weight_stages(run)))
   return 0
 
 

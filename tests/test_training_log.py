@@ -3,7 +3,8 @@
 import pytest
 
 from agents.checkpoint import save_checkpoint
-from agents.training_log import COLUMNS, TrainingLog, plot_learning_curve, run_weights
+from agents.training_log import (COLUMNS, TrainingLog, plot_learning_curve, run_weight_stages,
+                                 run_weights, weights_of_rows)
 
 
 def _write_run(tmp_path, rows=5):
@@ -31,3 +32,20 @@ def test_the_curve_is_drawn_from_progress_csv(tmp_path):
   png = plot_learning_curve(tmp_path / "progress.csv", tmp_path / "curve.png", run_weights(tmp_path))
   data = (tmp_path / "curve.png").read_bytes()
   assert png == tmp_path / "curve.png" and data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_a_curriculum_run_weighs_each_row_with_its_stage(tmp_path):
+  save_checkpoint(tmp_path / "checkpoint.pt", {
+      "actor": {}, "iteration": 1, "frames": 1,
+      "config": {"env": {"task_kwargs": {"reward_weights": {"obj_vel": -10.0}}},
+                 "curriculum": [{"until_frames": 8000,
+                                 "task_kwargs": {"reward_weights": {"obj_vel": -2.0}}}]}})
+  stages = run_weight_stages(tmp_path)
+  assert [end for end, _ in stages] == [8000, float("inf")]
+  assert run_weights(tmp_path).obj_vel == -10.0  # after the curriculum
+  rows = [{"frames": str(4000 * i)} for i in range(1, 5)]
+  assert [w.obj_vel for w in weights_of_rows(rows, stages)] == [-2.0, -2.0, -10.0, -10.0]
+  pytest.importorskip("matplotlib")
+  _write_run(tmp_path)
+  plot_learning_curve(tmp_path / "progress.csv", tmp_path / "curve.png", stages)
+  assert (tmp_path / "curve.png").read_bytes()[:4] == b"\x89PNG"

@@ -247,7 +247,7 @@ def test_every_config_loads(path):
 @pytest.mark.parametrize("config_name", [
     "ppo_grasp_floating_lift.yaml", "ppo_grasp_arm_finetune.yaml", "ppo_grasp_contact_first.yaml",
     "ppo_grasp_contact_first_arm.yaml", "ppo_grasp_contact_first_regrasp.yaml",
-    "ppo_grasp_contact_first_s1.yaml"])
+    "ppo_grasp_contact_first_s1.yaml", "ppo_grasp_contact_first_s1_arm.yaml"])
 def test_each_committed_run_resumes_with_its_config(config_name):
   # `python -m agents.train --resume --config C` continues runs/<name>: the
   # config writes there, and its networks are those of the checkpoint.

@@ -35,8 +35,8 @@ from agents.observation_scales import physical_statistics
 from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import BACKENDS, make_grasp_env
-from agents.training_log import TrainingLog, plot_learning_curve
-from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
+from agents.training_log import TrainingLog, plot_learning_curve, weight_stages
+from graspsuite.tasks.rewards import TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
 COLLECTOR_KINDS = ("single", "multisync", "ray")
@@ -390,10 +390,8 @@ def train(config, resume=False, progress=True):
       collector.shutdown()
     log.close()
   checkpoint()
-  weights = [(end, RewardWeights.from_mapping(kwargs.get("reward_weights")))
-             for end, kwargs in run_stages]  # each row weighed as its stage's reward was
-  try:
-    plot_learning_curve(log.csv_path, out / "learning_curve.png", weights)
+  try:  # each row weighed as its stage's reward was
+    plot_learning_curve(log.csv_path, out / "learning_curve.png", weight_stages(run_stages))
   except (ValueError, IndexError):
     pass  # Too few finished episodes to draw.
   summary.update(iterations=iteration, frames=frames)

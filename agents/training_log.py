@@ -81,8 +81,13 @@ def run_weight_stages(run_dir):
   from agents.curriculum import stages  # pylint: disable=import-outside-toplevel
   config = OmegaConf.create(load_checkpoint(checkpoint)["config"])
   config.setdefault("env", {}).setdefault("task_kwargs", {})
+  return weight_stages(stages(config, total_frames=math.inf))
+
+
+def weight_stages(kwargs_stages):
+  """[(end frames, RewardWeights)] of [(end frames, task kwargs)] stages."""
   return [(end, RewardWeights.from_mapping(kwargs.get("reward_weights")))
-          for end, kwargs in stages(config, total_frames=math.inf)]
+          for end, kwargs in kwargs_stages]
 
 
 def weights_of_rows(rows, weights):

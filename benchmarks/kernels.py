@@ -107,6 +107,8 @@ def main():
        lambda: rewards.reward_terms(*terms, hull_test=hull_test)),
       ("point-in-hull test", lambda: numpy_points_in_hull(key_points, hull),
        lambda: hull_test.contains(key_points, hull)),
+      ("hull faces anew", lambda: numpy_points_in_hull(key_points, hull),
+       lambda: rewards.ConvexHullTest().contains(key_points, hull)),
       ("visible key points", lambda: numpy_visible_indices(key_points, palm, 13),
        lambda: perception.visible_indices(key_points, palm, 13)),
       ("centre in hand frame", lambda: numpy_centre_in_hand_frame(key_points[:13], palm, 0.3),

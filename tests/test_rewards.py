@@ -106,6 +106,38 @@ def test_hull_test_skips_the_hull_when_no_point_is_in_its_bounding_box():
   assert test.rebuilds == 1
 
 
+def test_hull_faces_of_a_cube_are_its_six_faces_and_a_flat_set_has_none():
+  facets = rewards._supporting_facets(UNIT_CUBE_HULL, 1e-9)  # pylint: disable=protected-access
+  # Each square face holds four vertex triples; no other triple supports the cube.
+  assert facets.shape == (24, 3)
+  centre = UNIT_CUBE_HULL.mean(axis=0)
+  for a, b, c in UNIT_CUBE_HULL[facets]:
+    normal = np.cross(b - a, c - a)
+    normal /= np.linalg.norm(normal)
+    assert np.isclose(np.abs(normal).max(), 1.0)  # axis-aligned: a face plane
+    assert normal @ (a - centre) > 0  # ordered outward
+  flat = UNIT_CUBE_HULL.copy()
+  flat[:, 2] = 0.0
+  assert rewards._supporting_facets(flat, 1e-9).shape == (0, 3)  # pylint: disable=protected-access
+
+
+def test_reward_terms_find_stale_faces_anew_and_match_the_term_functions():
+  rng = np.random.default_rng(3)
+  vertices = rng.normal(size=(13, 3)) * 0.05
+  hull_test = rewards.ConvexHullTest()
+  hand, normals = rng.normal(size=(4, 3)) * 0.05, rng.normal(size=(4, 3))
+  for _ in range(300):
+    vertices = vertices + rng.normal(size=vertices.shape) * 0.004
+    points = rng.normal(size=(27, 3)) * 0.04
+    velocity = rng.normal(size=3)
+    terms = rewards.reward_terms(hand, normals, vertices, points, points.mean(0), 3, 1, velocity,
+                                 hull_test)
+    np.testing.assert_allclose(terms, [
+        rewards.dist_tips(hand, points), rewards.vector_alignment(hand, normals, points.mean(0)),
+        3, _scipy_inside(points, vertices).mean(), 1, np.linalg.norm(velocity)], rtol=1e-12)
+  assert 0 < hull_test.rebuilds < 300
+
+
 def test_nearest_distances_and_alignment_match_numpy():
   rng = np.random.default_rng(1)
   points, targets = rng.normal(size=(4, 3)), rng.normal(size=(27, 3))

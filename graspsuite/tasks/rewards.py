@@ -17,7 +17,6 @@ import math
 
 import numba
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 TERM_NAMES = ("dist_tips", "vector", "contact", "topology", "collision", "obj_vel")
 
@@ -81,6 +80,24 @@ def vector_alignment(hand_points, hand_normals, object_centre):
 
 # Outcomes of _facet_test.
 _NO_CANDIDATE, _FACETS_HOLD, _FACETS_STALE = 0, 1, 2
+# Below this |(b - a) x (c - a)| (m^2) a vertex triple is taken as collinear.
+_COLLINEAR = 1e-12
+
+
+@numba.njit(cache=True)
+def _plane(vertices, a, b, c):
+  """Unit normal (b - a) x (c - a), offset (n . x + offset = 0 on the plane) and
+  the cross product's length, of the triangle of vertices a, b, c."""
+  ux, uy, uz = (vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1],
+                vertices[b, 2] - vertices[a, 2])
+  vx, vy, vz = (vertices[c, 0] - vertices[a, 0], vertices[c, 1] - vertices[a, 1],
+                vertices[c, 2] - vertices[a, 2])
+  nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+  length = math.sqrt(nx * nx + ny * ny + nz * nz)
+  if length <= _COLLINEAR:
+    return 0.0, 0.0, 0.0, 0.0, length
+  nx, ny, nz = nx / length, ny / length, nz / length
+  return nx, ny, nz, -(nx * vertices[a, 0] + ny * vertices[a, 1] + nz * vertices[a, 2]), length
 
 
 @numba.njit(cache=True)
@@ -111,16 +128,9 @@ def _facet_test(points, vertices, facets, tolerance, inside):
   planes = np.empty((facets.shape[0], 4))
   for f in range(facets.shape[0]):
     a, b, c = facets[f, 0], facets[f, 1], facets[f, 2]
-    ux, uy, uz = (vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1],
-                  vertices[b, 2] - vertices[a, 2])
-    vx, vy, vz = (vertices[c, 0] - vertices[a, 0], vertices[c, 1] - vertices[a, 1],
-                  vertices[c, 2] - vertices[a, 2])
-    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
-    length = math.sqrt(nx * nx + ny * ny + nz * nz)
-    if length <= 1e-12:
+    nx, ny, nz, offset, length = _plane(vertices, a, b, c)
+    if length <= _COLLINEAR:
       return _FACETS_STALE
-    nx, ny, nz = nx / length, ny / length, nz / length
-    offset = -(nx * vertices[a, 0] + ny * vertices[a, 1] + nz * vertices[a, 2])
     for v in range(vertices.shape[0]):
       if nx * vertices[v, 0] + ny * vertices[v, 1] + nz * vertices[v, 2] + offset > tolerance:
         return _FACETS_STALE
@@ -136,25 +146,76 @@ def _facet_test(points, vertices, facets, tolerance, inside):
   return _FACETS_HOLD
 
 
+@numba.njit(cache=True)
+def _supporting_facets(vertices, tolerance):
+  """Every vertex triple whose plane supports the set (all vertices on one side,
+  within ``tolerance``), ordered so that its normal points out: (k, 3).
+
+  Their half-spaces intersect to the convex hull: each face of the hull is
+  such a triple's plane (a face with more than three vertices appears once per
+  triple), and any other supporting plane only repeats what the faces bound.
+  Empty when the set is flat (every vertex within ``tolerance`` of one plane)
+  and so bounds no volume. O(m^4) for m vertices: for the hand's 13 that is a
+  few microseconds, where building a Qhull hull costs about a hundred.
+  """
+  count = vertices.shape[0]
+  facets = np.empty((max(count * (count - 1) * (count - 2) // 6, 1), 3), dtype=np.int64)
+  found = 0
+  for a in range(count):
+    for b in range(a + 1, count):
+      for c in range(b + 1, count):
+        nx, ny, nz, offset, length = _plane(vertices, a, b, c)
+        if length <= _COLLINEAR:
+          continue  # no plane
+        above = below = False
+        for v in range(count):
+          distance = nx * vertices[v, 0] + ny * vertices[v, 1] + nz * vertices[v, 2] + offset
+          if distance > tolerance:
+            above = True
+          elif distance < -tolerance:
+            below = True
+          if above and below:
+            break
+        if above and below:
+          continue  # vertices on both sides: not a face
+        if not above and not below:
+          return np.zeros((0, 3), dtype=np.int64)  # every vertex on this plane: flat
+        if above:
+          facets[found, 0], facets[found, 1], facets[found, 2] = a, c, b  # flip outward
+        else:
+          facets[found, 0], facets[found, 1], facets[found, 2] = a, b, c
+        found += 1
+  return facets[:found].copy()
+
+
 class ConvexHullTest:
   """Point-in-convex-hull tests for a moving vertex set, reusing the facets.
 
   The hand's hull changes shape every step, but its facet structure (which
   vertex triples form the faces) changes only now and then, when a finger
-  moves far enough. The test keeps the last triangulation from Qhull and, at
-  each call, recomputes the face planes (half-spaces) from the current
-  vertices and checks that every vertex still lies inside all of them: a
-  closed triangulated surface whose every face plane supports the vertex set
-  bounds the set's convex hull, so the half-spaces are exact. When the check
-  fails the hull is rebuilt. A flat (degenerate) hull contains nothing.
-  Points outside the vertices' bounding box are rejected first, so nothing
-  else runs while the hand is away from the object.
+  moves far enough. The test keeps the last set of faces and, at each call,
+  recomputes the face planes (half-spaces) from the current vertices and
+  checks that every vertex still lies inside all of them: planes through
+  vertex triples that all support the vertex set, and that include every
+  face, bound exactly the set's convex hull. When the check fails the faces
+  are found again (:func:`_supporting_facets`, compiled). A flat (degenerate)
+  hull contains nothing. Points outside the vertices' bounding box are
+  rejected first, so nothing else runs while the hand is away from the object.
   """
 
   def __init__(self, tolerance=1e-9):
     self._tolerance = float(tolerance)
     self._facets = np.zeros((0, 3), dtype=np.int64)
-    self.rebuilds = 0  # Qhull constructions so far (for tests and benchmarks)
+    self.rebuilds = 0  # face searches that found a hull (for tests and benchmarks)
+
+  @property
+  def facets(self):
+    """The current faces (k, 3 vertex indices, outward), for :func:`reward_terms_into`."""
+    return self._facets
+
+  @property
+  def tolerance(self):
+    return self._tolerance
 
   def contains(self, points, vertices):
     """Boolean mask of ``points`` (n, 3) inside the hull of ``vertices`` (m, 3)."""
@@ -164,25 +225,18 @@ class ConvexHullTest:
     outcome = _facet_test(points, vertices, self._facets, self._tolerance, inside)
     if outcome != _FACETS_STALE:
       return inside
-    self._facets = self._triangulate(vertices)
+    self.refresh(vertices)
     if self._facets.shape[0] == 0:
       return inside  # flat hull
     _facet_test(points, vertices, self._facets, self._tolerance, inside)
     return inside
 
-  def _triangulate(self, vertices):
-    """Qhull's triangulation, every triangle ordered so its normal points out."""
-    try:
-      hull = ConvexHull(vertices)
-    except QhullError:
-      return np.zeros((0, 3), dtype=np.int64)
-    self.rebuilds += 1
-    facets = hull.simplices.astype(np.int64)
-    first, second, third = (vertices[index] for index in facets.T)
-    inward = np.einsum("ij,ij->i", np.cross(second - first, third - first),
-                       hull.equations[:, :3]) < 0
-    facets[inward] = facets[inward][:, [0, 2, 1]]
-    return np.ascontiguousarray(facets)
+  def refresh(self, vertices):
+    """Finds the faces of ``vertices`` anew (after a test found them stale)."""
+    self._facets = _supporting_facets(np.ascontiguousarray(vertices, dtype=float),
+                                      self._tolerance)
+    if self._facets.shape[0]:
+      self.rebuilds += 1
 
 
 def points_in_hull(points, hull_vertices, tolerance=1e-9):
@@ -201,16 +255,49 @@ def topology(object_points, hull_vertices, hull_test=None):
   return float(np.count_nonzero(inside) / len(object_points))
 
 
+@numba.njit(cache=True)
+def _reward_terms_kernel(hand_points, hand_normals, hull_vertices, facets, fresh_facets, tolerance,
+                         object_points, object_centre, inner_contacts, outer_contacts,
+                         object_velocity, out):
+  """Fills ``out`` (6,) with the six terms. Returns False, leaving ``out``
+  unfinished, if the hull's faces went stale: the caller finds them anew and
+  calls again with ``fresh_facets=True`` (then stale faces mean a flat hull,
+  which contains nothing)."""
+  inside = np.empty(object_points.shape[0], dtype=np.bool_)
+  if _facet_test(object_points, hull_vertices, facets, tolerance, inside) == _FACETS_STALE:
+    if not fresh_facets:
+      return False
+    inside[:] = False
+  out[0] = dist_tips(hand_points, object_points)
+  out[1] = vector_alignment(hand_points, hand_normals, object_centre)
+  out[2] = inner_contacts
+  out[3] = np.count_nonzero(inside) / object_points.shape[0]
+  out[4] = outer_contacts
+  vx, vy, vz = object_velocity[0], object_velocity[1], object_velocity[2]
+  out[5] = math.sqrt(vx * vx + vy * vy + vz * vz)
+  return True
+
+
 def reward_terms(hand_points, hand_normals, hull_vertices, object_points, object_centre,
                  inner_contacts, outer_contacts, object_velocity, hull_test=None):
-  """All six unweighted terms, in :data:`TERM_NAMES` order, as an array."""
-  hand_points = np.ascontiguousarray(hand_points, dtype=float)
-  return np.array([
-      dist_tips(hand_points, np.ascontiguousarray(object_points, dtype=float)),
-      vector_alignment(hand_points, np.ascontiguousarray(hand_normals, dtype=float),
-                       np.ascontiguousarray(object_centre, dtype=float)),
-      float(inner_contacts),
-      topology(object_points, hull_vertices, hull_test),
-      float(outer_contacts),
-      math.sqrt(float(object_velocity @ object_velocity)),
-  ])
+  """All six unweighted terms, in :data:`TERM_NAMES` order, as an array: one
+  compiled call per step (two when the hull's faces must be found anew).
+
+  ``hull_test``: a :class:`ConvexHullTest` whose faces are reused across steps
+  (else a new one).
+  """
+  hull_test = ConvexHullTest() if hull_test is None else hull_test
+  hand_points, hand_normals, hull_vertices, object_points, object_centre, object_velocity = (
+      np.ascontiguousarray(a, dtype=float) for a in (
+          hand_points, hand_normals, hull_vertices, object_points, object_centre,
+          object_velocity))
+  out = np.empty(len(TERM_NAMES))
+  inner, outer, tolerance = float(inner_contacts), float(outer_contacts), hull_test.tolerance
+  if not _reward_terms_kernel(hand_points, hand_normals, hull_vertices, hull_test.facets, False,
+                              tolerance, object_points, object_centre, inner, outer,
+                              object_velocity, out):
+    hull_test.refresh(hull_vertices)
+    _reward_terms_kernel(hand_points, hand_normals, hull_vertices, hull_test.facets, True,
+                         tolerance, object_points, object_centre, inner, outer,
+                         object_velocity, out)
+  return out

@@ -314,8 +314,7 @@ def train(config, resume=False, progress=True):
   reward_scale = float(ppo.reward_scale)
   total_frames = int(config.collector.total_frames)
   summary = {"iterations": iteration, "frames": frames, "checkpoint": str(checkpoint_path)}
-  remaining = [(end, kwargs) for end, kwargs in run_stages if end > frames]
-  if not remaining:
+  if all(end <= frames for end, _ in run_stages):
     return summary
   batch = int(config.collector.frames_per_batch)
   buffer = None
@@ -337,8 +336,8 @@ def train(config, resume=False, progress=True):
   between_iterations = True  # the weights, counters and log agree (safe to checkpoint)
   collector = None
   try:
-    for stage_end, stage_kwargs in remaining:
-      if stage_end <= frames:  # a collector rounds its budget up to whole batches
+    for stage_end, stage_kwargs in run_stages:
+      if stage_end <= frames:  # done before a resume, or by a collector's last whole batch
         continue
       # A fresh collector per stage (and per resumed run) resets its worlds,
       # seeded past the episodes already drawn; no episode spans two collectors.

@@ -24,17 +24,16 @@ unstable (``terminated_by="physics"``); the time limit is a truncation
 from __future__ import annotations
 
 import collections
-import math
 
 import numpy as np
 from dm_control.composer.observation import observable
 
 from graspsuite.per_model import PerModel
 from graspsuite.tasks import initial_states, rewards, scenarios
-from graspsuite.tasks.contacts import count_contacts, count_touching_geoms, geom_mask
+from graspsuite.tasks.contacts import count_contacts, geom_mask
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM, GraspWorld
-from graspsuite.tasks.perception import (PerceptionSettings, centre_in_hand_frame,
-                                         observe_key_points)
+from graspsuite.tasks.perception import PerceptionSettings
+from graspsuite.tasks.step_state import measure_state, perceive
 
 GRASP_STEPS = 400  # 8 s at 50 Hz (paper: 400 time steps per learning path)
 LIFT_HEIGHT = 0.2  # m
@@ -85,6 +84,7 @@ def flat_policy_observation(observation):
   return np.concatenate([np.ravel(observation[key]) for key in POLICY_OBSERVATION_KEYS])
 
 _PLANAR = slice(0, 3)  # v_x, v_y, yaw rate in the action
+_NO_NOISE = np.zeros((0, 3))  # the noise argument of a noise-free view
 _LATERAL_DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
 
 
@@ -161,7 +161,6 @@ class GraspTask(GraspWorld):
     super().__init__(**world_kwargs)
     self._scenario = scenario
     self._test = test
-    self._count = count_touching_geoms if contact_count == "regions" else count_contacts
     self._contact_count = contact_count
     self._lift_probability = float(lift_probability)
     self._test_hand_motion = test_hand_motion
@@ -181,11 +180,9 @@ class GraspTask(GraspWorld):
     self._random = np.random.RandomState(0)
     self._episode = 0
     self._geom_masks = PerModel(self._lookup_geom_masks)
-    self._perceived = None
-    self._terms = None
+    self._perceived = None  # (step key, observed points, X_r, d, policy state)
+    self._measured = None  # (step key, key points, contact counts, reward terms, stable grasp)
     self._hull_test = rewards.ConvexHullTest()  # keeps the hand hull's facets between steps
-    self._true_points = None
-    self._counts = None
     self._indices = PerModel(self._lookup_indices)
     self._add_policy_observables()
     self._reset_episode_state()
@@ -226,13 +223,10 @@ class GraspTask(GraspWorld):
   def policy_observation(self, physics):
     """The policy observables of the current step concatenated in
     :data:`POLICY_OBSERVATION_LAYOUT` order, (17,) float64: the values
-    composer's observation holds under those keys (the same calls, so the same
-    noise draw), for drivers that skip composer's observation buffers."""
-    index, data = self._indices(physics), physics.data
-    return np.concatenate([self._object_position_in_hand_frame(physics),
-                           self.hand.palm_yaw(physics), data.qpos[index["finger_qpos"]],
-                           self._fingertip_distances(physics),
-                           data.sensordata[index["inner_sensors"]]])
+    composer's observation holds under those keys (one view per step, so the
+    same noise draw; ``tests/test_step_state.py``), for drivers that skip
+    composer's observation buffers."""
+    return self._perception_of(physics)[4].copy()
 
   # Accessors.
 
@@ -290,9 +284,9 @@ class GraspTask(GraspWorld):
   def reward_term_array(self):
     """The same terms as an array in :data:`~graspsuite.tasks.rewards.TERM_NAMES`
     order (a fresh copy)."""
-    if self._terms is None:
+    if self._measured is None:
       return np.zeros(len(rewards.TERM_NAMES))
-    return self._terms[1].copy()
+    return self._measured[3].copy()
 
   @property
   def stable_grasp_now(self):
@@ -329,7 +323,7 @@ class GraspTask(GraspWorld):
   def initialize_episode(self, physics, random_state):
     self._random = random_state
     self._episode += 1
-    self._perceived = self._terms = self._true_points = self._counts = None
+    self._perceived = self._measured = None
     self._reset_episode_state()
     self._phases = self._grasp_only_phases
     if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:
@@ -466,14 +460,7 @@ class GraspTask(GraspWorld):
     return bool(centre[2] - resting_centre > HELD_HEIGHT or self.phase == "lift")
 
   def _stable_grasp(self, physics):
-    index, sensordata = self._indices(physics), physics.data.sensordata
-    inner = sensordata[index["inner_sensors"]].tolist()
-    f3 = inner[5] + inner[6]
-    f12 = inner[1] + inner[2] + inner[3] + inner[4]
-    vx, vy, vz = sensordata[index["velocity"]].tolist()
-    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
-    touching = self._contact_counts(physics)[0] > 0
-    return bool(touching and f3 > 0 and f12 > 0 and speed < STABLE_SPEED)
+    return self._measurements(physics)[4]
 
   def _safety_failure(self, physics):
     if self.mount_kind == "arm":
@@ -511,50 +498,68 @@ class GraspTask(GraspWorld):
     return float(self.reward_term_values(physics) @ self._weight_array)
 
   def reward_term_values(self, physics):
-    """The six unweighted terms of the current state, cached per step."""
-    key = (self._episode, physics.time())
-    if self._terms is None or self._terms[0] != key:
-      index, data = self._indices(physics), physics.data
-      points = data.site_xpos[index["grasp_sites"]]
-      normals = data.site_xmat[index["grasp_sites"]].reshape(-1, 3, 3)[:, :, 2]
-      inner, outer = self._contact_counts(physics)
-      values = rewards.reward_terms(
-          points, normals, data.site_xpos[index["hull_sites"]], self._key_points(physics),
-          data.site_xpos[index["centre_site"]], inner, outer, data.sensordata[index["velocity"]],
-          self._hull_test)
-      self._terms = (key, values)
-    return self._terms[1]
+    """The six unweighted terms of the current state, computed once per step."""
+    return self._measurements(physics)[3]
 
   # State helpers.
 
+  def _measurements(self, physics):
+    """(step key, key points, contact counts, reward terms, stable grasp) of the
+    current state: one compiled call per step (:func:`measure_state`)."""
+    key = (self._episode, physics.time())
+    if self._measured is None or self._measured[0] != key:
+      points, counts, terms = np.empty((27, 3)), np.empty(2), np.empty(len(rewards.TERM_NAMES))
+      arguments = self._measurement_inputs(physics)
+      hull = self._hull_test
+      done, stable = measure_state(*arguments, hull.facets, False, hull.tolerance, STABLE_SPEED,
+                                   points, counts, terms)
+      if not done:  # the hand's hull changed its faces: find them anew
+        hull.refresh(physics.data.site_xpos[self._indices(physics)["hull_sites"]])
+        _, stable = measure_state(*arguments, hull.facets, True, hull.tolerance, STABLE_SPEED,
+                                  points, counts, terms)
+      self._measured = (key, points, counts, terms, bool(stable))
+    return self._measured
+
+  def _measurement_inputs(self, physics):
+    """The state arrays, ids and masks :func:`measure_state` reads, in its order."""
+    index, data = self._indices(physics), physics.data
+    prop, inner, outer, _ = self._geom_masks(physics)
+    contact = data.ptr.contact
+    return [data.site_xpos, data.site_xmat, data.xpos, data.xmat, data.sensordata,
+            contact.geom1, contact.geom2, index["grasp_sites"], index["hull_sites"],
+            index["centre_site"], index["prop_body"], index["inner_sensors"],
+            index["velocity"][0], prop, inner, outer, self._contact_count == "regions",
+            index["bbox_offset"], index["half_extents"]]
+
   def _key_points(self, physics):
     """True key points of the object, computed once per step."""
-    key = (self._episode, physics.time())
-    if self._true_points is None or self._true_points[0] != key:
-      body = self._indices(physics)["prop_body"]
-      self._true_points = (key, self.prop.key_points_at(physics.data.xpos[body],
-                                                        physics.data.xmat[body]))
-    return self._true_points[1]
+    return self._measurements(physics)[1]
 
-  def _perceived_key_points(self, physics):
+  def _perception_of(self, physics):
+    """(step key, observed key points, X_r, d, policy state) of the current step:
+    the noisy, partial view, drawn once per step (:func:`perceive`)."""
     key = (self._episode, physics.time())
     if self._perceived is None or self._perceived[0] != key:
-      palm = physics.data.site_xpos[self._indices(physics)["palm_site"]]
-      observed, _ = observe_key_points(self._key_points(physics), palm, self._perception,
-                                       self._random)
-      self._perceived = (key, observed)
-    return self._perceived[1]
+      index, data = self._indices(physics), physics.data
+      settings = self._perception
+      visible = settings.num_visible if settings.partial_view else 27
+      noisy = settings.noise_std > 0
+      noise = (self._random.normal(0.0, settings.noise_std, size=(visible, 3)) if noisy
+               else _NO_NOISE)
+      self._perceived = (key,) + perceive(
+          self._key_points(physics), data.site_xpos[index["palm_site"]],
+          data.site_xmat[index["palm_site"]], data.site_xpos[index["tip_sites"]], noise, noisy,
+          settings.partial_view, settings.num_visible, data.qpos, index["finger_qpos"],
+          data.sensordata, index["inner_sensors"])
+    return self._perceived
 
   def _object_position_in_hand_frame(self, physics):
     """X_r: estimated object centre relative to the palm, in the hand's yaw frame."""
-    palm = physics.data.site_xpos[self._indices(physics)["palm_site"]]
-    return centre_in_hand_frame(self._perceived_key_points(physics), palm,
-                                float(self.hand.palm_yaw(physics)[0]))
+    return self._perception_of(physics)[2]
 
   def _fingertip_distances(self, physics):
     """d: distance from each fingertip to its nearest observed key point."""
-    tips = physics.data.site_xpos[self._indices(physics)["tip_sites"]]
-    return rewards.nearest_distances(tips, self._perceived_key_points(physics))
+    return self._perception_of(physics)[3]
 
   def _lookup_geom_masks(self, physics):
     """(prop, inner pads, outer hand parts, whole robot) geom masks."""
@@ -565,12 +570,7 @@ class GraspTask(GraspWorld):
   def _contact_counts(self, physics):
     """(n_con, n_c): object contacts with inner pads and with outer hand parts,
     counted as :attr:`contact_count` says."""
-    key = (self._episode, physics.time())
-    if self._counts is None or self._counts[0] != key:
-      prop, inner, outer, _ = self._geom_masks(physics)
-      self._counts = (key, np.array([self._count(physics, prop, inner),
-                                     self._count(physics, prop, outer)], dtype=float))
-    return self._counts[1]
+    return self._measurements(physics)[2]
 
   def _lookup_indices(self, physics):
     """Element ids and sensor addresses of the compiled model."""
@@ -587,6 +587,8 @@ class GraspTask(GraspWorld):
         "tip_sites": ids(hand.fingertip_sites), "palm_site": int(ids([hand.palm_site])[0]),
         "centre_site": int(ids([prop.centre_site])[0]),
         "prop_body": int(ids([prop.root_body])[0]),
+        "bbox_offset": np.asarray(prop.bbox_offset, dtype=float),
+        "half_extents": np.asarray(prop.half_extents, dtype=float),
     }
 
   def prop_robot_contacts(self, physics):

@@ -8,9 +8,11 @@ ClipPPOLoss through a replay buffer (``ppo.loss=torchrl``), the lean loss on
 tensors (``ppo.loss=lean``, the default), and the same compiled with
 ``torch.compile`` (``ppo.compile=true``; its one-time compilation is timed
 apart); prints seconds per update, microseconds per frame, and the ratios
-measured in each round.
+measured in each round. Then the lean update alone at each of
+``--minibatch-sizes`` (the same 10 epochs: fewer, larger minibatch steps),
+with its cost relative to the first size, in each round.
 
-    python benchmarks/ppo_update.py [--rounds 3]
+    python benchmarks/ppo_update.py [--rounds 3] [--minibatch-sizes 500 1000]
 """
 
 from __future__ import annotations
@@ -87,7 +89,10 @@ def _time_update(kind, actor, critic, data, config, compiled=None):
 def main():
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--rounds", type=int, default=3)
+  parser.add_argument("--minibatch-sizes", type=int, nargs="+", default=[500, 1000])
   args = parser.parse_args()
+  if any(size < 1 for size in args.minibatch_sizes):
+    parser.error("--minibatch-sizes must be positive")
   torch.set_num_threads(1)
   torch.manual_seed(0)
   config = load_config()
@@ -106,6 +111,16 @@ def main():
     print(f"{k + 1:5d}  {slow:9.3f}  {slow / frames * 1e6:8.1f}  {fast:7.3f}  "
           f"{fast / frames * 1e6:8.1f}  {fastest:11.3f}  {fastest / frames * 1e6:8.1f}   "
           f"{slow / fast:14.2f}   {slow / fastest:18.2f}   ({compiled['seconds']:.1f})")
+  sizes = args.minibatch_sizes
+  print(f"lean update by minibatch size ({config.ppo.epochs} epochs); seconds, and / the first size")
+  print("round  " + "  ".join(f"{size:>6d} s  ratio" for size in sizes))
+  for k in range(args.rounds):
+    seconds = []
+    for size in sizes:
+      sized = config.copy()
+      sized.ppo.minibatch_size = size
+      seconds.append(_time_update("lean", actor, critic, data, sized))
+    print(f"{k + 1:5d}  " + "  ".join(f"{t:8.3f}  {t / seconds[0]:5.2f}" for t in seconds))
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ import collections
 import numpy as np
 from dm_control.composer.observation import observable
 
+from graspsuite.geometry import NUM_KEY_POINTS
 from graspsuite.per_model import PerModel
 from graspsuite.tasks import initial_states, rewards, scenarios
 from graspsuite.tasks.contacts import count_contacts, geom_mask
@@ -508,7 +509,7 @@ class GraspTask(GraspWorld):
     current state: one compiled call per step (:func:`measure_state`)."""
     key = (self._episode, physics.time())
     if self._measured is None or self._measured[0] != key:
-      points, counts, terms = np.empty((27, 3)), np.empty(2), np.empty(len(rewards.TERM_NAMES))
+      points, counts, terms = np.empty((NUM_KEY_POINTS, 3)), np.empty(2), np.empty(len(rewards.TERM_NAMES))
       arguments = self._measurement_inputs(physics)
       hull = self._hull_test
       done, stable = measure_state(*arguments, hull.facets, False, hull.tolerance, STABLE_SPEED,
@@ -542,7 +543,7 @@ class GraspTask(GraspWorld):
     if self._perceived is None or self._perceived[0] != key:
       index, data = self._indices(physics), physics.data
       settings = self._perception
-      visible = settings.num_visible if settings.partial_view else 27
+      visible = settings.num_visible if settings.partial_view else NUM_KEY_POINTS
       noisy = settings.noise_std > 0
       noise = (self._random.normal(0.0, settings.noise_std, size=(visible, 3)) if noisy
                else _NO_NOISE)

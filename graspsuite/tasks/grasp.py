@@ -509,7 +509,8 @@ class GraspTask(GraspWorld):
     current state: one compiled call per step (:func:`measure_state`)."""
     key = (self._episode, physics.time())
     if self._measured is None or self._measured[0] != key:
-      points, counts, terms = np.empty((NUM_KEY_POINTS, 3)), np.empty(2), np.empty(len(rewards.TERM_NAMES))
+      points = np.empty((NUM_KEY_POINTS, 3))
+      counts, terms = np.empty(2), np.empty(len(rewards.TERM_NAMES))
       arguments = self._measurement_inputs(physics)
       hull = self._hull_test
       done, stable = measure_state(*arguments, hull.facets, False, hull.tolerance, STABLE_SPEED,

@@ -33,7 +33,7 @@ from graspsuite.per_model import PerModel
 from graspsuite.tasks import initial_states, rewards, scenarios
 from graspsuite.tasks.contacts import count_contacts, geom_mask
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM, GraspWorld
-from graspsuite.tasks.perception import PerceptionSettings
+from graspsuite.tasks.perception import PerceptionSettings, draw_noise
 from graspsuite.tasks.step_state import measure_state, perceive
 
 GRASP_STEPS = 400  # 8 s at 50 Hz (paper: 400 time steps per learning path)
@@ -85,7 +85,6 @@ def flat_policy_observation(observation):
   return np.concatenate([np.ravel(observation[key]) for key in POLICY_OBSERVATION_KEYS])
 
 _PLANAR = slice(0, 3)  # v_x, v_y, yaw rate in the action
-_NO_NOISE = np.zeros((0, 3))  # the noise argument of a noise-free view
 _LATERAL_DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
 
 
@@ -513,12 +512,10 @@ class GraspTask(GraspWorld):
       counts, terms = np.empty(2), np.empty(len(rewards.TERM_NAMES))
       arguments = self._measurement_inputs(physics)
       hull = self._hull_test
-      done, stable = measure_state(*arguments, hull.facets, False, hull.tolerance, STABLE_SPEED,
-                                   points, counts, terms)
-      if not done:  # the hand's hull changed its faces: find them anew
-        hull.refresh(physics.data.site_xpos[self._indices(physics)["hull_sites"]])
-        _, stable = measure_state(*arguments, hull.facets, True, hull.tolerance, STABLE_SPEED,
-                                  points, counts, terms)
+      _, stable = hull.with_faces(  # finds the faces anew when the hand's hull changed them
+          lambda facets, fresh: measure_state(*arguments, facets, fresh, hull.tolerance,
+                                              STABLE_SPEED, points, counts, terms),
+          lambda: physics.data.site_xpos[self._indices(physics)["hull_sites"]])
       self._measured = (key, points, counts, terms, bool(stable))
     return self._measured
 
@@ -544,10 +541,7 @@ class GraspTask(GraspWorld):
     if self._perceived is None or self._perceived[0] != key:
       index, data = self._indices(physics), physics.data
       settings = self._perception
-      visible = settings.num_visible if settings.partial_view else NUM_KEY_POINTS
-      noisy = settings.noise_std > 0
-      noise = (self._random.normal(0.0, settings.noise_std, size=(visible, 3)) if noisy
-               else _NO_NOISE)
+      noise, noisy = draw_noise(settings, self._random)
       self._perceived = (key,) + perceive(
           self._key_points(physics), data.site_xpos[index["palm_site"]],
           data.site_xmat[index["palm_site"]], data.site_xpos[index["tip_sites"]], noise, noisy,

@@ -86,14 +86,39 @@ def centre_in_hand_frame(points, palm, yaw):
   return out
 
 
+_NO_NOISE = np.zeros((0, 3))  # the noise argument of a noise-free view
+
+
+def draw_noise(settings, random_state):
+  """(noise, noisy): the per-point noise of one view, (k, 3) for the k points
+  it holds, drawn from ``random_state`` only where ``settings`` has noise."""
+  if settings.noise_std <= 0:
+    return _NO_NOISE, False
+  visible = settings.num_visible if settings.partial_view else NUM_KEY_POINTS
+  return random_state.normal(0.0, settings.noise_std, size=(visible, 3)), True
+
+
+@numba.njit(cache=True)
+def noisy_view(key_points, viewpoint, noise, noisy, partial, num_visible):
+  """The observed key points (k, 3) and their indices into the 27: the
+  ``num_visible`` facing ``viewpoint`` where ``partial`` (else all), plus
+  ``noise`` where ``noisy``."""
+  if partial:
+    indices = visible_indices(key_points, viewpoint, num_visible)
+  else:
+    indices = np.arange(key_points.shape[0])
+  observed = np.empty((indices.shape[0], 3))
+  for i in range(indices.shape[0]):
+    for axis in range(3):
+      observed[i, axis] = key_points[indices[i], axis]
+      if noisy:
+        observed[i, axis] += noise[i, axis]
+  return observed, indices
+
+
 def observe_key_points(key_points, viewpoint, settings, random_state):
   """The observed key points (k, 3) and their indices into the 27."""
-  if settings.partial_view:
-    indices = visible_indices(np.ascontiguousarray(key_points, dtype=float),
-                              np.ascontiguousarray(viewpoint, dtype=float), settings.num_visible)
-  else:
-    indices = np.arange(len(key_points))
-  observed = key_points[indices]
-  if settings.noise_std > 0:
-    observed = observed + random_state.normal(0.0, settings.noise_std, size=observed.shape)
-  return observed, indices
+  noise, noisy = draw_noise(settings, random_state)
+  return noisy_view(np.ascontiguousarray(key_points, dtype=float),
+                    np.ascontiguousarray(viewpoint, dtype=float), noise, noisy,
+                    settings.partial_view, settings.num_visible)

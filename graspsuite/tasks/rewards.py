@@ -210,25 +210,34 @@ class ConvexHullTest:
 
   @property
   def facets(self):
-    """The current faces (k, 3 vertex indices, outward), for :func:`reward_terms_into`."""
+    """The current faces (k, 3 vertex indices, outward)."""
     return self._facets
 
   @property
   def tolerance(self):
     return self._tolerance
 
+  def with_faces(self, compute, vertices):
+    """``compute(facets, fresh_facets)`` for a compiled kernel that runs the
+    facet test and returns a tuple, ``done`` first (False: the faces went
+    stale). When they did, finds them anew from ``vertices()`` (a callable:
+    read only then) and runs ``compute`` again with ``fresh_facets=True``,
+    where stale faces mean a flat hull. Returns ``compute``'s result."""
+    result = compute(self._facets, False)
+    if result[0]:
+      return result
+    self.refresh(vertices())
+    return compute(self._facets, True)
+
   def contains(self, points, vertices):
     """Boolean mask of ``points`` (n, 3) inside the hull of ``vertices`` (m, 3)."""
     points = np.ascontiguousarray(points, dtype=float)
     vertices = np.ascontiguousarray(vertices, dtype=float)
     inside = np.empty(len(points), dtype=bool)  # _facet_test clears it first
-    outcome = _facet_test(points, vertices, self._facets, self._tolerance, inside)
-    if outcome != _FACETS_STALE:
-      return inside
-    self.refresh(vertices)
-    if self._facets.shape[0] == 0:
-      return inside  # flat hull
-    _facet_test(points, vertices, self._facets, self._tolerance, inside)
+    # Stale fresh faces: a flat hull, and _facet_test left nothing inside.
+    self.with_faces(lambda facets, fresh: (
+        _facet_test(points, vertices, facets, self._tolerance, inside) != _FACETS_STALE
+        or fresh,), lambda: vertices)
     return inside
 
   def refresh(self, vertices):
@@ -292,12 +301,10 @@ def reward_terms(hand_points, hand_normals, hull_vertices, object_points, object
           hand_points, hand_normals, hull_vertices, object_points, object_centre,
           object_velocity))
   out = np.empty(len(TERM_NAMES))
-  inner, outer, tolerance = float(inner_contacts), float(outer_contacts), hull_test.tolerance
-  if not _reward_terms_kernel(hand_points, hand_normals, hull_vertices, hull_test.facets, False,
-                              tolerance, object_points, object_centre, inner, outer,
-                              object_velocity, out):
-    hull_test.refresh(hull_vertices)
-    _reward_terms_kernel(hand_points, hand_normals, hull_vertices, hull_test.facets, True,
-                         tolerance, object_points, object_centre, inner, outer,
-                         object_velocity, out)
+  inner, outer = float(inner_contacts), float(outer_contacts)
+  hull_test.with_faces(
+      lambda facets, fresh: (_reward_terms_kernel(
+          hand_points, hand_normals, hull_vertices, facets, fresh, hull_test.tolerance,
+          object_points, object_centre, inner, outer, object_velocity, out),),
+      lambda: hull_vertices)
   return out

@@ -30,7 +30,7 @@ import numpy as np
 
 from graspsuite.geometry import offset_box_key_points
 from graspsuite.tasks.contacts import _count, _count_touching
-from graspsuite.tasks.perception import centre_in_hand_frame, visible_indices
+from graspsuite.tasks.perception import centre_in_hand_frame, noisy_view
 from graspsuite.tasks.rewards import _reward_terms_kernel, nearest_distances
 
 # Stable grasp (GraspTask.STABLE_SPEED and its touch pads): inner pad order of
@@ -48,8 +48,8 @@ def measure_state(site_xpos, site_xmat, body_xpos, body_xmat, sensordata, geom1,
   """Fills ``key_points`` (27, 3), ``counts`` (2,: n_con, n_c) and ``terms`` (6,).
 
   Returns (done, stable): ``done`` False if the hand hull's ``facets`` went
-  stale (``terms`` unfinished: find them anew and call again with
-  ``fresh_facets``); ``stable`` the stable-grasp test (pads of F3 and of F1 or
+  stale (``terms`` unfinished and ``stable`` False: find them anew and call
+  again with ``fresh_facets``); ``stable`` the stable-grasp test (pads of F3 and of F1 or
   F2 pressing, some inner pad touching, the object slower than
   ``stable_speed``).
   """
@@ -80,13 +80,13 @@ def measure_state(site_xpos, site_xmat, body_xpos, body_xmat, sensordata, geom1,
   done = _reward_terms_kernel(hand_points, hand_normals, hull, facets, fresh_facets, tolerance,
                               points, site_xpos[centre_site].copy(), float(inner), float(outer),
                               velocity, terms)
+  if not done:
+    return False, False
   f3 = sensordata[inner_adr[_F3_PADS[0]]] + sensordata[inner_adr[_F3_PADS[1]]]
   f12 = (sensordata[inner_adr[_F12_PADS[0]]] + sensordata[inner_adr[_F12_PADS[1]]]
          + sensordata[inner_adr[_F12_PADS[2]]] + sensordata[inner_adr[_F12_PADS[3]]])
-  vx, vy, vz = velocity[0], velocity[1], velocity[2]
-  speed = math.sqrt(vx * vx + vy * vy + vz * vz)
-  stable = inner > 0 and f3 > 0 and f12 > 0 and speed < stable_speed
-  return done, stable
+  # terms[5] is the object's speed (p_objVel).
+  return True, bool(inner > 0 and f3 > 0 and f12 > 0 and terms[5] < stable_speed)
 
 
 @numba.njit(cache=True)
@@ -104,16 +104,7 @@ def perceive(key_points, palm, palm_xmat, tips, noise, noisy, partial, num_visib
   X_r, the palm yaw theta, the finger joints ``qpos[finger_adr]``, d and the
   inner pad forces ``sensordata[inner_adr]``.
   """
-  if partial:
-    indices = visible_indices(key_points, palm, num_visible)
-  else:
-    indices = np.arange(key_points.shape[0])
-  observed = np.empty((indices.shape[0], 3))
-  for i in range(indices.shape[0]):
-    for axis in range(3):
-      observed[i, axis] = key_points[indices[i], axis]
-      if noisy:
-        observed[i, axis] += noise[i, axis]
+  observed, _ = noisy_view(key_points, palm, noise, noisy, partial, num_visible)
   yaw = math.atan2(palm_xmat[5], palm_xmat[2])
   centre = centre_in_hand_frame(observed, palm, yaw)
   distances = nearest_distances(tips, observed)

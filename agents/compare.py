@@ -1,0 +1,167 @@
+"""Training variants side by side, judged by their evaluations.
+
+A controlled comparison trains each variant with several seeds and
+evaluates every run with ``python -m agents.evaluate``; this tool reads those
+``evaluation.json`` files and prints, per variant, each seed's success rate
+on every row and metric asked for and the mean over seeds (a markdown table),
+and draws one panel per row: every seed's rate as a dot and the variant's
+mean as a bar, so the seed-to-seed spread stays in view.
+
+    python -m agents.compare \\
+        --variant "contact first" outputs/cf_s0/eval_arm outputs/cf_s1/eval_arm \\
+        --variant "point counting" outputs/points_s0/eval_arm outputs/points_s1/eval_arm \\
+        --rows static dynamic_regrasp --png docs/images/comparison.png
+
+A variant's folders may be evaluation folders or ``evaluation.json`` files;
+all of them must hold the rows asked for, evaluated with the same number of
+trials per row (else the means would weigh seeds unequally).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import statistics
+import typing
+
+from agents.cli import reports_bad_input
+
+METRICS = ("lift", "shake_12", "shake_15")
+
+
+class Variant(typing.NamedTuple):
+  """One variant: its label and, per evaluated run, the summary rows."""
+  label: str
+  runs: tuple  # of (source path, {row: summary dict})
+
+
+def read_evaluation(path):
+  """``{row: summary}`` of one evaluation folder or ``evaluation.json``."""
+  path = pathlib.Path(path)
+  if path.is_dir():
+    path = path / "evaluation.json"
+  try:
+    summary = json.loads(path.read_text())["summary"]
+    return dict(summary["rows"])
+  except FileNotFoundError:
+    raise FileNotFoundError(f"no evaluation at {str(path)!r} (run python -m agents.evaluate "
+                            "--output FOLDER first)") from None
+  except (json.JSONDecodeError, KeyError, TypeError) as error:
+    raise ValueError(f"{str(path)!r} is not an agents.evaluate result ({error})") from None
+
+
+def load_variant(label, paths, rows):
+  """A :class:`Variant` of the evaluations at ``paths``, checked to hold ``rows``."""
+  if not paths:
+    raise ValueError(f"variant {label!r} names no evaluation")
+  runs = []
+  for path in paths:
+    evaluated = read_evaluation(path)
+    missing = [row for row in rows if row not in evaluated]
+    if missing:
+      raise ValueError(f"{str(path)!r} has no row {', '.join(missing)} (it has "
+                       f"{', '.join(evaluated) or 'none'})")
+    runs.append((str(path), evaluated))
+  for row in rows:
+    trials = {run[1][row]["trials"] for run in runs}
+    if len(trials) > 1:
+      raise ValueError(f"variant {label!r}: row {row} was evaluated with different trial "
+                       f"counts {sorted(trials)}")
+  return Variant(label, tuple(runs))
+
+
+def rates(variant, row, metric):
+  """Each run's success rate of ``metric`` on ``row``, in the variant's order."""
+  return [run[1][row][metric] for run in variant.runs]
+
+
+def markdown_table(variants, rows, metrics=METRICS):
+  """Per variant and row, every seed's rates and their mean, as markdown."""
+  header = ["variant", "row", "trials", "per run (" + " / ".join(metrics) + ")",
+            "mean " + " / ".join(metrics)]
+  lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+  for variant in variants:
+    for row in rows:
+      per_run = ", ".join(
+          " / ".join(f"{run[1][row][m] * 100:.0f}" for m in metrics) for run in variant.runs)
+      means = " / ".join(f"{statistics.fmean(rates(variant, row, m)) * 100:.0f} %"
+                         for m in metrics)
+      trials = variant.runs[0][1][row]["trials"]
+      lines.append(f"| {variant.label} | {row} | {trials} x {len(variant.runs)} | {per_run} | "
+                   f"{means} |")
+  return "\n".join(lines)
+
+
+def plot(variants, rows, png_path, metric="lift"):
+  """One panel per row: each run's rate as a dot over its variant's mean bar."""
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  figure, axes = plt.subplots(1, len(rows), figsize=(2.2 + 1.6 * len(variants) * len(rows), 3.6),
+                              dpi=120, sharey=True, squeeze=False)
+  positions = range(len(variants))
+  for axis, row in zip(axes[0], rows):
+    means = [statistics.fmean(rates(v, row, metric)) * 100 for v in variants]
+    axis.bar(positions, means, color="tab:blue", alpha=0.35, width=0.6)
+    for k, variant in enumerate(variants):
+      values = [r * 100 for r in rates(variant, row, metric)]
+      offsets = [(j - (len(values) - 1) / 2) * 0.08 for j in range(len(values))]
+      axis.scatter([k + o for o in offsets], values, color="tab:blue", s=18, zorder=3)
+    axis.set_xticks(list(positions), [f"{v.label}\n{m:.0f} %" for v, m in zip(variants, means)],
+                    fontsize=8)
+    trials = variants[0].runs[0][1][row]["trials"]
+    axis.set_title(f"{row} ({trials} trials a run)", fontsize=9)
+    axis.set_ylim(0, 105)
+    axis.grid(axis="y", alpha=0.3)
+  axes[0][0].set_ylabel(f"{metric} [%]: runs (dots), mean (bar)")
+  figure.tight_layout()
+  figure.savefig(png_path)
+  plt.close(figure)
+  return png_path
+
+
+def _parse_variants(argv):
+  """Splits ``--variant LABEL PATH...`` groups off the other arguments."""
+  groups, rest, current = [], [], None
+  for token in argv:
+    if token == "--variant":
+      current = []
+      groups.append(current)
+    elif current is not None and not token.startswith("--"):
+      current.append(token)
+    else:
+      current = None
+      rest.append(token)
+  return groups, rest
+
+
+@reports_bad_input("python -m agents.compare")
+def main(argv=None):
+  """Prints the comparison table of training variants and draws its plot."""
+  import sys  # pylint: disable=import-outside-toplevel
+  argv = sys.argv[1:] if argv is None else list(argv)
+  groups, rest = _parse_variants(argv)
+  parser = argparse.ArgumentParser(
+      prog="python -m agents.compare", description=__doc__.splitlines()[0],
+      epilog="--variant LABEL EVALUATION [EVALUATION ...] (two or more times): a variant's "
+             "label and its runs' evaluation folders")
+  parser.add_argument("--rows", nargs="+", default=["static", "dynamic_regrasp"])
+  parser.add_argument("--metric", default="lift", choices=METRICS, help="the plotted metric")
+  parser.add_argument("--png", default=None, help="where to draw the plot (default: no plot)")
+  args = parser.parse_args(rest)
+  if not groups:
+    parser.error("name at least one --variant LABEL EVALUATION [EVALUATION ...]")
+  for group in groups:
+    if len(group) < 2:
+      parser.error("--variant needs a label and at least one evaluation folder")
+  variants = [load_variant(group[0], group[1:], args.rows) for group in groups]
+  print(markdown_table(variants, args.rows))
+  if args.png:
+    pathlib.Path(args.png).parent.mkdir(parents=True, exist_ok=True)
+    print(plot(variants, args.rows, args.png, args.metric))
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

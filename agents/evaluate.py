@@ -6,7 +6,8 @@ Each trial runs a row's scenario with the full lift-and-shake protocol (grasp
 phase, lift and 10 s hold, 10 s of 12 N shaking, 10 s of 15 N shaking, one
 after the other): Lift, Shake12 and Shake15 are the shares of trials that
 pass up to that stage; Recover is the mean recovery time of the re-grasp rows'
-trials that pass all three. Table III is the mean over trials of each trial's
+trials that pass all three (a second table adds their median and 90th
+percentile: a few slow trials can double the mean). Table III is the mean over trials of each trial's
 peak |finger torque| and |hand velocity| commands of the grasp phase.
 Trial ``k`` of every row uses seed ``seed + k``, whatever the worker count.
 Writes ``evaluation.json`` and ``evaluation.md`` to ``--output``.
@@ -45,6 +46,8 @@ PAPER_TABLE_III = {
     "close_finger_regrasp": (1.49, 1.91, 1.71, 0.75, 1.0, 0.91),
     "shallow_regrasp": (1.12, 0.91, 0.99, 0.81, 0.62, 0.54),
 }
+# The rows that time a recovery (from the failure event to the stable grasp that passed).
+REGRASP_ROWS = ("close_finger_regrasp", "shallow_regrasp", "dynamic_regrasp")
 ROW_TITLES = {
     "static": "Static Target Grasp", "dynamic_5n": "Dynamic Grasp (5N, 0.3s)",
     "dynamic_8n": "Dynamic Grasp (8N, 0.3s)", "close_finger_regrasp": "Close Fingers Re-grasp",
@@ -151,6 +154,8 @@ def summarize(records):
   recovered = [r["recovery_time"] for r in records if r["recovery_time"] is not None]
   return {"trials": len(records), **rates,
           "recovery_time": float(np.mean(recovered)) if recovered else None,
+          "recovery_time_median": float(np.median(recovered)) if recovered else None,
+          "recovery_time_p90": float(np.percentile(recovered, 90)) if recovered else None,
           "recovered_trials": len(recovered),
           "peak_torques": np.mean([r["peak_torques"] for r in records], axis=0).tolist(),
           "peak_velocities": np.mean([r["peak_velocities"] for r in records], axis=0).tolist(),
@@ -169,12 +174,21 @@ def markdown_tables(summary, label):
   for row, result in summary["rows"].items():
     paper = PAPER_TABLE_I.get(row, (None,) * 4)
     recover = "∅" if result["recovery_time"] is None else f"{result['recovery_time']:.2f}"
-    if row not in ("close_finger_regrasp", "shallow_regrasp", "dynamic_regrasp"):
+    if row not in REGRASP_ROWS:
       recover = "∅"
     paper_recover = "∅" if paper[3] is None else f"{paper[3]:.2f}"
     lines.append(f"| {ROW_TITLES.get(row, row)} | {_percent(result['lift'])} | "
                  f"{_percent(result['shake_12'])} | {_percent(result['shake_15'])} | {recover} | "
                  f"{paper[0]}% | {paper[1]}% | {paper[2]}% | {paper_recover} |")
+  spread = [(row, result) for row, result in summary["rows"].items()
+            if row in REGRASP_ROWS and result.get("recovery_time_median") is not None]
+  if spread:  # the paper gives the mean alone; a few slow trials can double it
+    lines += ["", f"Recovery times [s] of the recovered trials: {label}", "",
+              "| | recovered trials | mean | median | 90th percentile |", "|---|---|---|---|---|"]
+    for row, result in spread:
+      lines.append(f"| {ROW_TITLES.get(row, row)} | {result['recovered_trials']} | "
+                   f"{result['recovery_time']:.2f} | {result['recovery_time_median']:.2f} | "
+                   f"{result['recovery_time_p90']:.2f} |")
   lines += ["", f"### Table III: {label} (mean of per-trial peaks of the grasp phase)", "",
             "| | F1 base [N·m] | F2 base [N·m] | F3 base [N·m] | X [m/s] | Y [m/s] | Yaw [rad/s] |",
             "|---|---|---|---|---|---|---|", "| Limit | 2 | 2 | 2 | 1 | 1 | 1 |"]

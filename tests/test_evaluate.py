@@ -6,7 +6,7 @@ import imageio.v2 as imageio
 import pytest
 
 from agents.config import load_config
-from agents.evaluate import UNSEEN_PROPS, evaluate
+from agents.evaluate import UNSEEN_PROPS, evaluate, markdown_tables, summarize
 from agents.ppo import train
 from agents.render import render
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
@@ -39,6 +39,28 @@ def test_two_trials_fill_every_row_and_column_of_tables_i_and_iii(checkpoint, tm
   data = json.loads((tmp_path / "evaluation.json").read_text())
   assert len(data["trials"]) == 2 * len(TABLE_I_ROWS)
   assert (tmp_path / "actions_static.png").stat().st_size > 10_000
+
+
+def _record(recovery_time, lift=True):
+  return {"lift": lift, "shake_12": lift, "shake_15": False, "recovery_time": recovery_time,
+          "peak_torques": [1.0, 1.0, 1.0], "peak_velocities": [0.5, 0.5, 0.5],
+          "terminated_by": None if lift else "dropped"}
+
+
+def test_recovery_is_summarised_by_mean_median_and_tail():
+  # Nine quick recoveries and one slow one: the mean doubles, the median does not.
+  records = [_record(0.5)] * 9 + [_record(5.5), _record(None, lift=False)]
+  result = summarize(records)
+  assert result["recovered_trials"] == 10 and result["lift"] == 10 / 11
+  assert result["recovery_time"] == pytest.approx(1.0)
+  assert result["recovery_time_median"] == pytest.approx(0.5)
+  assert result["recovery_time_p90"] == pytest.approx(1.0)  # 0.5 + 0.1 * (5.5 - 0.5)
+  assert result["terminations"] == {"None": 10, "dropped": 1}
+  table = markdown_tables({"rows": {"static": summarize(records),
+                                    "close_finger_regrasp": result}}, "test")
+  assert "| Close Fingers Re-grasp | 10 | 1.00 | 0.50 | 1.00 |" in table
+  assert "| Static Target Grasp | 10 |" not in table  # no recovery on rows without a failure
+  assert summarize([_record(None)])["recovery_time_median"] is None
 
 
 def test_scripted_baseline_row_and_unseen_props(tmp_path):

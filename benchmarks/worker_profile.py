@@ -3,10 +3,11 @@
 One process as a training worker runs it: ``--worlds`` worlds of the
 default config's task, one physics thread, the default network's policy
 (fresh weights, stochastic: calm states). Prints, per world and control
-step, the time of each part measured in place (the task's before-step half,
-the physics call, the after-step half, the policy observation, the
-read-outs), and per step of all worlds a plain loop (policy + worlds) against
-TorchRL's ``Collector`` over the same environment.
+step, the time of each part measured in place (the policy's call, the
+task's before-step half, the physics call, the after-step half, the policy
+observation, the read-outs), the policy's call again when nothing runs
+between calls, and per step of all worlds a plain loop (policy + worlds)
+against TorchRL's ``Collector`` over the same environment.
 
     python benchmarks/worker_profile.py [--worlds 8] [--steps 600]
 """
@@ -28,7 +29,8 @@ from agents.ppo import make_agent
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
 
-PARTS = ("before-step half", "physics", "after-step half", "policy observation", "read-outs")
+PARTS = ("policy", "before-step half", "physics", "after-step half", "policy observation",
+         "read-outs")
 
 
 def _policy(config):
@@ -50,6 +52,7 @@ def profile_parts(env, policy, steps):
   observation = worlds.reset()
   totals = dict.fromkeys(PARTS, 0.0)
   for _ in range(steps):
+    acting = time.perf_counter()
     actions = _act(policy, observation)
     start = time.perf_counter()
     for world, action in zip(envs, actions):
@@ -69,10 +72,21 @@ def profile_parts(env, policy, steps):
       record += time.perf_counter() - c
       halves += b - a
       observe += c - b
-    for part, seconds in zip(PARTS, (physics - start, after - physics, halves, observe, record)):
+    for part, seconds in zip(PARTS, (start - acting, physics - start, after - physics, halves,
+                                     observe, record)):
       totals[part] += seconds
     observation = worlds.reset(out.last) if out.last.any() else out.observation
   return {part: seconds / steps / n * 1e6 for part, seconds in totals.items()}
+
+
+def policy_alone(policy, observation, steps):
+  """Microseconds per world-step of the policy called back to back, nothing
+  between the calls (its caches stay warm)."""
+  _act(policy, observation)
+  start = time.perf_counter()
+  for _ in range(steps):
+    _act(policy, observation)
+  return (time.perf_counter() - start) / steps / observation.shape[0] * 1e6
 
 
 def plain_loop(env, policy, steps):
@@ -114,6 +128,7 @@ def main():
   with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
     parts = profile_parts(env, policy, args.steps)
     plain = [plain_loop(env, policy, args.steps) for _ in range(2)]
+    alone = policy_alone(policy, env.worlds.reset(), args.steps)
   collected = [collector_loop(env, policy, args.steps) for _ in range(2)]
   print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.worlds} worlds, one physics "
         f"thread, fresh stochastic policy, {args.steps} control steps")
@@ -121,6 +136,8 @@ def main():
   for part, micros in parts.items():
     print(f"{part:20s}  {micros:8.1f}")
   print(f"{'sum':20s}  {sum(parts.values()):8.1f}")
+  print(f"the policy alone, called back to back: {alone:.1f} us per world-step "
+        f"({parts['policy'] / alone:.1f}x less than in place)")
   print(f"step of all {args.worlds} worlds, plain loop with the policy: "
         f"{' '.join(f'{v:.0f}' for v in plain)} us; TorchRL Collector: "
         f"{' '.join(f'{v:.0f}' for v in collected)} us")

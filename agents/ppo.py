@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.curriculum import stages
+from agents.lean_collector import LeanCollector
 from agents.networks import build_networks, collect_normalizer_statistics
 from agents.observation_scales import physical_statistics
 from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
@@ -39,7 +40,7 @@ from agents.training_log import TrainingLog, plot_learning_curve, weight_stages
 from graspsuite.tasks.rewards import TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
-COLLECTOR_KINDS = ("single", "multisync", "ray")
+COLLECTOR_KINDS = ("single", "multisync", "lean", "ray")
 # ppo.loss: "lean" (agents.ppo_loss, plain tensors) or "torchrl" (ClipPPOLoss
 # on tensordicts); the same losses and gradients (tests/test_ppo_loss.py).
 LOSS_KINDS = ("lean", "torchrl")
@@ -91,11 +92,15 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
     return Collector(make_grasp_env, policy, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
   if kind == "ray":
     return _ray_collector(config, policy, env_kwargs, workers, stride, seed, common)
+  # Each worker seeds its torch generator (its policy's sampling noise) too.
+  worker_kwargs = [dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i)
+                   for i in range(workers)]
+  if kind == "lean":  # MultiSyncCollector's batches, bit for bit, without its per-step cost
+    return LeanCollector(worker_kwargs, policy, common["frames_per_batch"], frames_left,
+                         torch_threads=int(config.torch_threads))
   return MultiSyncCollector(
       [make_grasp_env] * workers, policy, num_workers=workers,
-      # Each worker seeds its torch generator (its policy's sampling noise) too.
-      create_env_kwargs=[dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i)
-                         for i in range(workers)],
+      create_env_kwargs=worker_kwargs,
       cat_results="stack",
       # Workers act with the weights of the last update_policy_weights_() only.
       weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)

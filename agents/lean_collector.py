@@ -1,0 +1,220 @@
+"""Collection in worker processes without TorchRL's per-step machinery.
+
+TorchRL's collectors are general: per control step they check specs, move
+tensordicts through ``step_mdp`` and the partial-reset merge and track
+trajectory ids, which costs 12–20 % of a worker's control step over eight
+batched grasp worlds (``python benchmarks/worker_profile.py``). For those
+worlds the loop is short: draw the actions, step every world, reset the
+worlds whose episode ended. :class:`LeanCollector` runs that loop in
+``len(env_kwargs)`` processes, each over the
+:class:`~graspsuite.batched.GraspWorlds` of one :class:`GraspEnv`, writing
+each step's row straight into a shared-memory batch.
+
+Batch for batch it yields what ``MultiSyncCollector(..., cat_results="stack")``
+yields over the same environments with the same seeds: the same keys (all
+but ``("collector", "traj_ids")``, which training does not read), shape
+``[workers, worlds, steps]``, the same values bit for bit
+(``tests/test_lean_collector.py``): the workers seed torch as
+:func:`~agents.torchrl_env.make_grasp_env` does and draw their actions with
+the same policy in the same order.
+
+The policy's parameters live in shared memory: :meth:`update_policy_weights_`
+copies the learner's weights there between batches, while the workers wait.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import traceback
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from torch import multiprocessing
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
+from graspsuite.tasks.grasp_world import ACTION_MINIMUM
+from graspsuite.tasks.rewards import TERM_NAMES
+
+_COLLECT, _CLOSE = "collect", "close"
+
+
+def empty_batch(num_worlds, steps, observation_size, action_size):
+  """A zeroed batch of one worker: ``[num_worlds, steps]`` rows of every key."""
+  def zeros(*shape, dtype=torch.float32):
+    return torch.zeros((num_worlds, steps) + shape, dtype=dtype)
+  def step_keys():
+    return {"observation": zeros(observation_size), "reward_terms": zeros(len(TERM_NAMES)),
+            "stable_grasp": zeros(1), "physics_error": zeros(1),
+            "done": zeros(1, dtype=torch.bool), "terminated": zeros(1, dtype=torch.bool),
+            "truncated": zeros(1, dtype=torch.bool)}
+  batch = step_keys()
+  batch.update(action=zeros(action_size), loc=zeros(action_size), scale=zeros(action_size),
+               action_log_prob=zeros())
+  batch["next"] = dict(step_keys(), reward=zeros(1))
+  return TensorDict(batch, batch_size=[num_worlds, steps])
+
+
+class _WorkerLoop:
+  """One worker's worlds and policy, and the rows it writes (see the module docstring)."""
+
+  def __init__(self, env_kwargs, policy, batch):
+    from agents.torchrl_env import make_grasp_env  # pylint: disable=import-outside-toplevel
+    env = make_grasp_env(**env_kwargs)  # seeds this process's torch generator (torch_seed)
+    self._worlds = env.worlds
+    self._policy = policy
+    # The batch's tensors by key (a shared tensordict is locked; its tensors are not).
+    self._columns = {key: batch.get(key) for key in batch.keys(True, True)}
+    self._steps = batch.batch_size[1]
+    n = self._worlds.num_worlds
+    self._observation = self._worlds.reset()
+    # What the root of the next row holds besides the observation: the read-outs
+    # after a reset (zeros) or after the last step.
+    self._terms = np.zeros((n, len(TERM_NAMES)))
+    self._stable = np.zeros(n)
+
+  def collect(self):
+    worlds, policy, columns = self._worlds, self._policy, self._columns
+    n = worlds.num_worlds
+    with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+      for t in range(self._steps):
+        observation = torch.as_tensor(self._observation, dtype=torch.float32)
+        drawn = policy(TensorDict({"observation": observation}, batch_size=[n]))
+        step = worlds.step(drawn["action"].numpy().astype(np.float64).reshape(n, -1))
+        done, terminated = step.last.reshape(n, 1), step.terminated.reshape(n, 1)
+        row = {
+            "observation": observation, "reward_terms": self._terms,
+            "stable_grasp": self._stable.reshape(n, 1),
+            ("next", "observation"): step.observation, ("next", "reward"): step.reward.reshape(n, 1),
+            ("next", "reward_terms"): step.reward_terms,
+            ("next", "stable_grasp"): step.stable_grasp.reshape(n, 1),
+            ("next", "physics_error"): step.physics_error.reshape(n, 1),
+            ("next", "done"): done, ("next", "terminated"): terminated,
+            ("next", "truncated"): done & ~terminated}
+        for key in ("action", "loc", "scale", "action_log_prob"):
+          row[key] = drawn[key]
+        for key, value in row.items():
+          columns[key][:, t] = torch.as_tensor(value, dtype=columns[key].dtype)
+        # The root of the next row: the read-outs after this step, or after a
+        # reset. (Its done flags and physics error stay zero: a world whose
+        # episode ended at this step is reset before its next row.)
+        self._terms = step.reward_terms
+        self._stable = step.stable_grasp.astype(float)
+        if step.last.any():
+          self._observation = worlds.reset(step.last)
+          self._terms = np.where(step.last[:, None], 0.0, self._terms)
+          self._stable = np.where(step.last, 0.0, self._stable)
+        else:
+          self._observation = step.observation
+
+
+def _worker(env_kwargs, policy, batch, connection, torch_threads):
+  from agents.cli import ignore_stop_signals  # pylint: disable=import-outside-toplevel
+  ignore_stop_signals()
+  torch.set_num_threads(torch_threads)
+  try:
+    loop = _WorkerLoop(env_kwargs, policy, batch)
+    connection.send(("ready", None))
+    while connection.recv() == _COLLECT:
+      loop.collect()
+      connection.send(("batch", None))
+  except Exception:  # pylint: disable=broad-except  (reported to the learner, which raises)
+    connection.send(("error", traceback.format_exc()))
+  finally:
+    connection.close()
+
+
+class LeanCollector:
+  """Batches of ``frames_per_batch`` frames from one worker process per entry of
+  ``env_kwargs`` (keyword arguments of :func:`~agents.torchrl_env.make_grasp_env`,
+  ``torch_seed`` included), until ``total_frames`` (rounded up to whole batches).
+
+  Args:
+    env_kwargs: one dict per worker; every worker must have as many worlds.
+    policy: the collection policy (a ``SamplingPolicy``); the workers act with a
+      shared-memory copy, refreshed by :meth:`update_policy_weights_`.
+    frames_per_batch: frames of every batch, a multiple of workers x worlds.
+    total_frames: frames to collect over all batches.
+    torch_threads: torch threads of each worker.
+  """
+
+  def __init__(self, env_kwargs, policy, frames_per_batch, total_frames, torch_threads=1):
+    env_kwargs = [dict(kwargs) for kwargs in env_kwargs]
+    if not env_kwargs:
+      raise ValueError("LeanCollector needs at least one worker")
+    worlds = {int(kwargs.get("num_envs", 1)) for kwargs in env_kwargs}
+    if len(worlds) != 1:
+      raise ValueError(f"every worker must step as many worlds, got {sorted(worlds)}")
+    num_worlds = worlds.pop()
+    rows = len(env_kwargs) * num_worlds
+    if frames_per_batch < rows or frames_per_batch % rows:
+      raise ValueError(f"frames_per_batch ({frames_per_batch}) must be a multiple of workers x "
+                       f"worlds ({len(env_kwargs)} x {num_worlds} = {rows})")
+    self._steps = frames_per_batch // rows
+    self._frames_per_batch = int(frames_per_batch)
+    self._batches_left = math.ceil(int(total_frames) / self._frames_per_batch)
+    self._source = policy
+    self._shared = copy.deepcopy(policy).share_memory()
+    self._shared.requires_grad_(False)
+    context = multiprocessing.get_context("spawn")
+    self._processes, self._connections, self._batches = [], [], []
+    try:
+      for kwargs in env_kwargs:
+        batch = empty_batch(num_worlds, self._steps, POLICY_OBSERVATION_SIZE,
+                            len(ACTION_MINIMUM)).share_memory_()
+        parent, child = context.Pipe()
+        process = context.Process(target=_worker, args=(kwargs, self._shared, batch, child,
+                                                        int(torch_threads)), daemon=True)
+        process.start()
+        child.close()
+        self._processes.append(process)
+        self._connections.append(parent)
+        self._batches.append(batch)
+      for connection in self._connections:
+        self._receive(connection, "ready")
+    except BaseException:
+      self.shutdown()
+      raise
+
+  def _receive(self, connection, expected):
+    try:
+      kind, detail = connection.recv()
+    except EOFError:
+      raise RuntimeError("a collector worker died (killed, or out of memory)") from None
+    if kind == "error":
+      raise RuntimeError(f"a collector worker failed:\n{detail}")
+    if kind != expected:
+      raise RuntimeError(f"a collector worker sent {kind!r}, expected {expected!r}")
+
+  def __iter__(self):
+    while self._batches_left > 0:
+      for connection in self._connections:
+        connection.send(_COLLECT)
+      for connection in self._connections:
+        self._receive(connection, "batch")
+      self._batches_left -= 1
+      yield torch.stack(self._batches)  # a copy: the workers refill their batches next time
+
+  def update_policy_weights_(self):
+    """The workers act with the policy's current weights from the next batch on."""
+    with torch.no_grad():
+      for shared, source in zip(self._shared.state_dict().values(),
+                                self._source.state_dict().values()):
+        shared.copy_(source)
+
+  def shutdown(self):
+    for connection in self._connections:
+      try:
+        connection.send(_CLOSE)
+      except (BrokenPipeError, OSError):
+        pass
+    for process in self._processes:
+      process.join(timeout=10)
+      if process.is_alive():
+        process.terminate()
+        process.join()
+    for connection in self._connections:
+      connection.close()
+    self._processes, self._connections = [], []

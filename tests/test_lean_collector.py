@@ -1,0 +1,94 @@
+"""LeanCollector: MultiSyncCollector's batches bit for bit, and a run trained with it."""
+
+import copy
+
+import pytest
+import torch
+
+pytest.importorskip("torchrl")
+
+from torchrl.collectors import MultiSyncCollector  # pylint: disable=wrong-import-position
+from torchrl.weight_update import SharedMemWeightSyncScheme  # pylint: disable=wrong-import-position
+
+from agents.checkpoint import load_checkpoint  # pylint: disable=wrong-import-position
+from agents.config import load_config  # pylint: disable=wrong-import-position
+from agents.lean_collector import LeanCollector  # pylint: disable=wrong-import-position
+from agents.ppo import make_agent, train  # pylint: disable=wrong-import-position
+from agents.sampling_policy import SamplingPolicy  # pylint: disable=wrong-import-position
+from agents.torchrl_env import make_grasp_env  # pylint: disable=wrong-import-position
+from tests.test_ppo import TINY  # pylint: disable=wrong-import-position
+
+WORKERS, WORLDS, STEPS, BATCHES = 2, 2, 30, 4
+
+
+def _worker_kwargs(task):
+  # dynamic_8n: the push at t = 0 carries some cubes out of the workspace within
+  # 20 steps, so the batches hold terminations; the 400-step limit is not reached.
+  return [dict(task=task, task_kwargs={"mount": "floating"}, num_envs=WORLDS, backend="batched",
+               physics_threads=1, seed=11 + WORLDS * i, torch_seed=11 + i)
+          for i in range(WORKERS)]
+
+
+def _batches(collector, actor):
+  """Every batch, with the actor's weights changed (and synced) after each."""
+  batches = []
+  for k, batch in enumerate(collector):
+    batches.append(batch.clone())
+    with torch.no_grad():
+      for parameter in actor.parameters():
+        parameter.mul_(1.0 + 0.05 * (k + 1))
+    collector.update_policy_weights_()
+  collector.shutdown()
+  return batches
+
+
+def test_the_batches_are_multisync_collectors_bit_for_bit():
+  torch.manual_seed(0)
+  actor = make_agent(load_config())[0]
+  initial = copy.deepcopy(actor.state_dict())
+  kwargs, frames = _worker_kwargs("dynamic_8n"), WORKERS * WORLDS * STEPS
+  reference = _batches(MultiSyncCollector(
+      [make_grasp_env] * WORKERS, SamplingPolicy(actor), num_workers=WORKERS,
+      create_env_kwargs=kwargs, cat_results="stack", frames_per_batch=frames,
+      total_frames=frames * BATCHES, auto_register_policy_transforms=False,
+      weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}), actor)
+  actor.load_state_dict(initial)
+  lean = _batches(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES), actor)
+  assert len(lean) == len(reference) == BATCHES
+  keys = set(reference[0].keys(True, True)) - {("collector", "traj_ids")}
+  assert set(lean[0].keys(True, True)) == keys
+  ended = torch.cat([b["next", "terminated"] for b in lean], dim=2)  # [workers, worlds, time, 1]
+  assert 0 < ended[:, :, :-STEPS].sum() and ended.sum() < ended.numel() // 10  # ended, then reset
+  assert not torch.equal(lean[0]["action"], lean[1]["action"])
+  for k, (expected, got) in enumerate(zip(reference, lean)):
+    assert got.batch_size == expected.batch_size == (WORKERS, WORLDS, STEPS)
+    for key in keys:
+      assert torch.equal(got[key], expected[key]), (k, key)
+
+
+def test_bad_shapes_and_failing_workers_are_reported():
+  policy = SamplingPolicy(make_agent(load_config())[0])
+  kwargs = _worker_kwargs("static")
+  with pytest.raises(ValueError, match="multiple of workers x worlds"):
+    LeanCollector(kwargs, policy, frames_per_batch=30, total_frames=30)
+  with pytest.raises(ValueError, match="as many worlds"):
+    LeanCollector([kwargs[0], dict(kwargs[1], num_envs=3)], policy, 40, 40)
+  broken = [dict(kwargs[0], task_kwargs={"mount": "nowhere"})]
+  with pytest.raises(RuntimeError, match="a collector worker failed"):
+    LeanCollector(broken, policy, 20, 20)
+
+
+def _trained_actor(tmp_path, kind):
+  out = tmp_path / kind
+  overrides = [o for o in TINY if not o.startswith("collector.kind")]
+  train(load_config(overrides=overrides + [
+      f"collector.kind={kind}", "collector.workers=2", "collector.envs_per_worker=1",
+      "collector.total_frames=400", f"logging.output_dir={out}"]), progress=False)
+  return load_checkpoint(out / "checkpoint.pt")["actor"]
+
+
+def test_training_with_it_gives_multisyncs_weights(tmp_path):
+  multisync, lean = _trained_actor(tmp_path, "multisync"), _trained_actor(tmp_path, "lean")
+  assert multisync.keys() == lean.keys()
+  for key in multisync:
+    torch.testing.assert_close(lean[key], multisync[key], rtol=0, atol=0, msg=key)

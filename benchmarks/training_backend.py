@@ -8,18 +8,20 @@
    state, ten 2 ms ``mj_step``s, the same compiled model), times the number
    of cores: ``limit = cores x raw control steps/s``. Measured before and
    after the set-ups below; their mean is the reference.
-3. Collection: frames/s of the training collector of the default config
-   (no update), the same policy, with each backend, and with the batched
-   backend in one process (as many worlds, its physics on every core), in
-   turn over rounds.
+3. Collection: frames/s of the training collector (no update), the same
+   policy, with each backend through TorchRL's MultiSyncCollector, with the
+   batched backend through the lean collector (``collector.kind=lean``), and
+   with the batched backend in one process (as many worlds, its physics on
+   every core), in turn over rounds.
 4. Training: ``agents.train`` with the default config, starting from the
    shipped weights (``init_from``) so that it visits the states of step 1,
    for ``--iterations`` iterations; frames/s over the iterations after the
-   first (startup excluded), collection and update included, for four
-   set-ups: the batched backend with the lean loss (the default config), the
-   same compiled, the batched backend with TorchRL's ClipPPOLoss (the same
-   run as the default, seed for seed), and the composer backend with
-   ClipPPOLoss (the set-up the shipped policy was trained with).
+   first (startup excluded), collection and update included, for five
+   set-ups: the lean collector with the lean loss; TorchRL's collector with
+   the batched backend and the lean loss, the same compiled, and with
+   TorchRL's ClipPPOLoss (all four the same run, seed for seed, bar the
+   compiled loss's rounding); and the composer backend with ClipPPOLoss (the
+   set-up the shipped policy was trained with). The default config's is marked.
 
     python benchmarks/training_backend.py [--weights shipped|initial] [--rounds 2] [--iterations 12]
 """
@@ -139,8 +141,9 @@ def main():
         f"{config.collector.frames_per_batch} frames a batch")
   workers = int(config.collector.workers) * int(config.collector.envs_per_worker)
   variants = {
-      "composer backend": ["env.backend=composer"],
-      "batched backend": ["env.backend=batched"],
+      "composer backend": ["env.backend=composer", "collector.kind=multisync"],
+      "batched backend": ["env.backend=batched", "collector.kind=multisync"],
+      "batched, lean collector": ["env.backend=batched", "collector.kind=lean"],
       f"batched, 1 process x {workers}": ["env.backend=batched", "collector.kind=single",
                                           f"collector.envs_per_worker={workers}"],
   }
@@ -151,15 +154,25 @@ def main():
           collection_rate(load_config(overrides=overrides), actor, args.batches))
     raws.append(raw_rate(model, states))
   shipped = args.weights == "shipped"
-  trainings = {
-      "training, batched + lean loss (default config)": training_rate(
-          args.iterations, ["env.backend=batched", "ppo.loss=lean", "ppo.compile=false"], shipped),
-      "training, batched + lean compiled loss": training_rate(
-          args.iterations, ["env.backend=batched", "ppo.loss=lean", "ppo.compile=true"], shipped),
-      "training, batched + ClipPPOLoss": training_rate(
-          args.iterations, ["env.backend=batched", "ppo.loss=torchrl"], shipped),
-      "training, composer + ClipPPOLoss": training_rate(
-          args.iterations, ["env.backend=composer", "ppo.loss=torchrl"], shipped)}
+  setups = {
+      "training, lean collector + lean loss": ["collector.kind=lean", "env.backend=batched",
+                                               "ppo.loss=lean", "ppo.compile=false"],
+      "training, batched + lean loss": ["collector.kind=multisync", "env.backend=batched",
+                                        "ppo.loss=lean", "ppo.compile=false"],
+      "training, batched + lean compiled loss": ["collector.kind=multisync",
+                                                 "env.backend=batched", "ppo.loss=lean",
+                                                 "ppo.compile=true"],
+      "training, batched + ClipPPOLoss": ["collector.kind=multisync", "env.backend=batched",
+                                          "ppo.loss=torchrl"],
+      "training, composer + ClipPPOLoss": ["collector.kind=multisync", "env.backend=composer",
+                                           "ppo.loss=torchrl"]}
+  default = {f"collector.kind={config.collector.kind}", f"env.backend={config.env.backend}",
+             f"ppo.loss={config.ppo.loss}", f"ppo.compile={str(config.ppo.compile).lower()}"}
+  trainings = {}
+  for name, overrides in setups.items():
+    if set(overrides) == default or (set(overrides) | {"ppo.compile=false"}) == default:
+      name += " (default config)"
+    trainings[name] = training_rate(args.iterations, overrides, shipped)
   raws.append(raw_rate(model, states))
   limit = cores * float(np.mean(raws))
   print(f"raw MuJoCo, one core: {' '.join(f'{r:.0f}' for r in raws)} control steps/s; "
@@ -167,9 +180,9 @@ def main():
   print("set-up                                           frames/s   / limit")
   for name, values in rates.items():
     for k, value in enumerate(values):
-      print(f"collection, {name:24s} round {k + 1}  {value:8.0f}   {value / limit:6.2f}")
+      print(f"collection, {name:26s} round {k + 1}  {value:8.0f}   {value / limit:6.2f}")
   for name, (fps, collect, update) in trainings.items():
-    print(f"{name:47s}  {fps:8.0f}   {fps / limit:6.2f}   (per iteration: collection "
+    print(f"{name:56s}  {fps:8.0f}   {fps / limit:6.2f}   (per iteration: collection "
           f"{collect:.2f} s, update {update:.2f} s; {args.iterations - 1} iterations)")
 
 

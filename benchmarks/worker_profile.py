@@ -7,7 +7,8 @@ step, the time of each part measured in place (the policy's call, the
 task's before-step half, the physics call, the after-step half, the policy
 observation, the read-outs), the policy's call again when nothing runs
 between calls, and per step of all worlds a plain loop (policy + worlds)
-against TorchRL's ``Collector`` over the same environment.
+against TorchRL's ``Collector`` over the same environment and against the
+lean collector's worker loop (``agents.lean_collector``).
 
     python benchmarks/worker_profile.py [--worlds 8] [--steps 600]
 """
@@ -25,9 +26,12 @@ from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from agents.config import load_config
+from agents.lean_collector import _WorkerLoop, empty_batch
 from agents.ppo import make_agent
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
+from graspsuite.tasks.grasp_world import ACTION_MINIMUM
 
 PARTS = ("policy", "before-step half", "physics", "after-step half", "policy observation",
          "read-outs")
@@ -113,6 +117,16 @@ def collector_loop(env, policy, steps):
   return elapsed / steps * 1e6
 
 
+def lean_loop(env_kwargs, policy, steps, worlds):
+  """Microseconds per step of all worlds through the lean collector's worker loop."""
+  loop = _WorkerLoop(env_kwargs, policy, empty_batch(worlds, steps, POLICY_OBSERVATION_SIZE,
+                                                     len(ACTION_MINIMUM)))
+  loop.collect()  # warm-up batch
+  start = time.perf_counter()
+  loop.collect()
+  return (time.perf_counter() - start) / steps * 1e6
+
+
 def main():
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--worlds", type=int, default=8)
@@ -123,13 +137,15 @@ def main():
   config = load_config()
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
   policy = _policy(config)
-  env = make_grasp_env(config.env.task, seed=0, task_kwargs=kwargs, num_envs=args.worlds,
-                       backend="batched", physics_threads=1)
+  env_kwargs = dict(task=config.env.task, seed=0, task_kwargs=kwargs, num_envs=args.worlds,
+                    backend="batched", physics_threads=1)
+  env = make_grasp_env(**env_kwargs)
   with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
     parts = profile_parts(env, policy, args.steps)
     plain = [plain_loop(env, policy, args.steps) for _ in range(2)]
     alone = policy_alone(policy, env.worlds.reset(), args.steps)
   collected = [collector_loop(env, policy, args.steps) for _ in range(2)]
+  lean = [lean_loop(env_kwargs, policy, args.steps, args.worlds) for _ in range(2)]
   print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.worlds} worlds, one physics "
         f"thread, fresh stochastic policy, {args.steps} control steps")
   print("part                  us per world-step")
@@ -140,7 +156,8 @@ def main():
         f"({parts['policy'] / alone:.1f}x less than in place)")
   print(f"step of all {args.worlds} worlds, plain loop with the policy: "
         f"{' '.join(f'{v:.0f}' for v in plain)} us; TorchRL Collector: "
-        f"{' '.join(f'{v:.0f}' for v in collected)} us")
+        f"{' '.join(f'{v:.0f}' for v in collected)} us; lean collector: "
+        f"{' '.join(f'{v:.0f}' for v in lean)} us")
 
 
 if __name__ == "__main__":

@@ -41,6 +41,10 @@ from graspsuite.tasks.rewards import TERM_NAMES
 _COLLECT, _CLOSE = "collect", "close"
 
 
+class CollectorError(RuntimeError):
+  """A worker failed or died; the batch it was collecting is lost."""
+
+
 def empty_batch(num_worlds, steps, observation_size, action_size):
   """A zeroed batch of one worker: ``[num_worlds, steps]`` rows of every key."""
   def zeros(*shape, dtype=torch.float32):
@@ -120,6 +124,8 @@ def _worker(env_kwargs, policy, batch, connection, torch_threads):
     while connection.recv() == _COLLECT:
       loop.collect()
       connection.send(("batch", None))
+  except (EOFError, BrokenPipeError):
+    pass  # the learner is gone: nothing to report to
   except Exception:  # pylint: disable=broad-except  (reported to the learner, which raises)
     connection.send(("error", traceback.format_exc()))
   finally:
@@ -182,11 +188,11 @@ class LeanCollector:
     try:
       kind, detail = connection.recv()
     except EOFError:
-      raise RuntimeError("a collector worker died (killed, or out of memory)") from None
+      raise CollectorError("a collector worker died (killed, or out of memory)") from None
     if kind == "error":
-      raise RuntimeError(f"a collector worker failed:\n{detail}")
+      raise CollectorError(f"a collector worker failed:\n{detail}")
     if kind != expected:
-      raise RuntimeError(f"a collector worker sent {kind!r}, expected {expected!r}")
+      raise CollectorError(f"a collector worker sent {kind!r}, expected {expected!r}")
 
   def __iter__(self):
     while self._batches_left > 0:

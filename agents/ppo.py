@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.curriculum import stages
-from agents.lean_collector import LeanCollector
+from agents.lean_collector import CollectorError, LeanCollector
 from agents.networks import build_networks, collect_normalizer_statistics
 from agents.observation_scales import physical_statistics
 from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
@@ -381,10 +381,11 @@ def train(config, resume=False, progress=True):
         start = time.perf_counter()
       collector.shutdown()
       collector = None
-  except KeyboardInterrupt:
-    # SIGINT, or SIGTERM through agents.cli.stop_on_signals: keep the run
-    # resumable. Between iterations (while collecting) the state is whole and
-    # is saved; in the middle of an update the last checkpoint stands.
+  except (KeyboardInterrupt, CollectorError):
+    # SIGINT, SIGTERM through agents.cli.stop_on_signals, or a dead collector
+    # worker: keep the run resumable. Between iterations (while collecting)
+    # the state is whole and is saved; in the middle of an update the last
+    # checkpoint stands.
     if between_iterations:
       checkpoint()
     raise

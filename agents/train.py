@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from agents.cli import reports_bad_input, stop_on_signals
 from agents.config import DEFAULT_CONFIG, load_config
+from agents.lean_collector import CollectorError
 from agents.ppo import train
 
 
@@ -27,8 +29,16 @@ def main(argv=None):
   parser.add_argument("overrides", nargs="*", help="dotted overrides, e.g. ppo.lr=1e-4")
   args = parser.parse_args(argv)
   config = load_config(args.config, args.overrides)
-  with stop_on_signals():  # SIGTERM/SIGINT: workers shut down, checkpoint kept, exit 143/130
-    summary = train(config, resume=args.resume, progress=not args.no_progress)
+  try:
+    with stop_on_signals():  # SIGTERM/SIGINT: workers shut down, checkpoint kept, exit 143/130
+      summary = train(config, resume=args.resume, progress=not args.no_progress)
+  except CollectorError as error:  # the checkpoint of the last whole iteration stands
+    print(f"python -m agents.train: error: {str(error).splitlines()[0]}; the last checkpoint "
+          f"stands, --resume goes on from it", file=sys.stderr)
+    detail = str(error).splitlines()[1:]  # a failed worker's traceback
+    if detail:
+      print("\n".join(detail), file=sys.stderr)
+    return 1
   print(json.dumps(summary))
   return 0
 

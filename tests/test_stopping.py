@@ -72,9 +72,10 @@ def _wait_for_workers(process, count, timeout=90):
   return _workers(process.pid)
 
 
-def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path):
+@pytest.mark.parametrize("kind", ["multisync", "lean"])
+def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path, kind):
   process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000",
-                   f"logging.output_dir={tmp_path}")
+                   f"collector.kind={kind}", f"logging.output_dir={tmp_path}")
   try:
     _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
               "a first checkpoint")
@@ -93,6 +94,27 @@ def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_p
   state = load_checkpoint(tmp_path / "checkpoint.pt")
   rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
   assert state["iteration"] >= 1 and int(rows[-1]["iteration"]) >= state["iteration"]
+
+
+def test_a_killed_collector_worker_ends_the_run_with_the_checkpoint_intact(tmp_path):
+  process = _start("agents.train", *TINY_TRAIN, "collector.kind=lean",
+                   "collector.total_frames=1000000", f"logging.output_dir={tmp_path}")
+  try:
+    _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
+              "a first checkpoint")
+    workers = _wait_for_workers(process, 2)
+    os.kill(workers[0], signal.SIGKILL)
+    _, stderr = process.communicate(timeout=60)
+  finally:
+    if process.poll() is None:
+      os.killpg(process.pid, signal.SIGKILL)
+  assert process.returncode == 1, stderr
+  assert "error: a collector worker died" in stderr and "--resume" in stderr
+  assert "Traceback" not in stderr
+  _wait_for(lambda: not any(_alive(w) for w in workers), 15, "the other worker to end")
+  state = load_checkpoint(tmp_path / "checkpoint.pt")
+  rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
+  assert state["iteration"] >= 1 and int(rows[-1]["iteration"]) == state["iteration"]
 
 
 def test_sigkill_mid_run_then_resume_logs_every_iteration_once(tmp_path):

@@ -82,7 +82,7 @@ def test_unknown_overrides_and_collectors_are_rejected(tmp_path):
   with pytest.raises(ValueError, match="bad override"):
     load_config(overrides=["ppo.learning_rate=1"])
   config = load_config(overrides=TINY + ["collector.kind=mpi", f"logging.output_dir={tmp_path}"])
-  with pytest.raises(ValueError, match="valid: single, multisync, ray"):
+  with pytest.raises(ValueError, match="valid: single, multisync, lean, ray"):
     train(config, progress=False)
 
 

@@ -98,7 +98,7 @@ def plot(variants, rows, png_path, metric="lift"):
   import matplotlib  # pylint: disable=import-outside-toplevel
   matplotlib.use("Agg")
   import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
-  figure, axes = plt.subplots(1, len(rows), figsize=(2.2 + 1.6 * len(variants) * len(rows), 3.6),
+  figure, axes = plt.subplots(1, len(rows), figsize=(len(rows) * (1.2 + 0.9 * len(variants)), 3.6),
                               dpi=120, sharey=True, squeeze=False)
   positions = range(len(variants))
   for axis, row in zip(axes[0], rows):

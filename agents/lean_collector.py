@@ -69,8 +69,9 @@ class _WorkerLoop:
     env = make_grasp_env(**env_kwargs)  # seeds this process's torch generator (torch_seed)
     self._worlds = env.worlds
     self._policy = policy
-    # The batch's tensors by key (a shared tensordict is locked; its tensors are not).
-    self._columns = {key: batch.get(key) for key in batch.keys(True, True)}
+    # NumPy views of the batch's tensors by key (a shared tensordict is locked;
+    # its tensors are not), written row by row.
+    self._columns = {key: batch.get(key).numpy() for key in batch.keys(True, True)}
     self._steps = batch.batch_size[1]
     n = self._worlds.num_worlds
     self._observation = self._worlds.reset()
@@ -89,7 +90,7 @@ class _WorkerLoop:
         step = worlds.step(drawn["action"].numpy().astype(np.float64).reshape(n, -1))
         done, terminated = step.last.reshape(n, 1), step.terminated.reshape(n, 1)
         row = {
-            "observation": observation, "reward_terms": self._terms,
+            "observation": observation.numpy(), "reward_terms": self._terms,
             "stable_grasp": self._stable.reshape(n, 1),
             ("next", "observation"): step.observation, ("next", "reward"): step.reward.reshape(n, 1),
             ("next", "reward_terms"): step.reward_terms,
@@ -98,9 +99,9 @@ class _WorkerLoop:
             ("next", "done"): done, ("next", "terminated"): terminated,
             ("next", "truncated"): done & ~terminated}
         for key in ("action", "loc", "scale", "action_log_prob"):
-          row[key] = drawn[key]
-        for key, value in row.items():
-          columns[key][:, t] = torch.as_tensor(value, dtype=columns[key].dtype)
+          row[key] = drawn[key].numpy()
+        for key, value in row.items():  # NumPy casts as torch.as_tensor(value, float32) does
+          columns[key][:, t] = value
         # The root of the next row: the read-outs after this step, or after a
         # reset. (Its done flags and physics error stay zero: a world whose
         # episode ended at this step is reset before its next row.)

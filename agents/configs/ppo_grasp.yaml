@@ -34,7 +34,7 @@ curriculum:
         obj_vel: -2.0
 
 collector:
-  kind: multisync           # single | multisync | ray (see docs/performance.md, docs/training.md)
+  kind: lean                # lean (agents/lean_collector.py: multisync's batches bit for bit, faster) | multisync | single | ray (docs/performance.md, docs/training.md)
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
   envs_per_worker: 8        # environments stepped together in each process

@@ -159,9 +159,8 @@ class LeanCollector:
     if frames_per_batch < rows or frames_per_batch % rows:
       raise ValueError(f"frames_per_batch ({frames_per_batch}) must be a multiple of workers x "
                        f"worlds ({len(env_kwargs)} x {num_worlds} = {rows})")
-    self._steps = frames_per_batch // rows
-    self._frames_per_batch = int(frames_per_batch)
-    self._batches_left = math.ceil(int(total_frames) / self._frames_per_batch)
+    steps = frames_per_batch // rows
+    self._batches_left = math.ceil(int(total_frames) / int(frames_per_batch))
     self._source = policy
     self._shared = copy.deepcopy(policy).share_memory()
     self._shared.requires_grad_(False)
@@ -169,7 +168,7 @@ class LeanCollector:
     self._processes, self._connections, self._batches = [], [], []
     try:
       for kwargs in env_kwargs:
-        batch = empty_batch(num_worlds, self._steps, POLICY_OBSERVATION_SIZE,
+        batch = empty_batch(num_worlds, steps, POLICY_OBSERVATION_SIZE,
                             len(ACTION_MINIMUM)).share_memory_()
         parent, child = context.Pipe()
         process = context.Process(target=_worker, args=(kwargs, self._shared, batch, child,

@@ -163,14 +163,14 @@ def main():
                                                  "env.backend=batched", "ppo.loss=lean",
                                                  "ppo.compile=true"],
       "training, batched + ClipPPOLoss": ["collector.kind=multisync", "env.backend=batched",
-                                          "ppo.loss=torchrl"],
+                                          "ppo.loss=torchrl", "ppo.compile=false"],
       "training, composer + ClipPPOLoss": ["collector.kind=multisync", "env.backend=composer",
-                                           "ppo.loss=torchrl"]}
+                                           "ppo.loss=torchrl", "ppo.compile=false"]}
   default = {f"collector.kind={config.collector.kind}", f"env.backend={config.env.backend}",
              f"ppo.loss={config.ppo.loss}", f"ppo.compile={str(config.ppo.compile).lower()}"}
   trainings = {}
   for name, overrides in setups.items():
-    if set(overrides) == default or (set(overrides) | {"ppo.compile=false"}) == default:
+    if set(overrides) == default:
       name += " (default config)"
     trainings[name] = training_rate(args.iterations, overrides, shipped)
   raws.append(raw_rate(model, states))

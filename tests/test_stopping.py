@@ -96,18 +96,26 @@ def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_p
   assert state["iteration"] >= 1 and int(rows[-1]["iteration"]) >= state["iteration"]
 
 
-def test_a_killed_collector_worker_ends_the_run_with_the_checkpoint_intact(tmp_path):
-  process = _start("agents.train", *TINY_TRAIN, "collector.kind=lean",
-                   "collector.total_frames=1000000", f"logging.output_dir={tmp_path}")
+def _kill_a_worker(process, timeout, after=lambda: None):
+  """SIGKILLs one of ``process``'s two workers once ``after()`` returned; its
+  stderr once it ended (within ``timeout``), and the workers' pids."""
   try:
-    _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
-              "a first checkpoint")
     workers = _wait_for_workers(process, 2)
+    after()
     os.kill(workers[0], signal.SIGKILL)
-    _, stderr = process.communicate(timeout=60)
+    _, stderr = process.communicate(timeout=timeout)
   finally:
     if process.poll() is None:
       os.killpg(process.pid, signal.SIGKILL)
+  return stderr, workers
+
+
+def test_a_killed_collector_worker_ends_the_run_with_the_checkpoint_intact(tmp_path):
+  process = _start("agents.train", *TINY_TRAIN, "collector.kind=lean",
+                   "collector.total_frames=1000000", f"logging.output_dir={tmp_path}")
+  stderr, workers = _kill_a_worker(process, 60, lambda: _wait_for(
+      lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
+      "a first checkpoint"))
   assert process.returncode == 1, stderr
   assert "error: a collector worker died" in stderr and "--resume" in stderr
   assert "Traceback" not in stderr
@@ -146,14 +154,7 @@ def test_sigkill_mid_run_then_resume_logs_every_iteration_once(tmp_path):
 def test_a_killed_evaluation_worker_is_reported_and_no_table_is_written(tmp_path):
   process = _start("agents.evaluate", "--policy", "scripted", "--trials", "4", "--rows",
                    "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
-  try:
-    workers = _wait_for_workers(process, 2)
-    time.sleep(1.0)
-    os.kill(workers[0], signal.SIGKILL)
-    _, stderr = process.communicate(timeout=120)
-  finally:
-    if process.poll() is None:
-      os.killpg(process.pid, signal.SIGKILL)
+  stderr, _ = _kill_a_worker(process, 120, lambda: time.sleep(1.0))
   assert process.returncode == 1, stderr
   last = stderr.strip().splitlines()[-1]
   assert "an evaluation worker died" in last and "static seed" in last, stderr

@@ -19,7 +19,18 @@ but ``("collector", "traj_ids")``, which training does not read), shape
 the same policy in the same order.
 
 The policy's parameters live in shared memory: :meth:`update_policy_weights_`
-copies the learner's weights there between batches, while the workers wait.
+copies the learner's weights there, and each worker copies them into its own
+policy as it starts a batch.
+
+``overlap=True`` starts the next batch as soon as a batch is in, so the
+workers collect while the learner updates: batch ``k + 1`` is then collected
+with the weights batch ``k`` was (one update behind; the first two batches
+with the initial weights), which are the batches of the synchronous
+collector with every weight update applied one batch later
+(``tests/test_lean_collector.py``). PPO's ratio uses the log-probabilities
+recorded at collection, so the update stays correct, one batch more off
+policy. A resumed run starts without the lag, so it is not seed for seed the
+uninterrupted one.
 """
 
 from __future__ import annotations
@@ -39,6 +50,13 @@ from graspsuite.tasks.grasp_world import ACTION_MINIMUM
 from graspsuite.tasks.rewards import TERM_NAMES
 
 _COLLECT, _CLOSE = "collect", "close"
+
+
+def _copy_weights(target, source):
+  """``target``'s parameters and buffers set to ``source``'s, in place."""
+  with torch.no_grad():
+    for into, value in zip(target.state_dict().values(), source.state_dict().values()):
+      into.copy_(value)
 
 
 class CollectorError(RuntimeError):
@@ -115,14 +133,17 @@ class _WorkerLoop:
           self._observation = step.observation
 
 
-def _worker(env_kwargs, policy, batch, connection, torch_threads):
+def _worker(env_kwargs, shared_policy, batch, connection, torch_threads):
   from agents.cli import ignore_stop_signals  # pylint: disable=import-outside-toplevel
   ignore_stop_signals()
   torch.set_num_threads(torch_threads)
   try:
+    policy = copy.deepcopy(shared_policy)  # this process's own copy, refreshed per batch
     loop = _WorkerLoop(env_kwargs, policy, batch)
     connection.send(("ready", None))
     while connection.recv() == _COLLECT:
+      _copy_weights(policy, shared_policy)
+      connection.send(("started", None))  # the learner may write the shared weights again
       loop.collect()
       connection.send(("batch", None))
   except (EOFError, BrokenPipeError):
@@ -145,9 +166,12 @@ class LeanCollector:
     frames_per_batch: frames of every batch, a multiple of workers x worlds.
     total_frames: frames to collect over all batches.
     torch_threads: torch threads of each worker.
+    overlap: collect the next batch while the learner updates (see the module
+      docstring); False: every batch with the weights of the last update.
   """
 
-  def __init__(self, env_kwargs, policy, frames_per_batch, total_frames, torch_threads=1):
+  def __init__(self, env_kwargs, policy, frames_per_batch, total_frames, torch_threads=1,
+               overlap=False):
     env_kwargs = [dict(kwargs) for kwargs in env_kwargs]
     if not env_kwargs:
       raise ValueError("LeanCollector needs at least one worker")
@@ -161,6 +185,7 @@ class LeanCollector:
                        f"worlds ({len(env_kwargs)} x {num_worlds} = {rows})")
     steps = frames_per_batch // rows
     self._batches_left = math.ceil(int(total_frames) / int(frames_per_batch))
+    self._overlap = bool(overlap)
     self._source = policy
     self._shared = copy.deepcopy(policy).share_memory()
     self._shared.requires_grad_(False)
@@ -194,21 +219,31 @@ class LeanCollector:
     if kind != expected:
       raise CollectorError(f"a collector worker sent {kind!r}, expected {expected!r}")
 
+  def _start_batch(self):
+    """Every worker starts a batch; returns once each has copied the weights."""
+    for connection in self._connections:
+      connection.send(_COLLECT)
+    for connection in self._connections:
+      self._receive(connection, "started")
+
   def __iter__(self):
+    in_flight = False
     while self._batches_left > 0:
-      for connection in self._connections:
-        connection.send(_COLLECT)
+      if not in_flight:
+        self._start_batch()
       for connection in self._connections:
         self._receive(connection, "batch")
       self._batches_left -= 1
-      yield torch.stack(self._batches)  # a copy: the workers refill their batches next time
+      batch = torch.stack(self._batches)  # a copy: the workers may refill their batches now
+      in_flight = self._overlap and self._batches_left > 0
+      if in_flight:
+        self._start_batch()
+      yield batch
 
   def update_policy_weights_(self):
-    """The workers act with the policy's current weights from the next batch on."""
-    with torch.no_grad():
-      for shared, source in zip(self._shared.state_dict().values(),
-                                self._source.state_dict().values()):
-        shared.copy_(source)
+    """The workers act with the policy's current weights from the next batch
+    they start on (with ``overlap``, the one after the batch in flight)."""
+    _copy_weights(self._shared, self._source)
 
   def shutdown(self):
     for connection in self._connections:

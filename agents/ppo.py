@@ -86,6 +86,9 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
     raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
   common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left,
                 auto_register_policy_transforms=False)
+  overlap = bool(config.collector.get("overlap", False))
+  if overlap and kind != "lean":
+    raise ValueError(f"collector.overlap=true needs collector.kind=lean, got {kind!r}")
   # The actor's own draw, without a distribution object per call (bit for bit the same).
   policy = SamplingPolicy(actor)
   if kind == "single":
@@ -97,7 +100,7 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
                    for i in range(workers)]
   if kind == "lean":  # MultiSyncCollector's batches, bit for bit, without its per-step cost
     return LeanCollector(worker_kwargs, policy, common["frames_per_batch"], frames_left,
-                         torch_threads=int(config.torch_threads))
+                         torch_threads=int(config.torch_threads), overlap=overlap)
   return MultiSyncCollector(
       [make_grasp_env] * workers, policy, num_workers=workers,
       create_env_kwargs=worker_kwargs,

@@ -66,6 +66,55 @@ def test_the_batches_are_multisync_collectors_bit_for_bit():
       assert torch.equal(got[key], expected[key]), (k, key)
 
 
+def _weights_by_batch(actor, lag):
+  """Every batch, the actor's weights set after batch ``k`` to the ``k + 1 - lag``-th
+  of a fixed sequence (``lag`` 1: each update one batch late)."""
+  sequence = []
+  with torch.no_grad():
+    for k in range(BATCHES + 1):
+      sequence.append({key: value * (1.0 + 0.05 * k) for key, value in actor.state_dict().items()})
+
+  def collect(collector):
+    batches = []
+    for k, batch in enumerate(collector):
+      batches.append(batch.clone())
+      actor.load_state_dict(sequence[k + 1 - lag])
+      collector.update_policy_weights_()
+    collector.shutdown()
+    return batches
+  return sequence, collect
+
+
+def test_overlapped_batches_are_the_synchronous_ones_with_updates_a_batch_late():
+  torch.manual_seed(0)
+  actor = make_agent(load_config())[0]
+  kwargs, frames = _worker_kwargs("dynamic_8n"), WORKERS * WORLDS * STEPS
+  sequence, collect = _weights_by_batch(actor, lag=0)
+  overlapped = collect(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES,
+                                     overlap=True))
+  actor.load_state_dict(sequence[0])
+  _, collect_late = _weights_by_batch(actor, lag=1)
+  late = collect_late(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES))
+  actor.load_state_dict(sequence[0])
+  _, collect_on_time = _weights_by_batch(actor, lag=0)
+  on_time = collect_on_time(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES))
+  assert len(overlapped) == len(late) == BATCHES
+  for k, (expected, got) in enumerate(zip(late, overlapped)):
+    for key in expected.keys(True, True):
+      assert torch.equal(got[key], expected[key]), (k, key)
+  # The lag is real: from the second batch on, the synchronous collector acts otherwise.
+  assert torch.equal(on_time[0]["loc"], overlapped[0]["loc"])
+  assert not torch.equal(on_time[1]["loc"], overlapped[1]["loc"])
+
+
+def test_overlap_needs_the_lean_collector(tmp_path):
+  overrides = [o for o in TINY if not o.startswith("collector.kind")]
+  with pytest.raises(ValueError, match="collector.overlap=true needs collector.kind=lean"):
+    train(load_config(overrides=overrides + [
+        "collector.kind=multisync", "collector.overlap=true",
+        f"logging.output_dir={tmp_path}"]), progress=False)
+
+
 def test_bad_shapes_and_failing_workers_are_reported():
   policy = SamplingPolicy(make_agent(load_config())[0])
   kwargs = _worker_kwargs("static")
@@ -78,12 +127,12 @@ def test_bad_shapes_and_failing_workers_are_reported():
     LeanCollector(broken, policy, 20, 20)
 
 
-def _trained_actor(tmp_path, kind):
-  out = tmp_path / kind
+def _trained_actor(tmp_path, kind, *extra):
+  out = tmp_path / "_".join((kind,) + extra)
   overrides = [o for o in TINY if not o.startswith("collector.kind")]
   train(load_config(overrides=overrides + [
       f"collector.kind={kind}", "collector.workers=2", "collector.envs_per_worker=1",
-      "collector.total_frames=400", f"logging.output_dir={out}"]), progress=False)
+      "collector.total_frames=400", f"logging.output_dir={out}", *extra]), progress=False)
   return load_checkpoint(out / "checkpoint.pt")["actor"]
 
 
@@ -92,3 +141,11 @@ def test_training_with_it_gives_multisyncs_weights(tmp_path):
   assert multisync.keys() == lean.keys()
   for key in multisync:
     torch.testing.assert_close(lean[key], multisync[key], rtol=0, atol=0, msg=key)
+
+
+def test_an_overlapped_run_trains_and_differs(tmp_path):
+  lean = _trained_actor(tmp_path, "lean")
+  overlapped = _trained_actor(tmp_path, "lean", "collector.overlap=true")
+  assert lean.keys() == overlapped.keys()
+  assert all(torch.isfinite(value).all() for value in overlapped.values())
+  assert any(not torch.equal(lean[key], overlapped[key]) for key in lean)

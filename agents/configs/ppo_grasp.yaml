@@ -38,6 +38,7 @@ collector:
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
   envs_per_worker: 8        # environments stepped together in each process
+  overlap: false            # lean only: collect the next batch during the update (its weights one update behind)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   total_frames: 20000000
 

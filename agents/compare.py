@@ -15,12 +15,24 @@ mean as a bar, so the seed-to-seed spread stays in view.
 A variant's folders may be evaluation folders or ``evaluation.json`` files;
 all of them must hold the rows asked for, evaluated with the same number of
 trials per row (else the means would weigh seeds unequally).
+
+The evaluation folders are large and not kept with the code; a comparison's
+per-run rates are. ``--write-csv FILE`` appends the variants' rates to a
+results table (one line per variant, run and row: ``variant, run, row,
+trials, lift, shake_12, shake_15``; a rate not recorded is left empty), and
+``--csv FILE`` draws the comparison from such a table instead of folders
+(its variants in the order they first appear, or those named by
+``--labels``):
+
+    python -m agents.compare --csv docs/comparisons_arm.csv --png docs/images/comparisons_arm.png
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import math
 import pathlib
 import statistics
 import typing
@@ -63,12 +75,78 @@ def load_variant(label, paths, rows):
       raise ValueError(f"{str(path)!r} has no row {', '.join(missing)} (it has "
                        f"{', '.join(evaluated) or 'none'})")
     runs.append((str(path), evaluated))
+  return _checked(Variant(label, tuple(runs)), rows)
+
+
+CSV_FIELDS = ("variant", "run", "row", "trials") + METRICS
+
+
+def write_csv(variants, rows, path):
+  """Appends every variant's per-run rates on ``rows`` to the table at ``path``."""
+  path = pathlib.Path(path)
+  new = not path.exists() or path.stat().st_size == 0
+  with path.open("a", newline="") as handle:
+    writer = csv.writer(handle)
+    if new:
+      writer.writerow(CSV_FIELDS)
+    for variant in variants:
+      for source, evaluated in variant.runs:
+        for row in rows:
+          summary = evaluated[row]
+          writer.writerow([variant.label, source, row, summary["trials"]]
+                          + [_rate_text(summary.get(m)) for m in METRICS])
+  return path
+
+
+def _rate_text(value):
+  return "" if value is None else f"{float(value):.4g}"
+
+
+def read_csv(path, rows, labels=None):
+  """The :class:`Variant` s of a results table (see the module docstring)."""
+  path = pathlib.Path(path)
+  try:
+    with path.open(newline="") as handle:
+      reader = csv.DictReader(handle)
+      missing = [f for f in CSV_FIELDS if f not in (reader.fieldnames or ())]
+      if missing:
+        raise ValueError(f"{str(path)!r} is not a comparison table: no column "
+                         f"{', '.join(missing)}")
+      table = list(reader)
+  except FileNotFoundError:
+    raise FileNotFoundError(f"no comparison table at {str(path)!r}") from None
+  runs = {}  # label: {run: {row: summary}}, in the table's order
+  for number, line in enumerate(table, start=2):
+    try:
+      summary = {"trials": int(line["trials"])}
+      summary.update({m: float(line[m]) if line[m] not in ("", None) else math.nan
+                      for m in METRICS})
+    except ValueError as error:
+      raise ValueError(f"{str(path)!r} line {number}: {error}") from None
+    runs.setdefault(line["variant"], {}).setdefault(line["run"], {})[line["row"]] = summary
+  labels = list(runs) if labels is None else list(labels)
+  unknown = [label for label in labels if label not in runs]
+  if unknown:
+    raise ValueError(f"{str(path)!r} has no variant {', '.join(map(repr, unknown))} (it has "
+                     f"{', '.join(map(repr, runs))})")
+  variants = []
+  for label in labels:
+    for run, evaluated in runs[label].items():
+      absent = [row for row in rows if row not in evaluated]
+      if absent:
+        raise ValueError(f"{str(path)!r}: variant {label!r}, run {run!r} has no row "
+                         f"{', '.join(absent)}")
+    variants.append(_checked(Variant(label, tuple(runs[label].items())), rows))
+  return variants
+
+
+def _checked(variant, rows):
   for row in rows:
-    trials = {run[1][row]["trials"] for run in runs}
+    trials = {run[1][row]["trials"] for run in variant.runs}
     if len(trials) > 1:
-      raise ValueError(f"variant {label!r}: row {row} was evaluated with different trial "
-                       f"counts {sorted(trials)}")
-  return Variant(label, tuple(runs))
+      raise ValueError(f"variant {variant.label!r}: row {row} was evaluated with different "
+                       f"trial counts {sorted(trials)}")
+  return variant
 
 
 def rates(variant, row, metric):
@@ -84,13 +162,17 @@ def markdown_table(variants, rows, metrics=METRICS):
   for variant in variants:
     for row in rows:
       per_run = ", ".join(
-          " / ".join(f"{run[1][row][m] * 100:.0f}" for m in metrics) for run in variant.runs)
-      means = " / ".join(f"{statistics.fmean(rates(variant, row, m)) * 100:.0f} %"
+          " / ".join(_percent(run[1][row][m], "") for m in metrics) for run in variant.runs)
+      means = " / ".join(_percent(statistics.fmean(rates(variant, row, m)), " %")
                          for m in metrics)
       trials = variant.runs[0][1][row]["trials"]
       lines.append(f"| {variant.label} | {row} | {trials} x {len(variant.runs)} | {per_run} | "
                    f"{means} |")
   return "\n".join(lines)
+
+
+def _percent(rate, unit):
+  return "–" if math.isnan(rate) else f"{rate * 100:.0f}{unit}"
 
 
 def plot(variants, rows, png_path, metric="lift"):
@@ -149,14 +231,27 @@ def main(argv=None):
   parser.add_argument("--rows", nargs="+", default=["static", "dynamic_regrasp"])
   parser.add_argument("--metric", default="lift", choices=METRICS, help="the plotted metric")
   parser.add_argument("--png", default=None, help="where to draw the plot (default: no plot)")
+  parser.add_argument("--csv", default=None,
+                      help="draw from this results table instead of evaluation folders")
+  parser.add_argument("--labels", nargs="+", default=None,
+                      help="with --csv: the variants to draw, in this order (default: all)")
+  parser.add_argument("--write-csv", default=None,
+                      help="append the variants' per-run rates to this results table")
   args = parser.parse_args(rest)
-  if not groups:
-    parser.error("name at least one --variant LABEL EVALUATION [EVALUATION ...]")
+  if args.csv and groups:
+    parser.error("give either --csv or --variant groups, not both")
+  if not groups and not args.csv:
+    parser.error("name at least one --variant LABEL EVALUATION [EVALUATION ...] or a --csv table")
   for group in groups:
     if len(group) < 2:
       parser.error("--variant needs a label and at least one evaluation folder")
-  variants = [load_variant(group[0], group[1:], args.rows) for group in groups]
+  if args.csv:
+    variants = read_csv(args.csv, args.rows, args.labels)
+  else:
+    variants = [load_variant(group[0], group[1:], args.rows) for group in groups]
   print(markdown_table(variants, args.rows))
+  if args.write_csv:
+    print(write_csv(variants, args.rows, args.write_csv))
   if args.png:
     pathlib.Path(args.png).parent.mkdir(parents=True, exist_ok=True)
     print(plot(variants, args.rows, args.png, args.metric))

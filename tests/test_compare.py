@@ -76,3 +76,45 @@ def test_the_command_line(tmp_path, capsys):
   assert "no evaluation at" in capsys.readouterr().err
   with pytest.raises(SystemExit):
     compare.main(["--variant", "lonely"])
+
+
+def test_a_results_table_round_trips_and_draws(tmp_path, capsys):
+  base, other = _two_variants(tmp_path)
+  rows = ["static"]
+  variants = [compare.load_variant("base", base, rows), compare.load_variant("other", other, rows)]
+  table = compare.write_csv(variants, rows, tmp_path / "results.csv")
+  compare.write_csv(variants[:1], rows, table)  # appended, one header
+  lines = table.read_text().splitlines()
+  assert lines[0] == "variant,run,row,trials,lift,shake_12,shake_15" and len(lines) == 1 + 6 + 4
+  (tmp_path / "dup.csv").write_text("\n".join(lines[:7]) + "\n")
+  read = compare.read_csv(tmp_path / "dup.csv", rows)
+  assert [v.label for v in read] == ["base", "other"]
+  assert compare.markdown_table(read, rows) == compare.markdown_table(variants, rows)
+  only = compare.read_csv(tmp_path / "dup.csv", rows, labels=["other"])
+  assert compare.rates(only[0], "static", "lift") == [0.0, 0.4]
+  # A rate left empty (an older record with the lift alone) shows as a dash.
+  (tmp_path / "lift.csv").write_text("variant,run,row,trials,lift,shake_12,shake_15\n"
+                                     "old,seed 0,static,20,0.55,,\nold,seed 1,static,20,0.95,,\n")
+  old = compare.read_csv(tmp_path / "lift.csv", rows)
+  assert compare.markdown_table(old, rows).splitlines()[2] == (
+      "| old | static | 20 x 2 | 55 / – / –, 95 / – / – | 75 % / – / – |")
+  png = tmp_path / "from_table.png"
+  assert compare.main(["--csv", str(tmp_path / "lift.csv"), "--rows", "static",
+                       "--png", str(png)]) == 0
+  assert png.is_file() and "| old | static | 20 x 2 |" in capsys.readouterr().out
+
+
+def test_bad_results_tables_are_refused(tmp_path):
+  (tmp_path / "bad.csv").write_text("variant,row,lift\nx,static,0.5\n")
+  with pytest.raises(ValueError, match="not a comparison table: no column run, trials"):
+    compare.read_csv(tmp_path / "bad.csv", ["static"])
+  (tmp_path / "ok.csv").write_text("variant,run,row,trials,lift,shake_12,shake_15\n"
+                                   "a,s0,static,20,0.5,,\n")
+  with pytest.raises(ValueError, match="has no row dynamic_regrasp"):
+    compare.read_csv(tmp_path / "ok.csv", ["static", "dynamic_regrasp"])
+  with pytest.raises(ValueError, match="has no variant 'b'"):
+    compare.read_csv(tmp_path / "ok.csv", ["static"], labels=["b"])
+  with pytest.raises(FileNotFoundError, match="no comparison table"):
+    compare.read_csv(tmp_path / "missing.csv", ["static"])
+  with pytest.raises(SystemExit):
+    compare.main(["--csv", str(tmp_path / "ok.csv"), "--variant", "a", "x"])

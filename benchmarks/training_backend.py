@@ -16,8 +16,10 @@
 4. Training: ``agents.train`` with the default config, starting from the
    shipped weights (``init_from``) so that it visits the states of step 1,
    for ``--iterations`` iterations; frames/s over the iterations after the
-   first (startup excluded), collection and update included, for five
-   set-ups: the lean collector with the lean loss; TorchRL's collector with
+   first (startup excluded), collection and update included, for six
+   set-ups: the lean collector with the lean loss, the same with the next
+   batch collected during the update (``collector.overlap=true``: another
+   run, its weights one update behind); TorchRL's collector with
    the batched backend and the lean loss, the same compiled, and with
    TorchRL's ClipPPOLoss (all four the same run, seed for seed, bar the
    compiled loss's rounding); and the composer backend with ClipPPOLoss (the
@@ -154,20 +156,25 @@ def main():
           collection_rate(load_config(overrides=overrides), actor, args.batches))
     raws.append(raw_rate(model, states))
   shipped = args.weights == "shipped"
+  serial = "collector.overlap=false"
   setups = {
       "training, lean collector + lean loss": ["collector.kind=lean", "env.backend=batched",
-                                               "ppo.loss=lean", "ppo.compile=false"],
+                                               "ppo.loss=lean", "ppo.compile=false", serial],
+      "training, lean collector overlapped + lean loss": [
+          "collector.kind=lean", "env.backend=batched", "ppo.loss=lean", "ppo.compile=false",
+          "collector.overlap=true"],
       "training, batched + lean loss": ["collector.kind=multisync", "env.backend=batched",
-                                        "ppo.loss=lean", "ppo.compile=false"],
+                                        "ppo.loss=lean", "ppo.compile=false", serial],
       "training, batched + lean compiled loss": ["collector.kind=multisync",
                                                  "env.backend=batched", "ppo.loss=lean",
-                                                 "ppo.compile=true"],
+                                                 "ppo.compile=true", serial],
       "training, batched + ClipPPOLoss": ["collector.kind=multisync", "env.backend=batched",
-                                          "ppo.loss=torchrl", "ppo.compile=false"],
+                                          "ppo.loss=torchrl", "ppo.compile=false", serial],
       "training, composer + ClipPPOLoss": ["collector.kind=multisync", "env.backend=composer",
-                                           "ppo.loss=torchrl", "ppo.compile=false"]}
+                                           "ppo.loss=torchrl", "ppo.compile=false", serial]}
   default = {f"collector.kind={config.collector.kind}", f"env.backend={config.env.backend}",
-             f"ppo.loss={config.ppo.loss}", f"ppo.compile={str(config.ppo.compile).lower()}"}
+             f"ppo.loss={config.ppo.loss}", f"ppo.compile={str(config.ppo.compile).lower()}",
+             f"collector.overlap={str(config.collector.overlap).lower()}"}
   trainings = {}
   for name, overrides in setups.items():
     if set(overrides) == default:
@@ -182,7 +189,7 @@ def main():
     for k, value in enumerate(values):
       print(f"collection, {name:26s} round {k + 1}  {value:8.0f}   {value / limit:6.2f}")
   for name, (fps, collect, update) in trainings.items():
-    print(f"{name:56s}  {fps:8.0f}   {fps / limit:6.2f}   (per iteration: collection "
+    print(f"{name:66s}  {fps:8.0f}   {fps / limit:6.2f}   (per iteration: collection "
           f"{collect:.2f} s, update {update:.2f} s; {args.iterations - 1} iterations)")
 
 

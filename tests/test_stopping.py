@@ -72,10 +72,13 @@ def _wait_for_workers(process, count, timeout=90):
   return _workers(process.pid)
 
 
-@pytest.mark.parametrize("kind", ["multisync", "lean"])
+@pytest.mark.parametrize("kind", ["multisync", "lean", "lean overlapped"])
 def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path, kind):
-  process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000",
-                   f"collector.kind={kind}", f"logging.output_dir={tmp_path}")
+  # Overlapped, a batch is always in flight while the learner updates.
+  collector = {"lean overlapped": ["collector.kind=lean", "collector.overlap=true"]}.get(
+      kind, [f"collector.kind={kind}"])
+  process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000", *collector,
+                   f"logging.output_dir={tmp_path}")
   try:
     _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
               "a first checkpoint")

@@ -43,13 +43,13 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 from torch import multiprocessing
-from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM
 from graspsuite.tasks.rewards import TERM_NAMES
 
 _COLLECT, _CLOSE = "collect", "close"
+_DRAWN = ("loc", "scale", "action", "action_log_prob")  # SamplingPolicy.sample's order
 
 
 def _copy_weights(target, source):
@@ -101,10 +101,10 @@ class _WorkerLoop:
   def collect(self):
     worlds, policy, columns = self._worlds, self._policy, self._columns
     n = worlds.num_worlds
-    with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+    with torch.no_grad():  # SamplingPolicy.sample always draws
       for t in range(self._steps):
         observation = torch.as_tensor(self._observation, dtype=torch.float32)
-        drawn = policy(TensorDict({"observation": observation}, batch_size=[n]))
+        drawn = dict(zip(_DRAWN, policy.sample(observation)))
         step = worlds.step(drawn["action"].numpy().astype(np.float64).reshape(n, -1))
         done, terminated = step.last.reshape(n, 1), step.terminated.reshape(n, 1)
         row = {
@@ -116,8 +116,8 @@ class _WorkerLoop:
             ("next", "physics_error"): step.physics_error.reshape(n, 1),
             ("next", "done"): done, ("next", "terminated"): terminated,
             ("next", "truncated"): done & ~terminated}
-        for key in ("action", "loc", "scale", "action_log_prob"):
-          row[key] = drawn[key].numpy()
+        for key, value in drawn.items():
+          row[key] = value.numpy()
         for key, value in row.items():  # NumPy casts as torch.as_tensor(value, float32) does
           columns[key][:, t] = value
         # The root of the next row: the read-outs after this step, or after a

@@ -8,6 +8,10 @@ While collecting, only one thing is asked of it: draw an action and score it.
 same order on the actor's own network and writes the same keys (``loc``,
 ``scale``, ``action``, ``action_log_prob``): given the same generator state it
 returns bit for bit what the actor returns (``tests/test_sampling_policy.py``).
+The Gaussian's draw and log-density are written out as ``torch.distributions.Normal``
+computes them, without the object, and the affine map's constant log-Jacobian
+is computed once; :meth:`SamplingPolicy.sample` gives the four tensors
+without a tensordict (the lean collector's workers call it).
 Under any exploration type other than RANDOM it simply calls the actor.
 Training still scores actions with the actor's ``TanhNormal``.
 """
@@ -18,12 +22,12 @@ import math
 
 import torch
 from tensordict.nn import TensorDictModuleBase
-from torch import distributions as D
 from torch.nn import functional as F
 from torchrl.envs.utils import ExplorationType, exploration_type
 from torchrl.modules import TanhNormal
 
 _LOG_TWO = math.log(2.0)
+_LOG_SQRT_TWO_PI = math.log(math.sqrt(2 * math.pi))  # as Normal.log_prob subtracts it
 
 
 class SamplingPolicy(TensorDictModuleBase):
@@ -43,21 +47,31 @@ class SamplingPolicy(TensorDictModuleBase):
     self.register_buffer("_middle", (bounds["high"] + bounds["low"]) / 2)
     self.register_buffer("_half_range", (bounds["high"] - bounds["low"]) / 2)
 
-  def forward(self, tensordict):
-    if exploration_type() is not ExplorationType.RANDOM:
-      return self.actor(tensordict)
-    (observation_key,), network = self.in_keys, self.actor.module[0].module
-    loc, scale = network(tensordict.get(observation_key))
+  @property
+  def network(self):
+    """The actor's network: observation to (loc, scale)."""
+    return self.actor.module[0].module
+
+  def sample(self, observation):
+    """(loc, scale, action, action log-probability) of one draw for ``observation``."""
+    loc, scale = self.network(observation)
+    loc, scale = torch.broadcast_tensors(loc, scale)  # as Normal's broadcast_all
     # TanhNormal.rsample_and_log_prob: a reparameterised Normal draw, the
     # safe tanh (clamped one resolution inside +-1), the affine map to the
     # bounds; log|det J| of tanh and of the affine map, summed over the action.
-    base = D.Normal(loc, scale, validate_args=False)
-    preimage = base.rsample()
+    preimage = loc + torch.empty(loc.shape, dtype=loc.dtype).normal_() * scale
     limit = 1.0 - torch.finfo(preimage.dtype).resolution
     action = self._middle + self._half_range * preimage.tanh().clamp(-limit, limit)
     tanh_term = 2.0 * (_LOG_TWO - preimage - F.softplus(-2.0 * preimage))
-    affine_term = torch.abs(self._half_range).log().expand(preimage.shape)
-    log_prob = base.log_prob(preimage).sum(-1) - (tanh_term + affine_term).sum(-1)
-    for key, value in zip(self.out_keys, (loc, scale, action, log_prob)):
+    affine_term = torch.abs(self._half_range).log()  # broadcast over the batch
+    normal_log_prob = -((preimage - loc) ** 2) / (2 * scale**2) - scale.log() - _LOG_SQRT_TWO_PI
+    log_prob = normal_log_prob.sum(-1) - (tanh_term + affine_term).sum(-1)
+    return loc, scale, action, log_prob
+
+  def forward(self, tensordict):
+    if exploration_type() is not ExplorationType.RANDOM:
+      return self.actor(tensordict)
+    (observation_key,) = self.in_keys
+    for key, value in zip(self.out_keys, self.sample(tensordict.get(observation_key))):
       tensordict.set(key, value)
     return tensordict

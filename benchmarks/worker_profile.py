@@ -21,7 +21,6 @@ import time
 import numpy as np
 import torch
 from omegaconf import OmegaConf
-from tensordict import TensorDict
 from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
@@ -42,9 +41,9 @@ def _policy(config):
 
 
 def _act(policy, observation):
-  td = TensorDict({"observation": torch.as_tensor(observation, dtype=torch.float32)},
-                  batch_size=[observation.shape[0]])
-  return policy(td)["action"].numpy().astype(np.float64)
+  """The actions of one draw, as the lean collector's workers draw them."""
+  action = policy.sample(torch.as_tensor(observation, dtype=torch.float32))[2]
+  return action.numpy().astype(np.float64)
 
 
 def profile_parts(env, policy, steps):

@@ -110,12 +110,14 @@ def test_stepper_checks_its_arguments():
 
 def test_serial_and_threaded_physics_calls_agree_with_dm_control():
   # Three copies of one state: dm_control's Physics.step, the stepper's
-  # threaded call and its serial call give the same next state.
+  # threaded call and its serial call give the same next state. (All three
+  # are copies: on some machines a copy, stepped, differs from its original
+  # by one ulp, whichever way either is stepped; copies agree bit for bit.)
   worlds = BatchedGraspEnvironment("static", 1, seed=0, task_kwargs={"mount": "floating"})
   worlds.reset()
-  physics = worlds.environments[0].physics
-  physics.data.qvel[:3] = (0.3, -0.2, 0.1)
-  copies = [physics.copy(share_model=True) for _ in range(2)]
+  original = worlds.environments[0].physics
+  original.data.qvel[:3] = (0.3, -0.2, 0.1)
+  physics, *copies = [original.copy(share_model=True) for _ in range(3)]
   models = [c.model.ptr for c in copies]
   stepper = MultiWorldStepper(models, [c.data.ptr for c in copies], substeps=10)
   before = physics.data.qpos.copy()

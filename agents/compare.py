@@ -180,10 +180,14 @@ def plot(variants, rows, png_path, metric="lift"):
   import matplotlib  # pylint: disable=import-outside-toplevel
   matplotlib.use("Agg")
   import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
-  figure, axes = plt.subplots(1, len(rows), figsize=(len(rows) * (1.2 + 0.9 * len(variants)), 3.6),
-                              dpi=120, sharey=True, squeeze=False)
+  width = 1.2 + 1.05 * len(variants)  # of one panel
+  stacked = len(variants) > 4  # many variants: one panel under the other
+  shape = (len(rows), 1) if stacked else (1, len(rows))
+  size = (width, 3.4 * len(rows)) if stacked else (width * len(rows), 3.6)
+  figure, axes = plt.subplots(*shape, figsize=size, dpi=120, sharey=True, squeeze=False)
+  axes = axes.reshape(-1)
   positions = range(len(variants))
-  for axis, row in zip(axes[0], rows):
+  for axis, row in zip(axes, rows):
     means = [statistics.fmean(rates(v, row, metric)) * 100 for v in variants]
     axis.bar(positions, means, color="tab:blue", alpha=0.35, width=0.6)
     for k, variant in enumerate(variants):
@@ -196,7 +200,8 @@ def plot(variants, rows, png_path, metric="lift"):
     axis.set_title(f"{row} ({trials} trials a run)", fontsize=9)
     axis.set_ylim(0, 105)
     axis.grid(axis="y", alpha=0.3)
-  axes[0][0].set_ylabel(f"{metric} [%]: runs (dots), mean (bar)")
+  for axis in axes[:len(rows) if stacked else 1]:
+    axis.set_ylabel(f"{metric} [%]: runs (dots), mean (bar)")
   figure.tight_layout()
   figure.savefig(png_path)
   plt.close(figure)

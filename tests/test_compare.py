@@ -118,3 +118,13 @@ def test_bad_results_tables_are_refused(tmp_path):
     compare.read_csv(tmp_path / "missing.csv", ["static"])
   with pytest.raises(SystemExit):
     compare.main(["--csv", str(tmp_path / "ok.csv"), "--variant", "a", "x"])
+
+
+def test_many_variants_are_drawn_one_row_under_the_other(tmp_path):
+  base, other = _two_variants(tmp_path)
+  rows = ["static", "dynamic_regrasp"]
+  variants = [compare.load_variant(f"v{k}", base if k % 2 else other, rows) for k in range(6)]
+  png = compare.plot(variants, rows, tmp_path / "many.png")
+  import matplotlib.image  # pylint: disable=import-outside-toplevel
+  height, width = matplotlib.image.imread(png).shape[:2]
+  assert height > 700 and width < 1.5 * 120 * (1.2 + 1.05 * 6)  # two panels high, one wide

@@ -29,8 +29,8 @@ with the initial weights), which are the batches of the synchronous
 collector with every weight update applied one batch later
 (``tests/test_lean_collector.py``). PPO's ratio uses the log-probabilities
 recorded at collection, so the update stays correct, one batch more off
-policy. A resumed run starts without the lag, so it is not seed for seed the
-uninterrupted one.
+policy. A new collector (a resumed run, a curriculum stage) starts without
+the lag.
 """
 
 from __future__ import annotations

@@ -38,7 +38,7 @@ collector:
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
   envs_per_worker: 8        # environments stepped together in each process
-  overlap: false            # lean only: collect the next batch during the update (its weights one update behind)
+  overlap: false            # lean only: collect the next batch during the update (weights one update behind; 1.2-1.4x faster, learned less floating: docs/training.md)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   total_frames: 20000000
 

@@ -69,12 +69,7 @@ def load_variant(label, paths, rows):
     raise ValueError(f"variant {label!r} names no evaluation")
   runs = []
   for path in paths:
-    evaluated = read_evaluation(path)
-    missing = [row for row in rows if row not in evaluated]
-    if missing:
-      raise ValueError(f"{str(path)!r} has no row {', '.join(missing)} (it has "
-                       f"{', '.join(evaluated) or 'none'})")
-    runs.append((str(path), evaluated))
+    runs.append((str(path), read_evaluation(path)))
   return _checked(Variant(label, tuple(runs)), rows)
 
 
@@ -129,18 +124,16 @@ def read_csv(path, rows, labels=None):
   if unknown:
     raise ValueError(f"{str(path)!r} has no variant {', '.join(map(repr, unknown))} (it has "
                      f"{', '.join(map(repr, runs))})")
-  variants = []
-  for label in labels:
-    for run, evaluated in runs[label].items():
-      absent = [row for row in rows if row not in evaluated]
-      if absent:
-        raise ValueError(f"{str(path)!r}: variant {label!r}, run {run!r} has no row "
-                         f"{', '.join(absent)}")
-    variants.append(_checked(Variant(label, tuple(runs[label].items())), rows))
-  return variants
+  return [_checked(Variant(label, tuple(runs[label].items())), rows) for label in labels]
 
 
 def _checked(variant, rows):
+  """``variant``, once every run holds ``rows``, each evaluated with one trial count."""
+  for source, evaluated in variant.runs:
+    missing = [row for row in rows if row not in evaluated]
+    if missing:
+      raise ValueError(f"variant {variant.label!r}: {source!r} has no row "
+                       f"{', '.join(missing)} (it has {', '.join(evaluated) or 'none'})")
   for row in rows:
     trials = {run[1][row]["trials"] for run in variant.runs}
     if len(trials) > 1:

@@ -46,6 +46,8 @@ class SamplingPolicy(TensorDictModuleBase):
     bounds = distribution_module.distribution_kwargs
     self.register_buffer("_middle", (bounds["high"] + bounds["low"]) / 2)
     self.register_buffer("_half_range", (bounds["high"] - bounds["low"]) / 2)
+    # log|det J| of the affine map per action dimension: a constant of the bounds.
+    self.register_buffer("_log_half_range", torch.abs(self._half_range).log(), persistent=False)
 
   @property
   def network(self):
@@ -63,7 +65,7 @@ class SamplingPolicy(TensorDictModuleBase):
     limit = 1.0 - torch.finfo(preimage.dtype).resolution
     action = self._middle + self._half_range * preimage.tanh().clamp(-limit, limit)
     tanh_term = 2.0 * (_LOG_TWO - preimage - F.softplus(-2.0 * preimage))
-    affine_term = torch.abs(self._half_range).log()  # broadcast over the batch
+    affine_term = self._log_half_range  # broadcast over the batch
     normal_log_prob = -((preimage - loc) ** 2) / (2 * scale**2) - scale.log() - _LOG_SQRT_TWO_PI
     log_prob = normal_log_prob.sum(-1) - (tanh_term + affine_term).sum(-1)
     return loc, scale, action, log_prob

@@ -66,38 +66,33 @@ def test_the_batches_are_multisync_collectors_bit_for_bit():
       assert torch.equal(got[key], expected[key]), (k, key)
 
 
-def _weights_by_batch(actor, lag):
-  """Every batch, the actor's weights set after batch ``k`` to the ``k + 1 - lag``-th
-  of a fixed sequence (``lag`` 1: each update one batch late)."""
-  sequence = []
-  with torch.no_grad():
-    for k in range(BATCHES + 1):
-      sequence.append({key: value * (1.0 + 0.05 * k) for key, value in actor.state_dict().items()})
-
-  def collect(collector):
-    batches = []
-    for k, batch in enumerate(collector):
-      batches.append(batch.clone())
-      actor.load_state_dict(sequence[k + 1 - lag])
-      collector.update_policy_weights_()
-    collector.shutdown()
-    return batches
-  return sequence, collect
+def _collect_with_weights(collector, actor, sequence, lag):
+  """Every batch, the actor's weights set after batch ``k`` to ``sequence[k + 1 - lag]``
+  (``lag`` 1: each update one batch late)."""
+  batches = []
+  for k, batch in enumerate(collector):
+    batches.append(batch.clone())
+    actor.load_state_dict(sequence[k + 1 - lag])
+    collector.update_policy_weights_()
+  collector.shutdown()
+  return batches
 
 
 def test_overlapped_batches_are_the_synchronous_ones_with_updates_a_batch_late():
   torch.manual_seed(0)
   actor = make_agent(load_config())[0]
+  with torch.no_grad():
+    sequence = [{key: value * (1.0 + 0.05 * k) for key, value in actor.state_dict().items()}
+                for k in range(BATCHES + 1)]
   kwargs, frames = _worker_kwargs("dynamic_8n"), WORKERS * WORLDS * STEPS
-  sequence, collect = _weights_by_batch(actor, lag=0)
-  overlapped = collect(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES,
-                                     overlap=True))
-  actor.load_state_dict(sequence[0])
-  _, collect_late = _weights_by_batch(actor, lag=1)
-  late = collect_late(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES))
-  actor.load_state_dict(sequence[0])
-  _, collect_on_time = _weights_by_batch(actor, lag=0)
-  on_time = collect_on_time(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES))
+
+  def collect(lag, overlap):
+    actor.load_state_dict(sequence[0])  # the collector starts from the actor's weights
+    collector = LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES,
+                              overlap=overlap)
+    return _collect_with_weights(collector, actor, sequence, lag)
+
+  overlapped, late, on_time = collect(0, True), collect(1, False), collect(0, False)
   assert len(overlapped) == len(late) == BATCHES
   for k, (expected, got) in enumerate(zip(late, overlapped)):
     for key in expected.keys(True, True):

@@ -10,13 +10,18 @@ worlds whose episode ended. :class:`LeanCollector` runs that loop in
 :class:`~graspsuite.batched.GraspWorlds` of one :class:`GraspEnv`, writing
 each step's row straight into a shared-memory batch.
 
-Batch for batch it yields what ``MultiSyncCollector(..., cat_results="stack")``
-yields over the same environments with the same seeds: the same keys (all
-but ``("collector", "traj_ids")``, which training does not read), shape
+With ``draw="torch"`` it yields, batch for batch, what
+``MultiSyncCollector(..., cat_results="stack")`` yields over the same
+environments with the same seeds: the same keys (all but
+``("collector", "traj_ids")``, which training does not read), shape
 ``[workers, worlds, steps]``, the same values bit for bit
 (``tests/test_lean_collector.py``): the workers seed torch as
 :func:`~agents.torchrl_env.make_grasp_env` does and draw their actions with
-the same policy in the same order.
+the same policy in the same order. The default, ``draw="compiled"``, draws
+the same noise and computes the same numbers in one compiled call per step
+(:mod:`agents.compiled_draw`), within float32 round-off of the actor's;
+since the physics amplifies a difference in the last bit, its trajectories
+part from the bit-for-bit ones within a few hundred steps.
 
 The policy's parameters live in shared memory: :meth:`update_policy_weights_`
 copies the learner's weights there, and each worker copies them into its own
@@ -79,14 +84,40 @@ def empty_batch(num_worlds, steps, observation_size, action_size):
   return TensorDict(batch, batch_size=[num_worlds, steps])
 
 
-class _WorkerLoop:
-  """One worker's worlds and policy, and the rows it writes (see the module docstring)."""
+def torch_draw(policy):
+  """``policy.sample`` (a :class:`~agents.sampling_policy.SamplingPolicy`) over
+  NumPy: observation (N, inputs) float64 to (loc, scale, action, log_prob)
+  float32 arrays; the observation rounded to float32 first."""
+  def draw(observation):
+    with torch.no_grad():
+      return tuple(value.numpy() for value in
+                   policy.sample(torch.as_tensor(observation, dtype=torch.float32)))
+  return draw
 
-  def __init__(self, env_kwargs, policy, batch):
+
+DRAWS = ("compiled", "torch")
+
+
+def make_draw(policy, kind):
+  """The worker's draw of ``kind`` (:data:`DRAWS`) for ``policy``: the
+  compiled one (:mod:`agents.compiled_draw`, the default) or the actor's own
+  operations (bit for bit ``MultiSyncCollector``'s)."""
+  if kind not in DRAWS:
+    raise ValueError(f"unknown draw {kind!r}; valid: {', '.join(DRAWS)}")
+  if kind == "torch":
+    return torch_draw(policy)
+  from agents.compiled_draw import CompiledDraw  # pylint: disable=import-outside-toplevel
+  return CompiledDraw(policy)
+
+
+class _WorkerLoop:
+  """One worker's worlds and draw, and the rows it writes (see the module docstring)."""
+
+  def __init__(self, env_kwargs, draw, batch):
     from agents.torchrl_env import make_grasp_env  # pylint: disable=import-outside-toplevel
     env = make_grasp_env(**env_kwargs)  # seeds this process's torch generator (torch_seed)
     self._worlds = env.worlds
-    self._policy = policy
+    self._draw = draw
     # NumPy views of the batch's tensors by key (a shared tensordict is locked;
     # its tensors are not), written row by row.
     self._columns = {key: batch.get(key).numpy() for key in batch.keys(True, True)}
@@ -99,47 +130,44 @@ class _WorkerLoop:
     self._stable = np.zeros(n)
 
   def collect(self):
-    worlds, policy, columns = self._worlds, self._policy, self._columns
+    worlds, draw, columns = self._worlds, self._draw, self._columns
     n = worlds.num_worlds
-    with torch.no_grad():  # SamplingPolicy.sample always draws
-      for t in range(self._steps):
-        observation = torch.as_tensor(self._observation, dtype=torch.float32)
-        drawn = dict(zip(_DRAWN, policy.sample(observation)))
-        step = worlds.step(drawn["action"].numpy().astype(np.float64).reshape(n, -1))
-        done, terminated = step.last.reshape(n, 1), step.terminated.reshape(n, 1)
-        row = {
-            "observation": observation.numpy(), "reward_terms": self._terms,
-            "stable_grasp": self._stable.reshape(n, 1),
-            ("next", "observation"): step.observation, ("next", "reward"): step.reward.reshape(n, 1),
-            ("next", "reward_terms"): step.reward_terms,
-            ("next", "stable_grasp"): step.stable_grasp.reshape(n, 1),
-            ("next", "physics_error"): step.physics_error.reshape(n, 1),
-            ("next", "done"): done, ("next", "terminated"): terminated,
-            ("next", "truncated"): done & ~terminated}
-        for key, value in drawn.items():
-          row[key] = value.numpy()
-        for key, value in row.items():  # NumPy casts as torch.as_tensor(value, float32) does
-          columns[key][:, t] = value
-        # The root of the next row: the read-outs after this step, or after a
-        # reset. (Its done flags and physics error stay zero: a world whose
-        # episode ended at this step is reset before its next row.)
-        self._terms = step.reward_terms
-        self._stable = step.stable_grasp.astype(float)
-        if step.last.any():
-          self._observation = worlds.reset(step.last)
-          self._terms = np.where(step.last[:, None], 0.0, self._terms)
-          self._stable = np.where(step.last, 0.0, self._stable)
-        else:
-          self._observation = step.observation
+    for t in range(self._steps):
+      drawn = dict(zip(_DRAWN, draw(self._observation)))
+      step = worlds.step(drawn["action"].astype(np.float64).reshape(n, -1))
+      done, terminated = step.last.reshape(n, 1), step.terminated.reshape(n, 1)
+      row = {
+          "observation": self._observation, "reward_terms": self._terms,
+          "stable_grasp": self._stable.reshape(n, 1),
+          ("next", "observation"): step.observation, ("next", "reward"): step.reward.reshape(n, 1),
+          ("next", "reward_terms"): step.reward_terms,
+          ("next", "stable_grasp"): step.stable_grasp.reshape(n, 1),
+          ("next", "physics_error"): step.physics_error.reshape(n, 1),
+          ("next", "done"): done, ("next", "terminated"): terminated,
+          ("next", "truncated"): done & ~terminated}
+      row.update(drawn)
+      for key, value in row.items():  # NumPy casts as torch.as_tensor(value, float32) does
+        columns[key][:, t] = value
+      # The root of the next row: the read-outs after this step, or after a
+      # reset. (Its done flags and physics error stay zero: a world whose
+      # episode ended at this step is reset before its next row.)
+      self._terms = step.reward_terms
+      self._stable = step.stable_grasp.astype(float)
+      if step.last.any():
+        self._observation = worlds.reset(step.last)
+        self._terms = np.where(step.last[:, None], 0.0, self._terms)
+        self._stable = np.where(step.last, 0.0, self._stable)
+      else:
+        self._observation = step.observation
 
 
-def _worker(env_kwargs, shared_policy, batch, connection, torch_threads):
+def _worker(env_kwargs, shared_policy, batch, connection, torch_threads, draw):
   from agents.cli import ignore_stop_signals  # pylint: disable=import-outside-toplevel
   ignore_stop_signals()
   torch.set_num_threads(torch_threads)
   try:
     policy = copy.deepcopy(shared_policy)  # this process's own copy, refreshed per batch
-    loop = _WorkerLoop(env_kwargs, policy, batch)
+    loop = _WorkerLoop(env_kwargs, make_draw(policy, draw), batch)
     connection.send(("ready", None))
     while connection.recv() == _COLLECT:
       _copy_weights(policy, shared_policy)
@@ -168,10 +196,14 @@ class LeanCollector:
     torch_threads: torch threads of each worker.
     overlap: collect the next batch while the learner updates (see the module
       docstring); False: every batch with the weights of the last update.
+    draw: how the workers draw their actions (:data:`DRAWS`): "compiled" (one
+      numba call per step, float32 round-off from the actor's numbers) or
+      "torch" (the actor's own operations, bit for bit).
   """
 
   def __init__(self, env_kwargs, policy, frames_per_batch, total_frames, torch_threads=1,
-               overlap=False):
+               overlap=False, draw="compiled"):
+    make_draw(policy, draw)  # refuses an unknown kind or an unsupported network here
     env_kwargs = [dict(kwargs) for kwargs in env_kwargs]
     if not env_kwargs:
       raise ValueError("LeanCollector needs at least one worker")
@@ -197,7 +229,7 @@ class LeanCollector:
                             len(ACTION_MINIMUM)).share_memory_()
         parent, child = context.Pipe()
         process = context.Process(target=_worker, args=(kwargs, self._shared, batch, child,
-                                                        int(torch_threads)), daemon=True)
+                                                        int(torch_threads), draw), daemon=True)
         process.start()
         child.close()
         self._processes.append(process)

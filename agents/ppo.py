@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.curriculum import stages
-from agents.lean_collector import CollectorError, LeanCollector
+from agents.lean_collector import DRAWS, CollectorError, LeanCollector
 from agents.networks import build_networks, collect_normalizer_statistics
 from agents.observation_scales import physical_statistics
 from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
@@ -89,6 +89,9 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
   overlap = bool(config.collector.get("overlap", False))
   if overlap and kind != "lean":
     raise ValueError(f"collector.overlap=true needs collector.kind=lean, got {kind!r}")
+  draw = str(config.collector.get("draw", "compiled"))
+  if draw not in DRAWS:
+    raise ValueError(f"unknown collector.draw {draw!r}; valid: {', '.join(DRAWS)}")
   # The actor's own draw, without a distribution object per call (bit for bit the same).
   policy = SamplingPolicy(actor)
   if kind == "single":
@@ -98,9 +101,9 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
   # Each worker seeds its torch generator (its policy's sampling noise) too.
   worker_kwargs = [dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i)
                    for i in range(workers)]
-  if kind == "lean":  # MultiSyncCollector's batches, bit for bit, without its per-step cost
+  if kind == "lean":  # MultiSyncCollector's batches (bit for bit with draw=torch), leaner
     return LeanCollector(worker_kwargs, policy, common["frames_per_batch"], frames_left,
-                         torch_threads=int(config.torch_threads), overlap=overlap)
+                         torch_threads=int(config.torch_threads), overlap=overlap, draw=draw)
   return MultiSyncCollector(
       [make_grasp_env] * workers, policy, num_workers=workers,
       create_env_kwargs=worker_kwargs,

@@ -5,10 +5,13 @@ default config's task, one physics thread, the default network's policy
 (fresh weights, stochastic: calm states). Prints, per world and control
 step, the time of each part measured in place (the policy's call, the
 task's before-step half, the physics call, the after-step half, the policy
-observation, the read-outs), the policy's call again when nothing runs
-between calls, and per step of all worlds a plain loop (policy + worlds)
-against TorchRL's ``Collector`` over the same environment and against the
-lean collector's worker loop (``agents.lean_collector``).
+observation, the read-outs), once with each of the lean collector's draws
+(``agents.lean_collector.DRAWS``: the compiled one and the actor's torch
+operations), the policy's call again when nothing runs between calls, and
+per step of all worlds a plain loop (policy + worlds) against TorchRL's
+``Collector`` over the same environment (the torch draw, as TorchRL's
+collectors use it) and against the lean collector's worker loop with each
+draw.
 
     python benchmarks/worker_profile.py [--worlds 8] [--steps 600]
 """
@@ -25,7 +28,7 @@ from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from agents.config import load_config
-from agents.lean_collector import _WorkerLoop, empty_batch
+from agents.lean_collector import DRAWS, _WorkerLoop, empty_batch, make_draw
 from agents.ppo import make_agent
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
@@ -40,23 +43,22 @@ def _policy(config):
   return SamplingPolicy(make_agent(config)[0])
 
 
-def _act(policy, observation):
+def _act(draw, observation):
   """The actions of one draw, as the lean collector's workers draw them."""
-  action = policy.sample(torch.as_tensor(observation, dtype=torch.float32))[2]
-  return action.numpy().astype(np.float64)
+  return draw(observation)[2].astype(np.float64)
 
 
-def profile_parts(env, policy, steps):
+def profile_parts(env, draw, steps):
   """Microseconds per world-step of each part of BatchedGraspEnvironment.step."""
   worlds = env.worlds
   envs, n = worlds.environments, worlds.num_worlds
   observation = worlds.reset()
-  worlds.step(_act(policy, observation))  # compiles the physics kernel
+  worlds.step(_act(draw, observation))  # compiles the physics kernel
   observation = worlds.reset()
   totals = dict.fromkeys(PARTS, 0.0)
   for _ in range(steps):
     acting = time.perf_counter()
-    actions = _act(policy, observation)
+    actions = _act(draw, observation)
     start = time.perf_counter()
     for world, action in zip(envs, actions):
       world.begin_step(action)
@@ -82,23 +84,23 @@ def profile_parts(env, policy, steps):
   return {part: seconds / steps / n * 1e6 for part, seconds in totals.items()}
 
 
-def policy_alone(policy, observation, steps):
+def policy_alone(draw, observation, steps):
   """Microseconds per world-step of the policy called back to back, nothing
   between the calls (its caches stay warm)."""
-  _act(policy, observation)
+  _act(draw, observation)
   start = time.perf_counter()
   for _ in range(steps):
-    _act(policy, observation)
+    _act(draw, observation)
   return (time.perf_counter() - start) / steps / observation.shape[0] * 1e6
 
 
-def plain_loop(env, policy, steps):
+def plain_loop(env, draw, steps):
   """Microseconds per step of all worlds: policy and worlds, nothing else."""
   worlds = env.worlds
   observation = worlds.reset()
   start = time.perf_counter()
   for _ in range(steps):
-    out = worlds.step(_act(policy, observation))
+    out = worlds.step(_act(draw, observation))
     observation = worlds.reset(out.last) if out.last.any() else out.observation
   return (time.perf_counter() - start) / steps * 1e6
 
@@ -116,9 +118,9 @@ def collector_loop(env, policy, steps):
   return elapsed / steps * 1e6
 
 
-def lean_loop(env_kwargs, policy, steps, worlds):
+def lean_loop(env_kwargs, draw, steps, worlds):
   """Microseconds per step of all worlds through the lean collector's worker loop."""
-  loop = _WorkerLoop(env_kwargs, policy, empty_batch(worlds, steps, POLICY_OBSERVATION_SIZE,
+  loop = _WorkerLoop(env_kwargs, draw, empty_batch(worlds, steps, POLICY_OBSERVATION_SIZE,
                                                      len(ACTION_MINIMUM)))
   loop.collect()  # warm-up batch
   start = time.perf_counter()
@@ -136,27 +138,42 @@ def main():
   config = load_config()
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
   policy = _policy(config)
+  draws = {kind: make_draw(policy, kind) for kind in DRAWS}
   env_kwargs = dict(task=config.env.task, seed=0, task_kwargs=kwargs, num_envs=args.worlds,
                     backend="batched", physics_threads=1)
   env = make_grasp_env(**env_kwargs)
+  parts, plain, alone, lean = {}, {}, {}, {}
   with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
-    parts = profile_parts(env, policy, args.steps)
-    plain = [plain_loop(env, policy, args.steps) for _ in range(2)]
-    alone = policy_alone(policy, env.worlds.reset(), args.steps)
+    for _ in range(2):  # alternately, twice each
+      for kind, draw in draws.items():
+        parts.setdefault(kind, []).append(profile_parts(env, draw, args.steps))
+        plain.setdefault(kind, []).append(plain_loop(env, draw, args.steps))
+    for kind, draw in draws.items():
+      alone[kind] = policy_alone(draw, env.worlds.reset(), args.steps)
   collected = [collector_loop(env, policy, args.steps) for _ in range(2)]
-  lean = [lean_loop(env_kwargs, policy, args.steps, args.worlds) for _ in range(2)]
+  for _ in range(2):
+    for kind, draw in draws.items():
+      lean.setdefault(kind, []).append(lean_loop(env_kwargs, draw, args.steps, args.worlds))
   print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.worlds} worlds, one physics "
-        f"thread, fresh stochastic policy, {args.steps} control steps")
-  print("part                  us per world-step")
-  for part, micros in parts.items():
-    print(f"{part:20s}  {micros:8.1f}")
-  print(f"{'sum':20s}  {sum(parts.values()):8.1f}")
-  print(f"the policy alone, called back to back: {alone:.1f} us per world-step "
-        f"({parts['policy'] / alone:.1f}x less than in place)")
-  print(f"step of all {args.worlds} worlds, plain loop with the policy: "
-        f"{' '.join(f'{v:.0f}' for v in plain)} us; TorchRL Collector: "
-        f"{' '.join(f'{v:.0f}' for v in collected)} us; lean collector: "
-        f"{' '.join(f'{v:.0f}' for v in lean)} us")
+        f"thread, fresh stochastic policy, {args.steps} control steps; default draw "
+        f"{config.collector.get('draw', 'compiled')}")
+  header = "".join(f"  {kind + ' draw, 2 runs':>24s}" for kind in DRAWS)
+  print(f"part, us per world-step{header}")
+  def cells(values):
+    return "".join(f"  {' '.join(f'{v:8.1f}' for v in runs):>24s}" for runs in values)
+  for part in PARTS + ("sum",):
+    values = [[sum(run.values()) if part == "sum" else run[part] for run in parts[kind]]
+              for kind in DRAWS]
+    print(f"{part:23s}{cells(values)}")
+  for kind in DRAWS:
+    in_place = np.mean([run["policy"] for run in parts[kind]])
+    print(f"{kind} draw alone, called back to back: {alone[kind]:.1f} us per world-step "
+          f"({in_place / alone[kind]:.1f}x less than in place)")
+  print(f"step of all {args.worlds} worlds, us: TorchRL Collector (torch draw) "
+        f"{' '.join(f'{v:.0f}' for v in collected)}")
+  for kind in DRAWS:
+    print(f"  {kind} draw: plain loop {' '.join(f'{v:.0f}' for v in plain[kind])}, "
+          f"lean collector {' '.join(f'{v:.0f}' for v in lean[kind])}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""LeanCollector: MultiSyncCollector's batches bit for bit, and a run trained with it."""
+"""LeanCollector: MultiSyncCollector's batches bit for bit (the torch draw), the
+compiled draw close to them, and runs trained with it."""
 
 import copy
 
@@ -53,7 +54,8 @@ def test_the_batches_are_multisync_collectors_bit_for_bit():
       total_frames=frames * BATCHES, auto_register_policy_transforms=False,
       weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}), actor)
   actor.load_state_dict(initial)
-  lean = _batches(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES), actor)
+  lean = _batches(LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES,
+                                draw="torch"), actor)
   assert len(lean) == len(reference) == BATCHES
   keys = set(reference[0].keys(True, True)) - {("collector", "traj_ids")}
   assert set(lean[0].keys(True, True)) == keys
@@ -89,7 +91,7 @@ def test_overlapped_batches_are_the_synchronous_ones_with_updates_a_batch_late()
   def collect(lag, overlap):
     actor.load_state_dict(sequence[0])  # the collector starts from the actor's weights
     collector = LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES,
-                              overlap=overlap)
+                              overlap=overlap, draw="torch")
     return _collect_with_weights(collector, actor, sequence, lag)
 
   overlapped, late, on_time = collect(0, True), collect(1, False), collect(0, False)
@@ -110,6 +112,28 @@ def test_overlap_needs_the_lean_collector(tmp_path):
         f"logging.output_dir={tmp_path}"]), progress=False)
 
 
+def test_the_compiled_draw_collects_the_torch_draws_batch_within_round_off():
+  torch.manual_seed(0)
+  actor = make_agent(load_config())[0]
+  kwargs, frames = _worker_kwargs("static"), WORKERS * WORLDS * STEPS
+  batches = {}
+  for draw in ("torch", "compiled"):
+    collector = LeanCollector(kwargs, SamplingPolicy(actor), frames, frames, draw=draw)
+    batches[draw] = next(iter(collector))
+    collector.shutdown()
+  exact, compiled = batches["torch"], batches["compiled"]
+  # The same noise and numbers within float32 round-off; over 30 calm steps
+  # the physics keeps the difference small.
+  assert torch.equal(compiled["observation"][:, :, 0], exact["observation"][:, :, 0])
+  for key in ("loc", "scale", "action", "action_log_prob", ("next", "observation")):
+    difference = (compiled[key] - exact[key]).abs().max().item()
+    assert difference < 1e-3, (key, difference)
+  assert not torch.equal(compiled["action"], exact["action"])  # not the same code
+  # What PPO's first epoch needs: the recorded log-probabilities are the
+  # actor's own on the recorded draws (their pre-tanh values, as sampled).
+  assert (compiled["action_log_prob"] - exact["action_log_prob"]).abs().max() < 1e-4
+
+
 def test_bad_shapes_and_failing_workers_are_reported():
   policy = SamplingPolicy(make_agent(load_config())[0])
   kwargs = _worker_kwargs("static")
@@ -117,6 +141,8 @@ def test_bad_shapes_and_failing_workers_are_reported():
     LeanCollector(kwargs, policy, frames_per_batch=30, total_frames=30)
   with pytest.raises(ValueError, match="as many worlds"):
     LeanCollector([kwargs[0], dict(kwargs[1], num_envs=3)], policy, 40, 40)
+  with pytest.raises(ValueError, match="unknown draw 'numpy'"):
+    LeanCollector(kwargs, policy, 40, 40, draw="numpy")
   broken = [dict(kwargs[0], task_kwargs={"mount": "nowhere"})]
   with pytest.raises(RuntimeError, match="a collector worker failed"):
     LeanCollector(broken, policy, 20, 20)
@@ -132,7 +158,8 @@ def _trained_actor(tmp_path, kind, *extra):
 
 
 def test_training_with_it_gives_multisyncs_weights(tmp_path):
-  multisync, lean = _trained_actor(tmp_path, "multisync"), _trained_actor(tmp_path, "lean")
+  multisync = _trained_actor(tmp_path, "multisync")
+  lean = _trained_actor(tmp_path, "lean", "collector.draw=torch")
   assert multisync.keys() == lean.keys()
   for key in multisync:
     torch.testing.assert_close(lean[key], multisync[key], rtol=0, atol=0, msg=key)

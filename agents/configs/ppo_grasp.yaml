@@ -39,6 +39,7 @@ collector:
   workers: 2                # processes
   envs_per_worker: 8        # environments stepped together in each process
   overlap: false            # lean only: collect the next batch during the update (weights one update behind; 1.2-1.4x faster, learned less floating: docs/training.md)
+  draw: compiled            # lean only: the workers' action draw: compiled (agents/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   total_frames: 20000000
 

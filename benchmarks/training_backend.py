@@ -10,14 +10,16 @@
    after the set-ups below; their mean is the reference.
 3. Collection: frames/s of the training collector (no update), the same
    policy, with each backend through TorchRL's MultiSyncCollector, with the
-   batched backend through the lean collector (``collector.kind=lean``), and
+   batched backend through the lean collector (``collector.kind=lean``) with
+   each of its draws (compiled, the default, and the actor's torch draw), and
    with the batched backend in one process (as many worlds, its physics on
    every core), in turn over rounds.
 4. Training: ``agents.train`` with the default config, starting from the
    shipped weights (``init_from``) so that it visits the states of step 1,
    for ``--iterations`` iterations; frames/s over the iterations after the
-   first (startup excluded), collection and update included, for six
-   set-ups: the lean collector with the lean loss, the same with the next
+   first (startup excluded), collection and update included, for seven
+   set-ups: the lean collector with the lean loss, the same with the
+   actor's torch draw (``collector.draw=torch``) and with the next
    batch collected during the update (``collector.overlap=true``: another
    run, its weights one update behind); TorchRL's collector with
    the batched backend and the lean loss, the same compiled, and with
@@ -145,7 +147,10 @@ def main():
   variants = {
       "composer backend": ["env.backend=composer", "collector.kind=multisync"],
       "batched backend": ["env.backend=batched", "collector.kind=multisync"],
-      "batched, lean collector": ["env.backend=batched", "collector.kind=lean"],
+      "batched, lean collector": ["env.backend=batched", "collector.kind=lean",
+                                  "collector.draw=compiled"],
+      "batched, lean, torch draw": ["env.backend=batched", "collector.kind=lean",
+                                    "collector.draw=torch"],
       f"batched, 1 process x {workers}": ["env.backend=batched", "collector.kind=single",
                                           f"collector.envs_per_worker={workers}"],
   }
@@ -156,13 +161,17 @@ def main():
           collection_rate(load_config(overrides=overrides), actor, args.batches))
     raws.append(raw_rate(model, states))
   shipped = args.weights == "shipped"
-  serial = "collector.overlap=false"
+  serial, compiled = "collector.overlap=false", "collector.draw=compiled"
   setups = {
       "training, lean collector + lean loss": ["collector.kind=lean", "env.backend=batched",
-                                               "ppo.loss=lean", "ppo.compile=false", serial],
+                                               "ppo.loss=lean", "ppo.compile=false", serial,
+                                               compiled],
+      "training, lean collector, torch draw + lean loss": [
+          "collector.kind=lean", "env.backend=batched", "ppo.loss=lean", "ppo.compile=false",
+          serial, "collector.draw=torch"],
       "training, lean collector overlapped + lean loss": [
           "collector.kind=lean", "env.backend=batched", "ppo.loss=lean", "ppo.compile=false",
-          "collector.overlap=true"],
+          "collector.overlap=true", compiled],
       "training, batched + lean loss": ["collector.kind=multisync", "env.backend=batched",
                                         "ppo.loss=lean", "ppo.compile=false", serial],
       "training, batched + lean compiled loss": ["collector.kind=multisync",
@@ -174,10 +183,14 @@ def main():
                                            "ppo.loss=torchrl", "ppo.compile=false", serial]}
   default = {f"collector.kind={config.collector.kind}", f"env.backend={config.env.backend}",
              f"ppo.loss={config.ppo.loss}", f"ppo.compile={str(config.ppo.compile).lower()}",
-             f"collector.overlap={str(config.collector.overlap).lower()}"}
+             f"collector.overlap={str(config.collector.overlap).lower()}",
+             f"collector.draw={config.collector.draw}"}
   trainings = {}
   for name, overrides in setups.items():
-    if set(overrides) == default:
+    named = set(overrides)
+    if not any(o.startswith("collector.draw=") for o in named):  # multisync: draw unused
+      named.add(f"collector.draw={config.collector.draw}")
+    if named == default:
       name += " (default config)"
     trainings[name] = training_rate(args.iterations, overrides, shipped)
   raws.append(raw_rate(model, states))

@@ -129,3 +129,17 @@ def test_serial_and_threaded_physics_calls_agree_with_dm_control():
     np.testing.assert_array_equal(other.data.qvel, physics.data.qvel)
     np.testing.assert_array_equal(other.data.sensordata, physics.data.sensordata)
   assert not np.array_equal(before, physics.data.qpos)  # the state moved
+
+
+def test_the_physics_threads_leave_torchs_thread_count_alone():
+  torch = pytest.importorskip("torch")
+  before = torch.get_num_threads()
+  torch.set_num_threads(1)
+  try:
+    worlds = BatchedGraspEnvironment("train", 4, seed=0, task_kwargs={"mount": "floating"},
+                                     physics_threads=2)
+    worlds.reset()
+    worlds.step(np.zeros((4, 6)))
+    assert torch.get_num_threads() == 1
+  finally:
+    torch.set_num_threads(before)

@@ -50,6 +50,13 @@ def _library():
 def _compiled():
   """(parallel kernel, serial kernel), compiled on first use (ctypes calls
   cannot go into numba's on-disk cache)."""
+  if numba.config.THREADING_LAYER == "default":  # NUMBA_THREADING_LAYER unset
+    # numba's own thread pool rather than OpenMP: an OpenMP launch sets the
+    # calling thread's OpenMP thread count, which torch shares (a process
+    # that set torch to one thread found two after a physics call), and
+    # OpenMP's spinning threads lose 2.3-2.7x when the cores are busy
+    # (16 worlds on 2 loaded cores; docs/performance.md).
+    numba.config.THREADING_LAYER = "workqueue"
   library = _library()
   mj_step, mj_step1, mj_step2 = library.mj_step, library.mj_step1, library.mj_step2
 

@@ -30,12 +30,11 @@ import math
 import numba
 import numpy as np
 import torch
-from torch import nn
 from torchrl.modules import MLP
 
-from agents.networks import CLIP, ObservationNormalizer
+from agents.networks import CLIP, ObservationNormalizer, mlp_layers
 
-_ACTIVATION_CODES = {nn.Tanh: 0, nn.ReLU: 1, nn.ELU: 2}
+_ACTIVATION_CODES = {"tanh": 0, None: 0, "relu": 1, "elu": 2}  # None: one layer, unused
 _LOG_TWO = math.log(2.0)
 _LOG_SQRT_TWO_PI = math.log(math.sqrt(2 * math.pi))
 # One float32 resolution inside +-1, as TanhNormal's safe tanh clamps.
@@ -126,27 +125,21 @@ def _numpy(tensor):
 
 
 def _layers(network):
-  """(normalizer, linear layers, activation code) of a build_networks policy
-  network, or a string saying why it is not one."""
+  """(normalizer, linear layers, activation code, scale module) of a
+  build_networks policy network, or a string saying why it is not one."""
   modules = list(network)
   if len(modules) != 3 or not isinstance(modules[0], ObservationNormalizer) or not isinstance(
       modules[1], MLP):
     return "the policy network is not normaliser, MLP, state-independent scale"
-  linears, activations = [], set()
-  for module in modules[1]:
-    if isinstance(module, nn.Linear):
-      linears.append(module)
-    elif type(module) in _ACTIVATION_CODES:
-      activations.add(_ACTIVATION_CODES[type(module)])
-    else:
-      return f"the MLP holds a {type(module).__name__}"
-  if len(activations) > 1:
-    return "the MLP mixes activations"
+  try:
+    linears, activation = mlp_layers(modules[1])
+  except TypeError as error:
+    return str(error)
   if modules[2].scale_mapping != "exp":
     return f"the scale mapping is {modules[2].scale_mapping!r}, not 'exp'"
   if any(p.dtype != torch.float32 for p in network.parameters()):
     return "the network is not float32"
-  return modules[0], linears, (activations.pop() if activations else 0), modules[2]
+  return modules[0], linears, _ACTIVATION_CODES[activation], modules[2]
 
 
 class CompiledDraw:

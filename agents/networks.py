@@ -55,6 +55,23 @@ class ObservationNormalizer(nn.Module):
     return ((compressed - self.loc) / self.scale).clamp(-CLIP, CLIP)
 
 
+def mlp_layers(mlp):
+  """(linear layers, activation name or None) of a TorchRL ``MLP`` of linear
+  layers and one kind of activation (:data:`_ACTIVATIONS`); TypeError otherwise."""
+  names = {cls: name for name, cls in _ACTIVATIONS.items()}
+  linears, activations = [], set()
+  for module in mlp:
+    if isinstance(module, nn.Linear):
+      linears.append(module)
+    elif type(module) in names:
+      activations.add(names[type(module)])
+    else:
+      raise TypeError(f"the MLP holds a {type(module).__name__}")
+  if len(activations) > 1:
+    raise TypeError("the MLP mixes activations")
+  return linears, (activations.pop() if activations else None)
+
+
 def collect_normalizer_statistics(env, steps, seed=0):
   """Observations of ``steps`` random-action steps of a TorchRL env, (steps, n)."""
   generator = np.random.default_rng(seed)

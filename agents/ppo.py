@@ -28,6 +28,7 @@ from torchrl.objectives.value import GAE
 from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
+from agents.analytic_update import AnalyticUpdate
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.curriculum import stages
 from agents.lean_collector import DRAWS, CollectorError, LeanCollector
@@ -43,7 +44,7 @@ CHECKPOINT_NAME = "checkpoint.pt"
 COLLECTOR_KINDS = ("single", "multisync", "lean", "ray")
 # ppo.loss: "lean" (agents.ppo_loss, plain tensors) or "torchrl" (ClipPPOLoss
 # on tensordicts); the same losses and gradients (tests/test_ppo_loss.py).
-LOSS_KINDS = ("lean", "torchrl")
+LOSS_KINDS = ("lean", "analytic", "torchrl")
 NORMALIZATION_KINDS = ("physical", "random_steps")
 
 
@@ -276,7 +277,11 @@ def train(config, resume=False, progress=True):
   loss_kind = ppo.get("loss", "lean")
   if loss_kind not in LOSS_KINDS:
     raise ValueError(f"unknown ppo.loss {loss_kind!r}; valid: {', '.join(LOSS_KINDS)}")
-  if loss_kind == "lean":
+  if ppo.get("compile", False) and loss_kind != "lean":
+    raise ValueError(f"ppo.compile=true compiles the lean loss: it needs ppo.loss=lean, got "
+                     f"{loss_kind!r}")
+  analytic = None
+  if loss_kind in ("lean", "analytic"):
     loss_module = LeanClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                                   entropy_coeff=float(ppo.entropy_coeff),
                                   critic_coeff=float(ppo.critic_coeff),
@@ -284,6 +289,8 @@ def train(config, resume=False, progress=True):
     # torch.compile fuses the loss's small operations into a few kernels
     # (compiled once, in the first update: about 20 s here).
     compiled_loss = compiled_losses(loss_module) if ppo.get("compile", False) else loss_module
+    if loss_kind == "analytic":  # the same losses, gradients in closed form
+      analytic = AnalyticUpdate(loss_module)
   else:
     loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                               entropy_bonus=float(ppo.entropy_coeff) > 0,
@@ -365,7 +372,10 @@ def train(config, resume=False, progress=True):
         data["next", "reward"] = data["next", "reward"] * reward_scale
         with torch.no_grad():
           advantage(data)
-        if loss_kind == "lean":
+        if analytic is not None:
+          losses = analytic.run(optimizer, data.reshape(-1), int(ppo.epochs),
+                                int(ppo.minibatch_size), float(ppo.max_grad_norm))
+        elif loss_kind == "lean":
           losses = _lean_update(loss_module, optimizer, data.reshape(-1), int(ppo.epochs),
                                 int(ppo.minibatch_size), float(ppo.max_grad_norm),
                                 losses_of=compiled_loss)

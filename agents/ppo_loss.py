@@ -59,6 +59,41 @@ class LeanClipPPOLoss(nn.Module):
     self._critic_coeff = float(critic_coeff)
     self._normalize_advantage = bool(normalize_advantage)
 
+  # Settings and networks, for an update that computes the same losses otherwise
+  # (agents.analytic_update).
+
+  @property
+  def policy_network(self):
+    return self._policy_network
+
+  @property
+  def value_network(self):
+    return self._value_network
+
+  @property
+  def distribution_kwargs(self):
+    return dict(self._distribution_kwargs)
+
+  @property
+  def clip_low(self):
+    return self._clip_low
+
+  @property
+  def clip_high(self):
+    return self._clip_high
+
+  @property
+  def entropy_coeff(self):
+    return self._entropy_coeff
+
+  @property
+  def critic_coeff(self):
+    return self._critic_coeff
+
+  @property
+  def normalize_advantage(self):
+    return self._normalize_advantage
+
   def forward(self, observation, action, old_log_prob, advantage, value_target):
     """(loss_objective, loss_critic, loss_entropy) scalars for one minibatch.
 

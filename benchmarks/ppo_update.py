@@ -1,4 +1,4 @@
-"""PPO update cost: ClipPPOLoss on tensordicts against the lean loss on tensors.
+"""PPO update cost: ClipPPOLoss on tensordicts, the lean loss on tensors, the analytic update.
 
 One real batch of the default config (grasp/train, 4000 frames collected by
 the initial policy, advantages from GAE), then the same update (10 epochs x
@@ -7,8 +7,10 @@ turn over rounds, each with fused Adam as training runs it: TorchRL's
 ClipPPOLoss through a replay buffer (``ppo.loss=torchrl``), the lean loss on
 tensors (``ppo.loss=lean``, the default), and the same compiled with
 ``torch.compile`` (``ppo.compile=true``; its one-time compilation is timed
-apart); prints seconds per update, microseconds per frame, and the ratios
-measured in each round. Then the lean update alone at each of
+apart), and the analytic update (``ppo.loss=analytic``: the same losses, the
+gradients in closed form, no autograd); prints seconds per update,
+microseconds per frame, and the ratios to ClipPPOLoss's measured in each
+round. Then the lean update alone at each of
 ``--minibatch-sizes`` (the same 10 epochs: fewer, larger minibatch steps),
 with its cost relative to the first size, in each round.
 
@@ -29,6 +31,7 @@ from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
+from agents.analytic_update import AnalyticUpdate
 from agents.config import load_config
 from agents.ppo import _lean_update, _torchrl_update, make_agent
 from agents.ppo_loss import LeanClipPPOLoss
@@ -60,7 +63,7 @@ def _time_update(kind, actor, critic, data, config, compiled=None):
                 critic_coeff=float(ppo.critic_coeff),
                 normalize_advantage=bool(ppo.normalize_advantage))
   minibatch, epochs = int(ppo.minibatch_size), int(ppo.epochs)
-  if kind in ("lean", "compiled"):
+  if kind in ("lean", "compiled", "analytic"):
     loss = LeanClipPPOLoss(actor, critic, **common)
   else:
     loss = ClipPPOLoss(actor, critic, entropy_bonus=common.pop("entropy_coeff") > 0,
@@ -76,7 +79,9 @@ def _time_update(kind, actor, critic, data, config, compiled=None):
     loss.load_state_dict(initial)
     optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
   start = time.perf_counter()
-  if kind in ("lean", "compiled"):
+  if kind == "analytic":
+    AnalyticUpdate(loss).run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
+  elif kind in ("lean", "compiled"):
     _lean_update(loss, optimizer, data, epochs, minibatch, float(ppo.max_grad_norm), losses_of)
   else:
     buffer = ReplayBuffer(storage=LazyTensorStorage(data.numel()),
@@ -101,16 +106,16 @@ def main():
   print(f"PPO update of one {frames}-frame batch ({config.ppo.epochs} epochs x "
         f"{frames // int(config.ppo.minibatch_size)} minibatches of {config.ppo.minibatch_size}), "
         "one torch thread")
-  print("round  torchrl s  us/frame   lean s  us/frame   compiled s  us/frame   "
-        "torchrl / lean   torchrl / compiled   (compiling s)")
+  kinds = ("torchrl", "lean", "compiled", "analytic")
+  print("round  " + "".join(f"{kind + ' s':>12s}  us/frame" for kind in kinds)
+        + "".join(f"  torchrl / {kind}" for kind in kinds[1:]) + "   (compiling s)")
   for k in range(args.rounds):
     compiled = {}
-    slow = _time_update("torchrl", actor, critic, data, config)
-    fast = _time_update("lean", actor, critic, data, config)
-    fastest = _time_update("compiled", actor, critic, data, config, compiled)
-    print(f"{k + 1:5d}  {slow:9.3f}  {slow / frames * 1e6:8.1f}  {fast:7.3f}  "
-          f"{fast / frames * 1e6:8.1f}  {fastest:11.3f}  {fastest / frames * 1e6:8.1f}   "
-          f"{slow / fast:14.2f}   {slow / fastest:18.2f}   ({compiled['seconds']:.1f})")
+    seconds = [_time_update(kind, actor, critic, data, config, compiled) for kind in kinds]
+    print(f"{k + 1:5d}  " + "".join(f"{t:12.3f}  {t / frames * 1e6:8.1f}" for t in seconds)
+          + "".join(f"  {seconds[0] / t:{10 + len(kind)}.2f}"
+                    for kind, t in zip(kinds[1:], seconds[1:]))
+          + f"   ({compiled['seconds']:.1f})")
   sizes = args.minibatch_sizes
   print(f"lean update by minibatch size ({config.ppo.epochs} epochs); seconds, and / the first size")
   print("round  " + "  ".join(f"{size:>6d} s  ratio" for size in sizes))

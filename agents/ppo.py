@@ -42,8 +42,10 @@ from graspsuite.tasks.rewards import TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
 COLLECTOR_KINDS = ("single", "multisync", "lean", "ray")
-# ppo.loss: "lean" (agents.ppo_loss, plain tensors) or "torchrl" (ClipPPOLoss
-# on tensordicts); the same losses and gradients (tests/test_ppo_loss.py).
+# ppo.loss: "analytic" (agents.analytic_update, gradients in closed form), "lean"
+# (agents.ppo_loss, plain tensors, autograd) or "torchrl" (ClipPPOLoss on
+# tensordicts); the same losses and gradients (tests/test_ppo_loss.py,
+# tests/test_analytic_update.py).
 LOSS_KINDS = ("lean", "analytic", "torchrl")
 NORMALIZATION_KINDS = ("physical", "random_steps")
 
@@ -274,7 +276,7 @@ def train(config, resume=False, progress=True):
                        "(breakaway): set env.backend=composer")
   actor, critic, normalizer = build_agent(config, probe_env)
   ppo = config.ppo
-  loss_kind = ppo.get("loss", "lean")
+  loss_kind = ppo.get("loss", "analytic")
   if loss_kind not in LOSS_KINDS:
     raise ValueError(f"unknown ppo.loss {loss_kind!r}; valid: {', '.join(LOSS_KINDS)}")
   if ppo.get("compile", False) and loss_kind != "lean":

@@ -64,11 +64,12 @@ ppo:
   max_grad_norm: 0.5
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
-  # lean (agents/ppo_loss.py: ClipPPOLoss's gradients on plain tensors, minibatches drawn as its
-  # replay buffer draws them: seed for seed the same run, 1.3-1.8x cheaper updates) | analytic
-  # (agents/analytic_update.py: the same losses, gradients in closed form, no autograd; float32
-  # round-off from lean's; no entropy bonus) | torchrl
-  loss: lean
+  # analytic (agents/analytic_update.py: the lean update's losses with the gradients in closed
+  # form, no autograd; float32 round-off from lean's; no entropy bonus: docs/training.md, "The
+  # compiled draw and the analytic update") | lean (agents/ppo_loss.py: ClipPPOLoss's gradients
+  # on plain tensors, minibatches drawn as its replay buffer draws them: seed for seed the same
+  # run, 1.3-1.8x cheaper updates; needed for an entropy bonus) | torchrl
+  loss: analytic
   compile: false            # lean only: torch.compile the loss (4-20 s once; a further 1.1-1.5x; rounds differently)
 
 logging:

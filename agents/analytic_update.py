@@ -38,15 +38,12 @@ it from a draw).
 
 from __future__ import annotations
 
-import math
-
 import torch
 from torch import nn
 
 from agents.networks import mlp_layers
+from agents.sampling_policy import LOG_SQRT_TWO_PI, squash_log_jacobian
 
-_LOG_TWO = math.log(2.0)  # as TanhTransform's log-Jacobian takes it
-_LOG_SQRT_TWO_PI = math.log(math.sqrt(2 * math.pi))  # as Normal.log_prob subtracts it
 _DERIVATIVES = {
     # d act / d pre-activation, from the pre-activation a and the output h,
     # as autograd's backward formulas take them.
@@ -60,9 +57,7 @@ class _Network:
   """The linear layers and activation of an MLP, for forward and backward passes."""
 
   def __init__(self, mlp):
-    layers, activation = mlp_layers(mlp)
-    if activation not in (None, *_DERIVATIVES):
-      raise TypeError(f"the analytic update has no derivative of {activation!r}")
+    layers, activation = mlp_layers(mlp)  # tanh, relu, elu or None (one layer)
     self.layers = layers
     self._activate = {None: None, "tanh": torch.tanh, "relu": torch.relu,
                       "elu": nn.functional.elu}[activation]
@@ -134,8 +129,7 @@ class AnalyticUpdate:
     unit = (action - self._middle) / self._half_range
     limit = 1.0 - torch.finfo(action.dtype).resolution
     preimage = unit.clamp(-limit, limit).atanh()
-    tanh_term = 2.0 * (_LOG_TWO - preimage - nn.functional.softplus(-2.0 * preimage))
-    return preimage, -(tanh_term + self._half_range.abs().log()).sum(-1)
+    return preimage, -squash_log_jacobian(preimage, self._half_range.abs().log())
 
   def normalized(self, observation):
     """(the actor's input, the critic's input): the observation through each
@@ -160,7 +154,7 @@ class AnalyticUpdate:
     scale = raw_scale.clamp_min(self._scale_floor)
     variance = scale * scale
     offset = preimage - loc
-    normal = -(offset * offset) / (2 * variance) - scale.log() - _LOG_SQRT_TWO_PI
+    normal = -(offset * offset) / (2 * variance) - scale.log() - LOG_SQRT_TWO_PI
     log_weight = (jacobian + normal.sum(-1) - old_log_prob).unsqueeze(-1)
     gain = log_weight.exp() * advantage
     clipped_log_weight = log_weight.clamp(module.clip_low, module.clip_high)

@@ -19,13 +19,11 @@ bit for bit. PPO scores the recorded action with the actor itself, so the
 ratio of the first epoch is 1 within that round-off.
 
 Networks of :func:`agents.networks.build_networks` with any hidden sizes and
-a tanh, ReLU or ELU activation are supported; :func:`compiled_draw_or_none`
-says why another network is not.
+a tanh, ReLU or ELU activation are supported; another network is
+refused with the reason (TypeError).
 """
 
 from __future__ import annotations
-
-import math
 
 import numba
 import numpy as np
@@ -33,10 +31,10 @@ import torch
 from torchrl.modules import MLP
 
 from agents.networks import CLIP, ObservationNormalizer, mlp_layers
+from agents.sampling_policy import LOG_SQRT_TWO_PI, LOG_TWO
 
 _ACTIVATION_CODES = {"tanh": 0, None: 0, "relu": 1, "elu": 2}  # None: one layer, unused
-_LOG_TWO = math.log(2.0)
-_LOG_SQRT_TWO_PI = math.log(math.sqrt(2 * math.pi))
+_CLIP = float(CLIP)
 # One float32 resolution inside +-1, as TanhNormal's safe tanh clamps.
 _TANH_LIMIT = np.float32(1.0 - torch.finfo(torch.float32).resolution)
 
@@ -110,13 +108,11 @@ def _draw(observation, noise, log_mask, centre, spread, weights, biases, activat
       action[r, j] = middle[j] + half_range[j] * squashed
       deviation = preimage - mean
       normal_sum += (-(deviation * deviation) / (np.float32(2.0) * sigma * sigma)
-                     - np.log(sigma) - np.float32(_LOG_SQRT_TWO_PI))
-      jacobian_sum += np.float32(2.0) * (np.float32(_LOG_TWO) - preimage
+                     - np.log(sigma) - np.float32(LOG_SQRT_TWO_PI))
+      jacobian_sum += np.float32(2.0) * (np.float32(LOG_TWO) - preimage
                                          - _softplus(np.float32(-2.0) * preimage))
     log_prob[r] = normal_sum - (jacobian_sum + affine)
 
-
-_CLIP = float(CLIP)
 
 
 def _numpy(tensor):
@@ -182,11 +178,3 @@ class CompiledDraw:
           self._biases, self._activation, self._log_std, self._scale_floor, self._middle,
           self._half_range, self._log_half_range, *self._out)
     return self._out
-
-
-def compiled_draw_or_none(policy):
-  """(CompiledDraw, None) for a supported policy, else (None, the reason)."""
-  try:
-    return CompiledDraw(policy), None
-  except TypeError as error:
-    return None, str(error)

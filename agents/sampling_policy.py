@@ -26,8 +26,16 @@ from torch.nn import functional as F
 from torchrl.envs.utils import ExplorationType, exploration_type
 from torchrl.modules import TanhNormal
 
-_LOG_TWO = math.log(2.0)
-_LOG_SQRT_TWO_PI = math.log(math.sqrt(2 * math.pi))  # as Normal.log_prob subtracts it
+LOG_TWO = math.log(2.0)  # as TanhTransform's log-Jacobian takes it
+LOG_SQRT_TWO_PI = math.log(math.sqrt(2 * math.pi))  # as Normal.log_prob subtracts it
+
+
+def squash_log_jacobian(preimage, log_half_range):
+  """log|det J| of the tanh and the affine map to the bounds at the pre-tanh
+  ``preimage`` (..., A), summed over the action: what TanhNormal subtracts
+  from the Gaussian's log-density."""
+  tanh_term = 2.0 * (LOG_TWO - preimage - F.softplus(-2.0 * preimage))
+  return (tanh_term + log_half_range).sum(-1)
 
 
 class SamplingPolicy(TensorDictModuleBase):
@@ -64,10 +72,8 @@ class SamplingPolicy(TensorDictModuleBase):
     preimage = loc + torch.empty(loc.shape, dtype=loc.dtype).normal_() * scale
     limit = 1.0 - torch.finfo(preimage.dtype).resolution
     action = self._middle + self._half_range * preimage.tanh().clamp(-limit, limit)
-    tanh_term = 2.0 * (_LOG_TWO - preimage - F.softplus(-2.0 * preimage))
-    affine_term = self._log_half_range  # broadcast over the batch
-    normal_log_prob = -((preimage - loc) ** 2) / (2 * scale**2) - scale.log() - _LOG_SQRT_TWO_PI
-    log_prob = normal_log_prob.sum(-1) - (tanh_term + affine_term).sum(-1)
+    normal_log_prob = -((preimage - loc) ** 2) / (2 * scale**2) - scale.log() - LOG_SQRT_TWO_PI
+    log_prob = normal_log_prob.sum(-1) - squash_log_jacobian(preimage, self._log_half_range)
     return loc, scale, action, log_prob
 
   def forward(self, tensordict):

@@ -5,7 +5,7 @@ import pytest
 import torch
 from torch import nn
 
-from agents.compiled_draw import CompiledDraw, compiled_draw_or_none
+from agents.compiled_draw import CompiledDraw
 from agents.networks import build_networks
 from agents.observation_scales import physical_statistics
 from agents.policies import SHIPPED_CHECKPOINT
@@ -92,7 +92,5 @@ def test_weights_copied_into_the_policy_are_drawn_with():
 def test_an_unsupported_network_is_refused_with_the_reason():
   policy = _policy()
   policy.network[1][1] = nn.Sigmoid()
-  draw, reason = compiled_draw_or_none(policy)
-  assert draw is None and "Sigmoid" in reason
-  with pytest.raises(TypeError, match="cannot run this policy"):
+  with pytest.raises(TypeError, match="cannot run this policy: the MLP holds a Sigmoid"):
     CompiledDraw(policy)

@@ -10,9 +10,12 @@ step is
 2. one call that advances every world's physics by its ten substeps on
    numba's threads, holding no Python lock
    (:class:`~graspsuite.batched.physics.MultiWorldStepper`),
-3. every world's after-step half (:meth:`GraspEnvironment.end_step`: phases,
-   safety, reward, episode end) and its policy observation
-   (:meth:`GraspTask.policy_observation`).
+3. every world's measurements in one compiled call
+   (:meth:`BatchStateReader.measure <graspsuite.tasks.batch_state.BatchStateReader.measure>`),
+   every world's after-step half (:meth:`GraspEnvironment.end_step`: phases,
+   safety, reward, episode end, reading those measurements) and every
+   world's policy observation in one more call
+   (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`).
 
 So the physics of all worlds spreads over the cores while the task code stays
 the one definition, shared with the composer tasks; the transitions equal
@@ -27,6 +30,7 @@ import numpy as np
 
 from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.batched.worlds import ComposerWorlds
+from graspsuite.tasks.batch_state import BatchStateReader
 
 
 class BatchedGraspEnvironment(ComposerWorlds):
@@ -45,6 +49,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
                        "backend (SequentialWorlds, env.backend=composer)")
     self._physics_threads = physics_threads
     self._stepper = None
+    self._reader = None
     self._stepped_datas = None
 
   def _after_reset(self, mask):
@@ -55,6 +60,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
       models = [env.physics.model.ptr for env in self._envs]
       self._stepper = MultiWorldStepper(models, datas, self._envs[0].n_sub_steps,
                                         threads=self._physics_threads)
+      self._reader = BatchStateReader(self.tasks, [env.physics for env in self._envs])
       self._stepped_datas = datas
 
   def step(self, actions):
@@ -63,10 +69,11 @@ class BatchedGraspEnvironment(ComposerWorlds):
     for env, action in zip(envs, actions):
       env.begin_step(action)
     diverged = self._stepper.advance()
+    self._reader.measure()
     out = self._new_step()
     for i, env in enumerate(envs):
       reward, discount, last = env.end_step(bool(diverged[i]))
-      out.observation[i] = env.task.policy_observation(env.physics)
       self._record_world(out, i, reward, discount, last)
+    out.observation[:] = self._reader.perceive()
     self._last_observation[:] = out.observation
     return out

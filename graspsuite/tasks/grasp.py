@@ -203,7 +203,7 @@ class GraspTask(GraspWorld):
     for item in policy.values():
       item.enabled = True
     privileged = collections.OrderedDict([
-        ("privileged/key_points", observable.Generic(self._key_points)),
+        ("privileged/key_points", observable.Generic(self.key_points)),
         ("privileged/object_orientation", self.prop.observables.orientation),
         ("privileged/contact_counts", observable.Generic(self._contact_counts)),
         ("privileged/reward_terms", observable.Generic(self.reward_term_values)),
@@ -430,7 +430,7 @@ class GraspTask(GraspWorld):
     if time < scenarios.MOVE_OUT_EARLIEST:
       return
     hand_points = physics.data.site_xpos[self._indices(physics)["grasp_sites"]]
-    points = self._key_points(physics)
+    points = self.key_points(physics)
     nearest = rewards.nearest_distances(hand_points, points).min()
     if nearest >= scenarios.MOVE_OUT_TRIGGER_DISTANCE:
       return
@@ -530,7 +530,7 @@ class GraspTask(GraspWorld):
             index["velocity"][0], prop, inner, outer, self._contact_count == "regions",
             index["bbox_offset"], index["half_extents"]]
 
-  def _key_points(self, physics):
+  def key_points(self, physics):
     """True key points of the object, computed once per step."""
     return self._measurements(physics)[1]
 
@@ -543,11 +543,40 @@ class GraspTask(GraspWorld):
       settings = self._perception
       noise, noisy = draw_noise(settings, self._random)
       self._perceived = (key,) + perceive(
-          self._key_points(physics), data.site_xpos[index["palm_site"]],
+          self.key_points(physics), data.site_xpos[index["palm_site"]],
           data.site_xmat[index["palm_site"]], data.site_xpos[index["tip_sites"]], noise, noisy,
           settings.partial_view, settings.num_visible, data.qpos, index["finger_qpos"],
           data.sensordata, index["inner_sensors"])
     return self._perceived
+
+  # Many worlds in one call (graspsuite.tasks.batch_state): a driver that
+  # computes the step state of many worlds of one model together hands each
+  # task its share, which the task's own code then finds cached.
+
+  def step_state_layout(self, physics):
+    """(ids and addresses, geom masks (prop, inner, outer, robot)) that the step
+    state reads: fixed by the compiled model."""
+    return self._indices(physics), self._geom_masks(physics)
+
+  @property
+  def hull_test(self):
+    """The hand hull's :class:`~graspsuite.tasks.rewards.ConvexHullTest` (its faces persist)."""
+    return self._hull_test
+
+  def store_measurements(self, physics, key_points, counts, terms, stable):
+    """Takes the current step's :func:`measure_state` results, computed elsewhere
+    on this world's arrays with this task's current hull faces."""
+    self._measured = ((self._episode, physics.time()), key_points, counts, terms, bool(stable))
+
+  def draw_perception_noise(self):
+    """(noise, noisy) of the current step's view, from this task's random state."""
+    return draw_noise(self._perception, self._random)
+
+  def store_perception(self, physics, observed, centre, distances, state):
+    """Takes the current step's :func:`perceive` results, computed elsewhere on
+    this world's arrays, this task's key points and its
+    :meth:`draw_perception_noise`."""
+    self._perceived = ((self._episode, physics.time()), observed, centre, distances, state)
 
   def _object_position_in_hand_frame(self, physics):
     """X_r: estimated object centre relative to the palm, in the hand's yaw frame."""

@@ -1,0 +1,178 @@
+"""The step state of many grasp worlds in one compiled call per half.
+
+A world's task reads its state twice a control step: after the physics its
+measurements (:func:`~graspsuite.tasks.step_state.measure_state`: key points,
+contact counts, reward terms, the stable-grasp flag) and, after its own
+after-step logic, the policy's noisy view
+(:func:`~graspsuite.tasks.step_state.perceive`). World by world each is a
+compiled call on some twenty-five arguments, and handing them over costs more
+than the arithmetic. :class:`BatchStateReader` makes one call for all worlds
+of one compiled model: it holds each world's ``mjData`` arrays (views that
+stay valid while the data lives), gathers the step's contacts, runs the same
+two kernels world by world inside one compiled loop, and gives each task its
+results (:meth:`GraspTask.store_measurements`,
+:meth:`GraspTask.store_perception`), where the task's own code then finds
+them. Same kernels, same inputs, same random draws in the same order per
+world: the numbers are those of the tasks' own calls bit for bit
+(``tests/test_batch_state.py``, ``tests/test_batched.py``). A world whose hand
+hull changed its faces this step is left to its task, which finds them anew
+as it always does.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import typed
+
+from graspsuite.geometry import NUM_KEY_POINTS
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE, STABLE_SPEED
+from graspsuite.tasks.rewards import TERM_NAMES
+from graspsuite.tasks.step_state import measure_state, perceive
+
+
+@numba.njit(cache=True)
+def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, geom1, geom2, contact_start,
+                    grasp_sites, hull_sites, centre_site, prop_body, inner_adr, velocity_adr,
+                    prop_mask, inner_mask, outer_mask, count_regions, bbox_offset, half_extents,
+                    facets, tolerance, stable_speed, key_points, counts, terms, done, stable):
+  """:func:`measure_state` of every world ``i`` (its arrays at index ``i``, its
+  contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``)."""
+  for i in range(len(site_xpos)):
+    start, end = contact_start[i], contact_start[i + 1]
+    done[i], stable[i] = measure_state(
+        site_xpos[i], site_xmat[i], xpos[i], xmat[i], sensordata[i], geom1[start:end],
+        geom2[start:end], grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
+        velocity_adr, prop_mask, inner_mask, outer_mask, count_regions, bbox_offset,
+        half_extents, facets[i], False, tolerance, stable_speed, key_points[i], counts[i],
+        terms[i])
+
+
+@numba.njit(cache=True)
+def _perceive_worlds(key_points, site_xpos, site_xmat, palm_site, tip_sites, noise, noisy,
+                     partial, num_visible, qpos, finger_adr, sensordata, inner_adr, observed,
+                     centre, distances, state):
+  """:func:`perceive` of every world ``i``, from its key points and noise draw."""
+  tips = np.empty((tip_sites.shape[0], 3))
+  for i in range(len(site_xpos)):
+    positions = site_xpos[i]
+    for k in range(tip_sites.shape[0]):
+      for axis in range(3):
+        tips[k, axis] = positions[tip_sites[k], axis]
+    seen, c, d, s = perceive(key_points[i], positions[palm_site], site_xmat[i][palm_site], tips,
+                             noise[i], noisy, partial, num_visible, qpos[i], finger_adr,
+                             sensordata[i], inner_adr)
+    observed[i] = seen
+    centre[i] = c
+    distances[i] = d
+    state[i] = s
+
+
+def _same_layout(a, b):
+  """True if two tasks' step-state layouts (ids, masks) are equal."""
+  (index_a, masks_a), (index_b, masks_b) = a, b
+  return (index_a.keys() == index_b.keys()
+          and all(np.array_equal(index_a[k], index_b[k]) for k in index_a)
+          and all(np.array_equal(x, y) for x, y in zip(masks_a, masks_b)))
+
+
+class BatchStateReader:
+  """Measures and perceives many worlds of one compiled model at once.
+
+  Args:
+    tasks: one :class:`~graspsuite.tasks.grasp.GraspTask` per world, all with
+      the same perception settings and contact counting.
+    physics: each world's ``dm_control`` physics (its data must outlive the
+      reader; build a new one when a world's data is replaced).
+  """
+
+  def __init__(self, tasks, physics):
+    tasks, physics = list(tasks), list(physics)
+    if not tasks or len(tasks) != len(physics):
+      raise ValueError(f"need one physics per task and at least one world, got {len(tasks)} "
+                       f"tasks and {len(physics)} physics")
+    layout = tasks[0].step_state_layout(physics[0])
+    for task, world in zip(tasks[1:], physics[1:]):
+      if (not _same_layout(task.step_state_layout(world), layout)
+          or task.perception != tasks[0].perception
+          or task.contact_count != tasks[0].contact_count):
+        raise ValueError("the worlds differ in their model, perception or contact counting: "
+                         "read each world's state through its own task")
+    self._tasks, self._physics = tasks, physics
+    self._datas = [world.data.ptr for world in physics]
+    index, (prop, inner, outer, _) = layout
+    self._shared = (index["grasp_sites"], index["hull_sites"], index["centre_site"],
+                    index["prop_body"], index["inner_sensors"], int(index["velocity"][0]), prop,
+                    inner, outer, tasks[0].contact_count == "regions", index["bbox_offset"],
+                    index["half_extents"])
+    self._palm_site, self._tip_sites = index["palm_site"], index["tip_sites"]
+    self._finger_adr, self._inner_adr = index["finger_qpos"], index["inner_sensors"]
+    settings = tasks[0].perception
+    self._view = (settings.partial_view, settings.num_visible)
+    self._visible = settings.num_visible if settings.partial_view else NUM_KEY_POINTS
+    self._site_xpos = typed.List([d.site_xpos for d in self._datas])
+    self._site_xmat = typed.List([d.site_xmat for d in self._datas])
+    self._xpos = typed.List([d.xpos for d in self._datas])
+    self._xmat = typed.List([d.xmat for d in self._datas])
+    self._sensordata = typed.List([d.sensordata for d in self._datas])
+    self._qpos = typed.List([d.qpos for d in self._datas])
+    hulls = [task.hull_test for task in tasks]
+    self._hulls = hulls
+    self._facets_seen = [hull.facets for hull in hulls]
+    self._facets = typed.List(self._facets_seen)
+    self._tolerance = hulls[0].tolerance
+    self._contact_start = np.zeros(len(tasks) + 1, dtype=np.int64)
+
+  @property
+  def num_worlds(self):
+    return len(self._tasks)
+
+  def measure(self):
+    """Every world's measurements of its current physics state, stored in its task."""
+    n = len(self._tasks)
+    geom1, geom2 = [], []
+    start = self._contact_start
+    for i, data in enumerate(self._datas):
+      contact = data.contact
+      geom1.append(contact.geom1)
+      geom2.append(contact.geom2)
+      start[i + 1] = start[i] + data.ncon
+    for i, hull in enumerate(self._hulls):
+      if hull.facets is not self._facets_seen[i]:  # the task found new faces
+        self._facets_seen[i] = hull.facets
+        self._facets[i] = hull.facets
+    key_points = np.empty((n, NUM_KEY_POINTS, 3))
+    counts, terms = np.empty((n, 2)), np.empty((n, len(TERM_NAMES)))
+    done, stable = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    _measure_worlds(self._site_xpos, self._site_xmat, self._xpos, self._xmat, self._sensordata,
+                    np.concatenate(geom1), np.concatenate(geom2), start, *self._shared,
+                    self._facets, self._tolerance, STABLE_SPEED, key_points, counts, terms, done,
+                    stable)
+    for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
+      if done[i]:
+        task.store_measurements(world, key_points[i], counts[i], terms[i], stable[i])
+      # Else its hull's faces went stale: the task finds them anew on first use.
+
+  def perceive(self):
+    """Every world's view of its current state, stored in its task; returns
+    the policy observations, (N, 17)."""
+    n = len(self._tasks)
+    noise = np.empty((n, self._visible, 3))
+    noisy = False
+    key_points = np.empty((n, NUM_KEY_POINTS, 3))
+    for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
+      key_points[i] = task.key_points(world)
+      draw, noisy = task.draw_perception_noise()
+      if noisy:
+        noise[i] = draw
+    if not noisy:
+      noise = noise[:, :0]
+    observed = np.empty((n, self._visible, 3))
+    centre, distances = np.empty((n, 3)), np.empty((n, len(self._tip_sites)))
+    state = np.empty((n, POLICY_OBSERVATION_SIZE))
+    _perceive_worlds(key_points, self._site_xpos, self._site_xmat, self._palm_site,
+                     self._tip_sites, noise, noisy, *self._view, self._qpos, self._finger_adr,
+                     self._sensordata, self._inner_adr, observed, centre, distances, state)
+    for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
+      task.store_perception(world, observed[i], centre[i], distances[i], state[i])
+    return state.copy()

@@ -1,0 +1,73 @@
+"""Many worlds' step state in one call gives each task's own numbers bit for bit."""
+
+import numpy as np
+import pytest
+
+from agents.scripted import ScriptedGrasper
+from graspsuite import suite
+from graspsuite.tasks.batch_state import BatchStateReader
+
+
+def _clear(task):
+  task._measured = task._perceived = None  # pylint: disable=protected-access
+
+
+def _own_state(task, physics):
+  """The task's own measurements and view of the current step (fresh caches)."""
+  _clear(task)
+  measured = task._measurements(physics)[1:]  # pylint: disable=protected-access
+  perceived = task._perception_of(physics)[1:]  # pylint: disable=protected-access
+  return measured, perceived
+
+
+@pytest.mark.parametrize("counting, complete_view", [("regions", False), ("points", True)])
+def test_the_reader_gives_each_worlds_own_state_over_scripted_grasps(counting, complete_view):
+  kwargs = {"test": "lift", "privileged_observables": True, "contact_count": counting}
+  if complete_view:
+    kwargs.update(noise_std=0.0, partial_view=False)
+  envs = [suite.load("grasp", "static", seed=seed, task_kwargs=kwargs) for seed in (3, 4, 5)]
+  policy = ScriptedGrasper()
+  timesteps = [env.reset() for env in envs]
+  tasks, physics = [env.task for env in envs], [env.physics for env in envs]
+  reader = BatchStateReader(tasks, physics)
+  stable = touching = 0
+  for step in range(300):
+    timesteps = [env.step(policy(ts.observation)) for env, ts in zip(envs, timesteps)]
+    if step == 150:  # world 1's faces go stale: its task must find them anew
+      tasks[1].hull_test._facets = np.zeros((0, 3), dtype=np.int64)  # pylint: disable=protected-access
+    states = [task._random.get_state() for task in tasks]  # pylint: disable=protected-access
+    reference = [_own_state(task, world) for task, world in zip(tasks, physics)]
+    if step == 150:
+      tasks[1].hull_test._facets = np.zeros((0, 3), dtype=np.int64)  # pylint: disable=protected-access
+    for task, state in zip(tasks, states):
+      _clear(task)
+      task._random.set_state(state)  # pylint: disable=protected-access
+    rebuilds = tasks[1].hull_test.rebuilds
+    reader.measure()
+    observation = reader.perceive()
+    if step == 150:  # the stale world was left to its task, which found new faces
+      assert tasks[1].hull_test.rebuilds == rebuilds + 1
+    for i, (task, world) in enumerate(zip(tasks, physics)):
+      measured = task._measurements(world)[1:]  # pylint: disable=protected-access
+      perceived = task._perception_of(world)[1:]  # pylint: disable=protected-access
+      (points, counts, terms, is_stable), (seen, centre, distances, view) = reference[i]
+      np.testing.assert_array_equal(measured[0], points)
+      np.testing.assert_array_equal(measured[1], counts)
+      np.testing.assert_array_equal(measured[2], terms)
+      assert measured[3] == is_stable
+      for got, want in zip(perceived, (seen, centre, distances, view)):
+        np.testing.assert_array_equal(got, want)
+      np.testing.assert_array_equal(observation[i], view)
+      stable += is_stable
+      touching += counts[0] > 0
+  assert stable > 500 and touching > 600  # the scripted hands grasp: contacts and stable grasps
+
+
+def test_the_reader_refuses_worlds_it_cannot_share():
+  a = suite.load("grasp", "static", seed=0)
+  b = suite.load("grasp", "static", seed=1, task_kwargs={"contact_count": "points"})
+  a.reset(), b.reset()
+  with pytest.raises(ValueError, match="differ"):
+    BatchStateReader([a.task, b.task], [a.physics, b.physics])
+  with pytest.raises(ValueError, match="one physics per task"):
+    BatchStateReader([a.task], [a.physics, b.physics])

@@ -111,6 +111,9 @@ def make_draw(policy, kind):
   return CompiledDraw(policy)
 
 
+_DIED = "a collector worker died (killed, or out of memory)"
+
+
 class _WorkerLoop:
   """One worker's worlds and draw, and the rows it writes (see the module docstring)."""
 
@@ -245,8 +248,8 @@ class LeanCollector:
   def _receive(self, connection, expected):
     try:
       kind, detail = connection.recv()
-    except EOFError:
-      raise CollectorError("a collector worker died (killed, or out of memory)") from None
+    except (EOFError, ConnectionError):  # a closed pipe, or reset while the worker wrote
+      raise CollectorError(_DIED) from None
     if kind == "error":
       raise CollectorError(f"a collector worker failed:\n{detail}")
     if kind != expected:
@@ -255,7 +258,10 @@ class LeanCollector:
   def _start_batch(self):
     """Every worker starts a batch; returns once each has copied the weights."""
     for connection in self._connections:
-      connection.send(_COLLECT)
+      try:
+        connection.send(_COLLECT)
+      except ConnectionError:
+        raise CollectorError(_DIED) from None
     for connection in self._connections:
       self._receive(connection, "started")
 

@@ -3,9 +3,10 @@
 One process as a training worker runs it: ``--worlds`` worlds of the
 default config's task, one physics thread, the default network's policy
 (fresh weights, stochastic: calm states). Prints, per world and control
-step, the time of each part measured in place (the policy's call, the
-task's before-step half, the physics call, the after-step half, the policy
-observation, the read-outs), once with each of the lean collector's draws
+step, the time of each part measured in place (the policy's call and the
+parts of ``BatchedGraspEnvironment.step``: the before-step half, the physics
+call, the measurements, the after-step half with the read-outs, the policy
+observation), once with each of the lean collector's draws
 (``agents.lean_collector.DRAWS``: the compiled one and the actor's torch
 operations), the policy's call again when nothing runs between calls, and
 per step of all worlds a plain loop (policy + worlds) against TorchRL's
@@ -32,11 +33,11 @@ from agents.lean_collector import DRAWS, _WorkerLoop, empty_batch, make_draw
 from agents.ppo import make_agent
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
+from graspsuite.batched.environment import STEP_PARTS
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM
 
-PARTS = ("policy", "before-step half", "physics", "after-step half", "policy observation",
-         "read-outs")
+PARTS = ("policy",) + STEP_PARTS
 
 
 def _policy(config):
@@ -49,9 +50,10 @@ def _act(draw, observation):
 
 
 def profile_parts(env, draw, steps):
-  """Microseconds per world-step of each part of BatchedGraspEnvironment.step."""
+  """Microseconds per world-step of the policy's call and of each part of
+  ``BatchedGraspEnvironment.step`` (its own clock, ``part_seconds``)."""
   worlds = env.worlds
-  envs, n = worlds.environments, worlds.num_worlds
+  n = worlds.num_worlds
   observation = worlds.reset()
   worlds.step(_act(draw, observation))  # compiles the physics kernel
   observation = worlds.reset()
@@ -59,27 +61,8 @@ def profile_parts(env, draw, steps):
   for _ in range(steps):
     acting = time.perf_counter()
     actions = _act(draw, observation)
-    start = time.perf_counter()
-    for world, action in zip(envs, actions):
-      world.begin_step(action)
-    physics = time.perf_counter()
-    diverged = worlds._stepper.advance()  # pylint: disable=protected-access
-    after = time.perf_counter()
-    out = worlds._new_step()  # pylint: disable=protected-access
-    halves = observe = record = 0.0
-    for i, world in enumerate(envs):
-      a = time.perf_counter()
-      reward, discount, last = world.end_step(bool(diverged[i]))
-      b = time.perf_counter()
-      out.observation[i] = world.task.policy_observation(world.physics)
-      c = time.perf_counter()
-      worlds._record_world(out, i, reward, discount, last)  # pylint: disable=protected-access
-      record += time.perf_counter() - c
-      halves += b - a
-      observe += c - b
-    for part, seconds in zip(PARTS, (start - acting, physics - start, after - physics, halves,
-                                     observe, record)):
-      totals[part] += seconds
+    totals["policy"] += time.perf_counter() - acting
+    out = worlds.step(actions, part_seconds=totals)
     observation = worlds.reset(out.last) if out.last.any() else out.observation
   return {part: seconds / steps / n * 1e6 for part, seconds in totals.items()}
 

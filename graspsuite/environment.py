@@ -103,6 +103,22 @@ class GraspEnvironment(composer.Environment):
       raise RuntimeError("the episode has ended: reset the environment before stepping it")
     self._hooks.before_step(self._physics_proxy, action, self._random_state)
 
+  @property
+  def before_step_is_the_tasks(self):
+    """True if no entity or extra hook acts before a step: the task's
+    ``before_step`` is all that :meth:`begin_step` does."""
+    hooks = self._hooks._before_step  # pylint: disable=protected-access
+    return not (hooks.entity_hooks or hooks.extra_hooks)
+
+  def begin_step_outside(self):
+    """:meth:`begin_step` for a driver that does the task's before-step work
+    itself (the batched backend commands many worlds' hands in one call):
+    checks that the episode runs and counts the step as composer's hooks do.
+    Only while :attr:`before_step_is_the_tasks`."""
+    if self._reset_next_step:
+      raise RuntimeError("the episode has ended: reset the environment before stepping it")
+    self._hooks._episode_step_count += 1  # pylint: disable=protected-access
+
   def end_step(self, physics_is_divergent):
     """The second half: after-step hooks, reward, discount and episode end,
     exactly as :meth:`step`; returns ``(reward, discount, last)``."""

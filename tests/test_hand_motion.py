@@ -179,3 +179,37 @@ def _random_quaternion(rng):
   quaternion = rng.normal(size=4)
   return quaternion / np.linalg.norm(quaternion)
 
+
+
+def test_many_floating_hands_in_one_call_command_as_each_controller_does():
+  # Two sets of the same worlds: one commanded controller by controller, one
+  # through the batch; speeds past the bounds and into the rails included.
+  from graspsuite.control.motion_batch import FloatingMotionBatch
+  own, batched = [make_world("floating") for _ in range(3)], [make_world("floating") for _ in range(3)]
+  physics = [env.physics for env, _ in batched]
+  batch = FloatingMotionBatch([task.controller for _, task in batched], physics,
+                              batched[0][1].hand.finger_actuator_ids(physics[0]))
+  rng = np.random.default_rng(0)
+  unreachable = 0
+  for t in range(300):
+    commands = rng.uniform(-1.5, 1.5, size=(3, 4))
+    commands[:, :2] += 1.2 if t < 150 else -1.2  # drives every hand into its rails
+    torques = rng.uniform(-2.0, 2.0, size=(3, 3))
+    for (env, task), command, torque in zip(own, commands, torques):
+      task.controller.command(env.physics, *command[:3], vz=command[3])
+      task.hand.set_finger_torques(env.physics, torque)
+    batch.command(commands, torques)
+    for (env_a, task_a), (env_b, task_b) in zip(own, batched):
+      np.testing.assert_array_equal(env_a.physics.data.act, env_b.physics.data.act)
+      np.testing.assert_array_equal(env_a.physics.data.ctrl, env_b.physics.data.ctrl)
+      np.testing.assert_array_equal(task_a.controller.joint_target, task_b.controller.joint_target)
+      np.testing.assert_array_equal(task_a.controller.target_position,
+                                    task_b.controller.target_position)
+      assert task_a.controller.status == task_b.controller.status
+      unreachable += task_b.controller.status.target_unreachable
+  assert unreachable > 100  # the rails held the hands for much of the run
+  with pytest.raises(ValueError, match=r"commands \(3, 4\)"):
+    batch.command(np.zeros((2, 4)), np.zeros((3, 3)))
+  env, task = make_world("arm")
+  with pytest.raises(ValueError, match="only floating-mount"):
+    FloatingMotionBatch([task.controller], [env.physics], task.hand.finger_actuator_ids(env.physics))

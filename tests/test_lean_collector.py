@@ -171,3 +171,25 @@ def test_an_overlapped_run_trains_and_differs(tmp_path):
   assert lean.keys() == overlapped.keys()
   assert all(torch.isfinite(value).all() for value in overlapped.values())
   assert any(not torch.equal(lean[key], overlapped[key]) for key in lean)
+
+
+def test_a_worker_killed_between_batches_stops_the_collector_with_the_reason():
+  # However the dead worker's pipe fails (a refused send, a reset or a closed
+  # read), the learner hears that a worker died.
+  import os  # pylint: disable=import-outside-toplevel
+  import signal  # pylint: disable=import-outside-toplevel
+  from agents.lean_collector import CollectorError  # pylint: disable=import-outside-toplevel
+  torch.manual_seed(0)
+  actor = make_agent(load_config())[0]
+  frames = WORKERS * WORLDS * STEPS
+  collector = LeanCollector(_worker_kwargs("static"), SamplingPolicy(actor), frames, frames * 3)
+  batches = iter(collector)
+  try:
+    next(batches)
+    process = collector._processes[0]  # pylint: disable=protected-access
+    os.kill(process.pid, signal.SIGKILL)
+    process.join(timeout=10)
+    with pytest.raises(CollectorError, match="a collector worker died"):
+      next(batches)
+  finally:
+    collector.shutdown()

@@ -6,7 +6,10 @@ code, in the same order per world; only the physics call changes. A control
 step is
 
 1. every world's before-step half (:meth:`GraspEnvironment.begin_step`: the
-   task's action handling, IK, set-points and pushes),
+   task's action handling, IK, set-points and pushes); floating hands are
+   commanded in one compiled call for all worlds
+   (:class:`~graspsuite.control.motion_batch.FloatingMotionBatch`, the kernel
+   each controller runs for itself),
 2. one call that advances every world's physics by its ten substeps on
    numba's threads, holding no Python lock
    (:class:`~graspsuite.batched.physics.MultiWorldStepper`),
@@ -26,11 +29,35 @@ task directly.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.batched.worlds import ComposerWorlds
+from graspsuite.control.motion_batch import FloatingMotionBatch
 from graspsuite.tasks.batch_state import BatchStateReader
+from graspsuite.tasks.grasp import GraspTask
+from graspsuite.tasks.grasp_world import clip_actions
+
+
+# The parts of a step, in order (BatchedGraspEnvironment.step's part_seconds).
+STEP_PARTS = ("before-step half", "physics", "measurements", "after-step half",
+              "policy observation")
+
+
+class _PartClock:
+  """Adds the time since the last lap to ``seconds[part]`` (nothing when None)."""
+
+  def __init__(self, seconds):
+    self._seconds = seconds
+    self._last = time.perf_counter() if seconds is not None else 0.0
+
+  def lap(self, part):
+    if self._seconds is not None:
+      now = time.perf_counter()
+      self._seconds[part] = self._seconds.get(part, 0.0) + now - self._last
+      self._last = now
 
 
 class BatchedGraspEnvironment(ComposerWorlds):
@@ -50,6 +77,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
     self._physics_threads = physics_threads
     self._stepper = None
     self._reader = None
+    self._motion = None
     self._stepped_datas = None
 
   def _after_reset(self, mask):
@@ -60,20 +88,59 @@ class BatchedGraspEnvironment(ComposerWorlds):
       models = [env.physics.model.ptr for env in self._envs]
       self._stepper = MultiWorldStepper(models, datas, self._envs[0].n_sub_steps,
                                         threads=self._physics_threads)
-      self._reader = BatchStateReader(self.tasks, [env.physics for env in self._envs])
+      physics = [env.physics for env in self._envs]
+      self._reader = BatchStateReader(self.tasks, physics)
+      tasks = self.tasks
+      self._motion = None
+      if (all(task.controller.is_floating for task in tasks)
+          and all(type(task).before_step is GraspTask.before_step for task in tasks)
+          and all(env.before_step_is_the_tasks for env in self._envs)):
+        self._motion = FloatingMotionBatch([task.controller for task in tasks], physics,
+                                           tasks[0].hand.finger_actuator_ids(physics[0]))
       self._stepped_datas = datas
 
-  def step(self, actions):
+  def step(self, actions, part_seconds=None):
+    """One control step of every world (see the module docstring).
+
+    ``part_seconds``: a dict to which the seconds of each part of the step
+    (:data:`STEP_PARTS`) are added, for benchmarks.
+    """
+    clock = _PartClock(part_seconds)
     actions = self._check_actions(actions)
     envs = self._envs
-    for env, action in zip(envs, actions):
-      env.begin_step(action)
+    if self._motion is None:
+      for env, action in zip(envs, actions):
+        env.begin_step(action)
+    else:
+      self._begin_floating_steps(actions)
+    clock.lap("before-step half")
     diverged = self._stepper.advance()
+    clock.lap("physics")
     self._reader.measure()
+    clock.lap("measurements")
     out = self._new_step()
     for i, env in enumerate(envs):
       reward, discount, last = env.end_step(bool(diverged[i]))
       self._record_world(out, i, reward, discount, last)
+    clock.lap("after-step half")
     out.observation[:] = self._reader.perceive()
     self._last_observation[:] = out.observation
+    clock.lap("policy observation")
     return out
+
+  def _begin_floating_steps(self, actions):
+    """Every world's before-step half, the floating hands commanded in one
+    call: what ``GraspTask.before_step`` does world by world (prepare the
+    action, clip it, command the hand and the fingers, apply the pushes)."""
+    prepared = np.empty_like(actions)
+    commands = np.empty((self.num_worlds, 4))
+    for i, env in enumerate(self._envs):
+      env.begin_step_outside()
+      task = env.task
+      prepared[i] = task.prepare_action(actions[i])
+      commands[i, 3] = task.lift_velocity
+    clipped = clip_actions(prepared, prepared.shape)
+    commands[:, :3] = clipped[:, :3]
+    self._motion.command(commands, clipped[:, 3:])
+    for env in self._envs:
+      env.task.apply_pushes(env.physics)

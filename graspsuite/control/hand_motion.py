@@ -15,9 +15,11 @@ import dataclasses
 import math
 import typing
 
+import numba
 import numpy as np
 
-from graspsuite.control.inverse_kinematics import ArmIK, FloatingIK
+from graspsuite.control.inverse_kinematics import (_REACH_TOLERANCE_POS, ArmIK, FloatingIK,
+                                                   floating_joints)
 from graspsuite.per_model import PerModel
 
 # Hand speed bounds of the seed paper (section State and Action Space).
@@ -59,11 +61,15 @@ class HandMotionController:
     self._control_dt = float(control_timestep)
     self._is_floating = hasattr(mount, "yaw_body")
     self._model_parts = PerModel(self._build_model_parts)
-    self.status = MotionStatus()
-    self._target_pos = np.zeros(3)
-    self._target_yaw = 0.0
-    self._q_start = None
-    self._q_end = None
+    # The state a control step carries to the next, in arrays that a compiled
+    # step updates in place (:func:`floating_command`, also for many hands at
+    # once: :class:`graspsuite.control.motion_batch.FloatingMotionBatch`).
+    self._target = np.zeros(4)  # palm target x, y, z (m) and yaw (rad)
+    joints = len(mount.joints)
+    self._q_start = np.zeros(joints)  # the set-points' ramp: from the last joint target
+    self._q_end = np.zeros(joints)  # to the new one
+    self._flags = np.zeros(3, dtype=np.bool_)  # MotionStatus of the last step
+    self._has_target = False
 
   def _build_model_parts(self, physics):
     """The IK solver and the servo actuator indices of the compiled model
@@ -82,16 +88,42 @@ class HandMotionController:
   # Accessors.
 
   @property
+  def status(self):
+    """:class:`MotionStatus` of the last control step (or reset)."""
+    limit, speed, unreachable = self._flags.tolist()
+    return MotionStatus(limit, speed, unreachable)
+
+  @property
   def target_position(self):
-    return self._target_pos.copy()
+    return self._target[:3].copy()
 
   @property
   def target_yaw(self):
-    return self._target_yaw
+    return float(self._target[3])
 
   @property
   def joint_target(self):
-    return None if self._q_end is None else self._q_end.copy()
+    return self._q_end.copy() if self._has_target else None
+
+  @property
+  def is_floating(self):
+    return self._is_floating
+
+  @property
+  def control_timestep(self):
+    """Seconds a command lasts (the set-points ramp over it)."""
+    return self._control_dt
+
+  def step_arrays(self, physics):
+    """What a floating mount's control step reads and updates in place, in
+    :func:`floating_command`'s order after the command: target, q_start, q_end,
+    flags, the IK geometry (origin, offset, rails) and the servo ids (act,
+    position, velocity). Valid until the model is recompiled."""
+    if not self._is_floating:
+      raise ValueError("only a floating mount's control step is one compiled call")
+    parts = self._model_parts(physics)
+    return ((self._target, self._q_start, self._q_end, self._flags) + parts.solver.geometry
+            + (parts.act_ids, parts.position_ids, parts.velocity_ids))
 
   # Control.
 
@@ -113,32 +145,37 @@ class HandMotionController:
         result = solver.solve(result.qpos, np.asarray(palm_position, dtype=float), float(yaw))
     joints.qpos = result.qpos
     joints.qvel = 0.0
-    self._target_pos = np.array(palm_position, dtype=float)
-    self._target_yaw = float(yaw)
-    self._q_start = result.qpos.copy()
-    self._q_end = result.qpos.copy()
-    self.status = MotionStatus(result.limit_reached, False, not result.reached)
+    self._target[:3] = np.asarray(palm_position, dtype=float)
+    self._target[3] = float(yaw)
+    self._q_start[:] = result.qpos
+    self._q_end[:] = result.qpos
+    self._has_target = True
+    self._flags[:] = (result.limit_reached, False, not result.reached)
     self._write_setpoints(physics, self._q_end, np.zeros_like(self._q_end))
     return result
 
   def command(self, physics, vx, vy, yaw_rate, vz=0.0):
     """Integrates one control step of hand velocity into new joint targets."""
+    if self._is_floating:
+      floating_command(float(vx), float(vy), float(yaw_rate), float(vz), self._control_dt,
+                       physics.data.act, physics.data.ctrl, *self.step_arrays(physics))
+      return
     vx = min(max(float(vx), -MAX_HAND_SPEED), MAX_HAND_SPEED)
     vy = min(max(float(vy), -MAX_HAND_SPEED), MAX_HAND_SPEED)
     yaw_rate = min(max(float(yaw_rate), -MAX_YAW_RATE), MAX_YAW_RATE)
     vz = min(max(float(vz), -MAX_LIFT_SPEED), MAX_LIFT_SPEED)
     solver = self._model_parts(physics).solver
     dt = self._control_dt
-    x, y, z = self._target_pos
+    x, y, z, last_yaw = self._target.tolist()
     target_pos = np.array([x + dt * vx, y + dt * vy, z + dt * vz])
-    target_yaw = self._target_yaw + dt * yaw_rate
+    target_yaw = last_yaw + dt * yaw_rate
     result = solver.solve(self._q_end, target_pos, target_yaw, dt=dt)
     unreachable = not result.reached
     limit_reached = result.limit_reached
     if unreachable:
       # Out of reach: hold the last reachable target rather than let the
       # target run away from the hand.
-      result = solver.solve(self._q_end, self._target_pos, self._target_yaw, dt=dt)
+      result = solver.solve(self._q_end, self._target[:3].copy(), last_yaw, dt=dt)
       limit_reached |= result.limit_reached
     elif result.speed_limited:
       # The arm cannot move that fast here: the target advances only as far
@@ -146,14 +183,15 @@ class HandMotionController:
       # stays as commanded; the yaw is unwrapped around the last target.
       position, rotation = solver.forward(result.qpos)
       heading = math.atan2(rotation[1, 2], rotation[0, 2])
-      self._target_pos = np.array([position[0], position[1], target_pos[2]])
-      turn = heading - self._target_yaw
-      self._target_yaw += math.atan2(math.sin(turn), math.cos(turn))
+      turn = heading - last_yaw
+      self._target[:] = (position[0], position[1], target_pos[2],
+                         last_yaw + math.atan2(math.sin(turn), math.cos(turn)))
     else:
-      self._target_pos, self._target_yaw = target_pos, target_yaw
-    self.status = MotionStatus(limit_reached, result.speed_limited, unreachable)
-    self._q_start = self._q_end
-    self._q_end = result.qpos
+      self._target[:3] = target_pos
+      self._target[3] = target_yaw
+    self._flags[:] = (limit_reached, result.speed_limited, unreachable)
+    self._q_start[:] = self._q_end
+    self._q_end[:] = result.qpos
     self._write_setpoints(physics, self._q_start, (self._q_end - self._q_start) / dt)
 
   def _write_setpoints(self, physics, q_anchor, qd_ref):
@@ -163,3 +201,51 @@ class HandMotionController:
     ctrl = physics.data.ctrl
     ctrl[parts.position_ids] = qd_ref
     ctrl[parts.velocity_ids] = qd_ref
+
+
+@numba.njit(cache=True)
+def _clip(value, bound):
+  """``min(max(value, -bound), bound)`` as Python computes it."""
+  if -bound > value:
+    value = -bound
+  if bound < value:
+    value = bound
+  return value
+
+
+@numba.njit(cache=True)
+def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end, flags, origin,
+                     offset, rails, act_ids, position_ids, velocity_ids):
+  """One control step of a floating mount's hand, in place.
+
+  Integrates the hand velocity (clipped to the paper's bounds) over ``dt``
+  into the palm ``target`` (x, y, z, yaw), solves the mount's joints in closed
+  form (:func:`~graspsuite.control.inverse_kinematics.floating_joints`) and
+  writes the servos' set-point ramp from ``q_end`` to the new joints into
+  ``act`` and ``ctrl`` (a ``mjData``'s arrays). An unreachable target (beyond
+  a rail) is not taken: the joints hold the last reachable one. ``flags``:
+  (a rail clipped a slide, speed limited (never here), target unreachable).
+  """
+  vx = _clip(vx, MAX_HAND_SPEED)
+  vy = _clip(vy, MAX_HAND_SPEED)
+  yaw_rate = _clip(yaw_rate, MAX_YAW_RATE)
+  vz = _clip(vz, MAX_LIFT_SPEED)
+  x, y, z = target[0] + dt * vx, target[1] + dt * vy, target[2] + dt * vz
+  yaw = target[3] + dt * yaw_rate
+  q = np.empty(q_end.shape[0])
+  error, limited = floating_joints(x, y, z, yaw, origin, offset, rails, q)
+  unreachable = not error <= _REACH_TOLERANCE_POS
+  if unreachable:
+    _, held = floating_joints(target[0], target[1], target[2], target[3], origin, offset, rails,
+                              q)
+    limited = limited or held
+  else:
+    target[0], target[1], target[2], target[3] = x, y, z, yaw
+  flags[0], flags[1], flags[2] = limited, False, unreachable
+  for k in range(q.shape[0]):
+    q_start[k] = q_end[k]
+    q_end[k] = q[k]
+    act[act_ids[k]] = q_start[k]
+    rate = (q_end[k] - q_start[k]) / dt
+    ctrl[position_ids[k]] = rate
+    ctrl[velocity_ids[k]] = rate

@@ -272,10 +272,7 @@ class FloatingIK:
     self._offset = rot.T @ (physics.bind(palm_site).xpos - bound_yaw.xpos)
     self._origin = bound_yaw.xpos - physics.bind(joints).qpos[:3]
     self._limits = np.asarray(joint_limits, dtype=float)
-    # Plain floats for the per-step solve (NumPy's per-call cost dominates at 3 numbers).
-    self._offset_tuple = tuple(float(v) for v in self._offset)
-    self._origin_tuple = tuple(float(v) for v in self._origin)
-    self._rails = [(float(low), float(high)) for low, high in self._limits[:3]]
+    self._rails = np.ascontiguousarray(self._limits[:3])
 
   def forward(self, qpos):
     pos = self._origin + qpos[:3] + _yaw_matrix(qpos[3]) @ self._offset
@@ -283,19 +280,44 @@ class FloatingIK:
 
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     del q_seed, dt  # Closed form; the servos bound the speed.
-    c, s = math.cos(target_yaw), math.sin(target_yaw)
-    ox, oy, oz = self._offset_tuple
     tx, ty, tz = (float(v) for v in target_pos)
-    # Slide joints = target - origin - R_z(yaw) offset, clipped to the rails.
-    wanted = (tx - self._origin_tuple[0] - (c * ox - s * oy),
-              ty - self._origin_tuple[1] - (s * ox + c * oy),
-              tz - self._origin_tuple[2] - oz)
-    clipped = [min(max(value, low), high)
-               for value, (low, high) in zip(wanted, self._rails)]
-    # The palm misses the target by exactly what the clip removed.
-    error = math.sqrt(sum((w - k) ** 2 for w, k in zip(wanted, clipped)))
-    q = np.array(clipped + [float(target_yaw)])
-    return IKResult(q, error, 0.0, clipped != list(wanted))
+    q = np.empty(4)
+    error, limited = floating_joints(tx, ty, tz, float(target_yaw), self._origin, self._offset,
+                                     self._rails, q)
+    return IKResult(q, error, 0.0, limited)
+
+  @property
+  def geometry(self):
+    """(origin (3,), palm offset in the yaw body (3,), rails (3, 2)) of :func:`floating_joints`."""
+    return self._origin, self._offset, self._rails
+
+
+@numba.njit(cache=True)
+def floating_joints(tx, ty, tz, yaw, origin, offset, rails, q):
+  """The floating mount's joints (x, y, z slides, yaw) that put the palm at
+  ``(tx, ty, tz)`` with heading ``yaw``: fills ``q`` (4,); returns (how far
+  the palm misses the target, m, whether a rail clipped a slide).
+
+  Slides = target - origin - R_z(yaw) offset, clipped to the ``rails``; the
+  palm then misses the target by exactly what the clip removed.
+  """
+  c, s = math.cos(yaw), math.sin(yaw)
+  ox, oy, oz = offset[0], offset[1], offset[2]
+  wanted = (tx - origin[0] - (c * ox - s * oy), ty - origin[1] - (s * ox + c * oy),
+            tz - origin[2] - oz)
+  error = 0.0
+  limited = False
+  for k in range(3):
+    value = wanted[k]
+    if rails[k, 0] > value:
+      value = rails[k, 0]
+    if rails[k, 1] < value:
+      value = rails[k, 1]
+    q[k] = value
+    error += (wanted[k] - value) * (wanted[k] - value)
+    limited = limited or value != wanted[k]
+  q[3] = yaw
+  return math.sqrt(error), limited
 
 
 def _yaw_matrix(yaw):

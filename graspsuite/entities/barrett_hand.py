@@ -285,6 +285,10 @@ class BarrettHand(composer.Entity):
     physics.bind(self._proximal_joints).qvel = 0.0
     physics.bind(self._distal_joints).qvel = 0.0
 
+  def finger_actuator_ids(self, physics):
+    """Actuator ids of the three finger base torques, in finger order."""
+    return self._actuator_ids(physics)
+
   def set_finger_torques(self, physics, torques):
     """Commands the three finger base torques, N m (the actuators clip them)."""
     # Through mjData: a bound write would mark the physics dirty and make the

@@ -373,15 +373,23 @@ class GraspTask(GraspWorld):
       start += duration
 
   def before_step(self, physics, action, random_state):
+    super().before_step(physics, self.prepare_action(action), random_state)
+    self.apply_pushes(physics)
+
+  def prepare_action(self, action):
+    """The first part of :meth:`before_step`: sets this step's lift speed
+    (:attr:`lift_velocity`) and returns the action as the world then applies
+    it (in the test phases the robot holds the hand's planar pose unless
+    ``test_hand_motion="policy"``; the fingers act as commanded)."""
     self.lift_velocity = LIFT_SPEED if self.phase == "lift" else 0.0
     if (self._test_hand_motion == "robot" and self.phase != "grasp"
         and np.shape(action) == ACTION_MINIMUM.shape):
       action = np.array(action, dtype=float)
-      action[_PLANAR] = 0.0  # the robot holds the hand's planar pose; fingers as commanded
-    super().before_step(physics, action, random_state)
-    self._apply_pushes(physics)
+      action[_PLANAR] = 0.0
+    return action
 
-  def _apply_pushes(self, physics):
+  def apply_pushes(self, physics):
+    """The last part of :meth:`before_step`: this step's pushes on the object."""
     # Forces act over whole control steps: a 0.3 s push spans 15 steps.
     time = self._step * self.control_timestep + 1e-9
     force = np.zeros(3)

@@ -58,6 +58,16 @@ ACTION_MINIMUM = np.array([-MAX_HAND_SPEED, -MAX_HAND_SPEED, -MAX_YAW_RATE]
 ACTION_MAXIMUM = -ACTION_MINIMUM
 
 
+def clip_actions(actions, shape):
+  """``actions`` (of ``shape``: one action, or one per world) as floats clipped
+  to the action bounds; a ValueError names any that is not finite."""
+  actions = np.asarray(actions, dtype=float)
+  if actions.shape != tuple(shape) or not np.isfinite(actions).all():
+    raise ValueError(f"action must be {len(ACTION_NAMES)} finite numbers "
+                     f"({', '.join(ACTION_NAMES)}), got {actions!r}")
+  return np.minimum(np.maximum(actions, ACTION_MINIMUM), ACTION_MAXIMUM)
+
+
 class GraspWorld(composer.Task):
   """Arena + mount + Barrett Hand + prop, driven by the paper's actions.
 
@@ -165,11 +175,7 @@ class GraspWorld(composer.Task):
 
   def before_step(self, physics, action, random_state):
     del random_state  # Unused.
-    action = np.asarray(action, dtype=float)
-    if action.shape != ACTION_MINIMUM.shape or not np.isfinite(action).all():
-      raise ValueError(f"action must be {len(ACTION_NAMES)} finite numbers "
-                       f"({', '.join(ACTION_NAMES)}), got {action!r}")
-    action = np.minimum(np.maximum(action, ACTION_MINIMUM), ACTION_MAXIMUM)
+    action = clip_actions(action, ACTION_MINIMUM.shape)
     vx, vy, yaw_rate = action[:3].tolist()
     self._controller.command(physics, vx, vy, yaw_rate, vz=self.lift_velocity)
     self._hand.set_finger_torques(physics, action[3:])

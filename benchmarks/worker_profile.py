@@ -55,7 +55,8 @@ def profile_parts(env, draw, steps):
   worlds = env.worlds
   n = worlds.num_worlds
   observation = worlds.reset()
-  worlds.step(_act(draw, observation))  # compiles the physics kernel
+  for _ in range(2):  # compiles the physics kernel and the step-state lists' methods
+    observation = worlds.step(_act(draw, observation)).observation
   observation = worlds.reset()
   totals = dict.fromkeys(PARTS, 0.0)
   for _ in range(steps):

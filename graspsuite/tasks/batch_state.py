@@ -120,6 +120,7 @@ class BatchStateReader:
     self._hulls = hulls
     self._facets_seen = [hull.facets for hull in hulls]
     self._facets = typed.List(self._facets_seen)
+    self._facets[0] = self._facets_seen[0]  # compiles the list's item setter now, not mid-run
     self._tolerance = hulls[0].tolerance
     self._contact_start = np.zeros(len(tasks) + 1, dtype=np.int64)
 

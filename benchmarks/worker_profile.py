@@ -14,7 +14,7 @@ per step of all worlds a plain loop (policy + worlds) against TorchRL's
 collectors use it) and against the lean collector's worker loop with each
 draw.
 
-    python benchmarks/worker_profile.py [--worlds 8] [--steps 600]
+    python benchmarks/worker_profile.py [--worlds 8] [--steps 600] [--mount arm|floating]
 """
 
 from __future__ import annotations
@@ -116,10 +116,14 @@ def main():
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--worlds", type=int, default=8)
   parser.add_argument("--steps", type=int, default=600)
+  parser.add_argument("--mount", choices=("arm", "floating"), default=None,
+                      help="the mount (default: the default config's)")
   args = parser.parse_args()
   torch.set_num_threads(1)
   torch.manual_seed(0)
   config = load_config()
+  if args.mount is not None:
+    config.env.task_kwargs.mount = args.mount
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
   policy = _policy(config)
   draws = {kind: make_draw(policy, kind) for kind in DRAWS}

@@ -181,19 +181,20 @@ def _random_quaternion(rng):
 
 
 
-def test_many_floating_hands_in_one_call_command_as_each_controller_does():
+@pytest.mark.parametrize("mount", ["floating", "arm"])
+def test_many_hands_in_one_call_command_as_each_controller_does(mount):
   # Two sets of the same worlds: one commanded controller by controller, one
-  # through the batch; speeds past the bounds and into the rails included.
-  from graspsuite.control.motion_batch import FloatingMotionBatch
-  own, batched = [make_world("floating") for _ in range(3)], [make_world("floating") for _ in range(3)]
+  # through the batch; speeds past the bounds and targets out of reach included.
+  from graspsuite.control.motion_batch import MotionBatch  # pylint: disable=import-outside-toplevel
+  own, batched = [make_world(mount) for _ in range(3)], [make_world(mount) for _ in range(3)]
   physics = [env.physics for env, _ in batched]
-  batch = FloatingMotionBatch([task.controller for _, task in batched], physics,
-                              batched[0][1].hand.finger_actuator_ids(physics[0]))
+  batch = MotionBatch([task.controller for _, task in batched], physics,
+                      batched[0][1].hand.finger_actuator_ids(physics[0]))
   rng = np.random.default_rng(0)
-  unreachable = 0
+  flags = np.zeros(3)
   for t in range(300):
     commands = rng.uniform(-1.5, 1.5, size=(3, 4))
-    commands[:, :2] += 1.2 if t < 150 else -1.2  # drives every hand into its rails
+    commands[:, :2] += 1.2 if t < 150 else -1.2  # drives every hand to the edge of its reach
     torques = rng.uniform(-2.0, 2.0, size=(3, 3))
     for (env, task), command, torque in zip(own, commands, torques):
       task.controller.command(env.physics, *command[:3], vz=command[3])
@@ -205,11 +206,15 @@ def test_many_floating_hands_in_one_call_command_as_each_controller_does():
       np.testing.assert_array_equal(task_a.controller.joint_target, task_b.controller.joint_target)
       np.testing.assert_array_equal(task_a.controller.target_position,
                                     task_b.controller.target_position)
-      assert task_a.controller.status == task_b.controller.status
-      unreachable += task_b.controller.status.target_unreachable
-  assert unreachable > 100  # the rails held the hands for much of the run
+      status = task_b.controller.status
+      assert task_a.controller.status == status
+      flags += (status.joint_limit_reached, status.speed_limited, status.target_unreachable)
+  assert flags[2] > 30  # the edge of the reach held the hands back, and
+  if mount == "arm":  # the arm's joints at their speed and position limits
+    assert flags[1] > 30 and flags[0] > 0
   with pytest.raises(ValueError, match=r"commands \(3, 4\)"):
     batch.command(np.zeros((2, 4)), np.zeros((3, 3)))
-  env, task = make_world("arm")
-  with pytest.raises(ValueError, match="only floating-mount"):
-    FloatingMotionBatch([task.controller], [env.physics], task.hand.finger_actuator_ids(env.physics))
+  other = make_world("arm" if mount == "floating" else "floating")[1]
+  with pytest.raises(ValueError, match="all be on floating mounts or all on arms"):
+    MotionBatch([batched[0][1].controller, other.controller], physics[:1] + [physics[0]],
+                batched[0][1].hand.finger_actuator_ids(physics[0]))

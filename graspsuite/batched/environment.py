@@ -6,9 +6,9 @@ code, in the same order per world; only the physics call changes. A control
 step is
 
 1. every world's before-step half (:meth:`GraspEnvironment.begin_step`: the
-   task's action handling, IK, set-points and pushes); floating hands are
-   commanded in one compiled call for all worlds
-   (:class:`~graspsuite.control.motion_batch.FloatingMotionBatch`, the kernel
+   task's action handling, IK, set-points and pushes), the hands of all
+   worlds commanded in one compiled call
+   (:class:`~graspsuite.control.motion_batch.MotionBatch`, over the kernel
    each controller runs for itself),
 2. one call that advances every world's physics by its ten substeps on
    numba's threads, holding no Python lock
@@ -35,7 +35,7 @@ import numpy as np
 
 from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.batched.worlds import ComposerWorlds
-from graspsuite.control.motion_batch import FloatingMotionBatch
+from graspsuite.control.motion_batch import MotionBatch
 from graspsuite.tasks.batch_state import BatchStateReader
 from graspsuite.tasks.grasp import GraspTask
 from graspsuite.tasks.grasp_world import clip_actions
@@ -92,11 +92,10 @@ class BatchedGraspEnvironment(ComposerWorlds):
       self._reader = BatchStateReader(self.tasks, physics)
       tasks = self.tasks
       self._motion = None
-      if (all(task.controller.is_floating for task in tasks)
-          and all(type(task).before_step is GraspTask.before_step for task in tasks)
+      if (all(type(task).before_step is GraspTask.before_step for task in tasks)
           and all(env.before_step_is_the_tasks for env in self._envs)):
-        self._motion = FloatingMotionBatch([task.controller for task in tasks], physics,
-                                           tasks[0].hand.finger_actuator_ids(physics[0]))
+        self._motion = MotionBatch([task.controller for task in tasks], physics,
+                                   tasks[0].hand.finger_actuator_ids(physics[0]))
       self._stepped_datas = datas
 
   def step(self, actions, part_seconds=None):
@@ -112,7 +111,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
       for env, action in zip(envs, actions):
         env.begin_step(action)
     else:
-      self._begin_floating_steps(actions)
+      self._begin_steps_in_one_call(actions)
     clock.lap("before-step half")
     diverged = self._stepper.advance()
     clock.lap("physics")
@@ -128,9 +127,8 @@ class BatchedGraspEnvironment(ComposerWorlds):
     clock.lap("policy observation")
     return out
 
-  def _begin_floating_steps(self, actions):
-    """Every world's before-step half, the floating hands commanded in one
-    call: what ``GraspTask.before_step`` does world by world (prepare the
+  def _begin_steps_in_one_call(self, actions):
+    """Every world's before-step half, the hands commanded in one call: what ``GraspTask.before_step`` does world by world (prepare the
     action, clip it, command the hand and the fingers, apply the pushes)."""
     prepared = np.empty_like(actions)
     commands = np.empty((self.num_worlds, 4))

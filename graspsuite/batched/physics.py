@@ -18,32 +18,14 @@ test ``Physics.check_invalid_state`` makes.
 
 from __future__ import annotations
 
-import ctypes
 import functools
-import glob
-import os
 
 import mujoco
 import numba
 import numpy as np
 from numba import typed
 
-
-@functools.lru_cache(maxsize=None)
-def _library():
-  """The MuJoCo shared library the Python bindings load."""
-  folder = os.path.dirname(mujoco.__file__)
-  candidates = sorted(glob.glob(os.path.join(folder, "libmujoco.so*"))
-                      + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
-                      + glob.glob(os.path.join(folder, "mujoco*.dll")))
-  if not candidates:
-    raise ImportError(f"no MuJoCo shared library next to {mujoco.__file__}")
-  library = ctypes.CDLL(candidates[0])
-  for name in ("mj_step", "mj_step1", "mj_step2"):
-    function = getattr(library, name)
-    function.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    function.restype = None
-  return library
+from graspsuite import mujoco_functions
 
 
 @functools.lru_cache(maxsize=None)
@@ -57,7 +39,7 @@ def _compiled():
     # OpenMP's spinning threads lose 2.3-2.7x when the cores are busy
     # (16 worlds on 2 loaded cores; docs/performance.md).
     numba.config.THREADING_LAYER = "workqueue"
-  library = _library()
+  library = mujoco_functions.library()
   mj_step, mj_step1, mj_step2 = library.mj_step, library.mj_step1, library.mj_step2
 
   def advance_one(model, data, warnings, substeps, rk4):

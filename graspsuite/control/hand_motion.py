@@ -12,13 +12,16 @@ velocity as feed-forward: no Python runs per physics step.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import typing
 
 import numba
 import numpy as np
 
-from graspsuite.control.inverse_kinematics import (_REACH_TOLERANCE_POS, ArmIK, FloatingIK,
+from graspsuite import mujoco_functions
+from graspsuite.control.inverse_kinematics import (_REACH_TOLERANCE_POS, _REACH_TOLERANCE_ROT,
+                                                   ArmIK, FloatingIK, arm_solver,
                                                    floating_joints)
 from graspsuite.per_model import PerModel
 
@@ -62,8 +65,8 @@ class HandMotionController:
     self._is_floating = hasattr(mount, "yaw_body")
     self._model_parts = PerModel(self._build_model_parts)
     # The state a control step carries to the next, in arrays that a compiled
-    # step updates in place (:func:`floating_command`, also for many hands at
-    # once: :class:`graspsuite.control.motion_batch.FloatingMotionBatch`).
+    # step updates in place (:func:`floating_command`, :func:`arm_command_kernel`;
+    # also for many hands at once: :class:`graspsuite.control.motion_batch.MotionBatch`).
     self._target = np.zeros(4)  # palm target x, y, z (m) and yaw (rad)
     joints = len(mount.joints)
     self._q_start = np.zeros(joints)  # the set-points' ramp: from the last joint target
@@ -115,14 +118,16 @@ class HandMotionController:
     return self._control_dt
 
   def step_arrays(self, physics):
-    """What a floating mount's control step reads and updates in place, in
-    :func:`floating_command`'s order after the command: target, q_start, q_end,
-    flags, the IK geometry (origin, offset, rails) and the servo ids (act,
-    position, velocity). Valid until the model is recompiled."""
-    if not self._is_floating:
-      raise ValueError("only a floating mount's control step is one compiled call")
+    """What this mount's compiled control step (:func:`floating_command`, or
+    :func:`arm_command_kernel`'s) reads and updates in place, in its order
+    after the ``mjData`` arrays: target, q_start, q_end, flags, the IK's
+    arguments (the floating mount's geometry, the arm solver's
+    :attr:`~graspsuite.control.inverse_kinematics.ArmIK.kernel_arguments`)
+    and the servo ids (act, position, velocity). Valid until the model is
+    recompiled."""
     parts = self._model_parts(physics)
-    return ((self._target, self._q_start, self._q_end, self._flags) + parts.solver.geometry
+    solver = parts.solver.geometry if self._is_floating else parts.solver.kernel_arguments
+    return ((self._target, self._q_start, self._q_end, self._flags) + tuple(solver)
             + (parts.act_ids, parts.position_ids, parts.velocity_ids))
 
   # Control.
@@ -156,43 +161,9 @@ class HandMotionController:
 
   def command(self, physics, vx, vy, yaw_rate, vz=0.0):
     """Integrates one control step of hand velocity into new joint targets."""
-    if self._is_floating:
-      floating_command(float(vx), float(vy), float(yaw_rate), float(vz), self._control_dt,
-                       physics.data.act, physics.data.ctrl, *self.step_arrays(physics))
-      return
-    vx = min(max(float(vx), -MAX_HAND_SPEED), MAX_HAND_SPEED)
-    vy = min(max(float(vy), -MAX_HAND_SPEED), MAX_HAND_SPEED)
-    yaw_rate = min(max(float(yaw_rate), -MAX_YAW_RATE), MAX_YAW_RATE)
-    vz = min(max(float(vz), -MAX_LIFT_SPEED), MAX_LIFT_SPEED)
-    solver = self._model_parts(physics).solver
-    dt = self._control_dt
-    x, y, z, last_yaw = self._target.tolist()
-    target_pos = np.array([x + dt * vx, y + dt * vy, z + dt * vz])
-    target_yaw = last_yaw + dt * yaw_rate
-    result = solver.solve(self._q_end, target_pos, target_yaw, dt=dt)
-    unreachable = not result.reached
-    limit_reached = result.limit_reached
-    if unreachable:
-      # Out of reach: hold the last reachable target rather than let the
-      # target run away from the hand.
-      result = solver.solve(self._q_end, self._target[:3].copy(), last_yaw, dt=dt)
-      limit_reached |= result.limit_reached
-    elif result.speed_limited:
-      # The arm cannot move that fast here: the target advances only as far
-      # as the joints got, so it never runs ahead of the hand. The height
-      # stays as commanded; the yaw is unwrapped around the last target.
-      position, rotation = solver.forward(result.qpos)
-      heading = math.atan2(rotation[1, 2], rotation[0, 2])
-      turn = heading - last_yaw
-      self._target[:] = (position[0], position[1], target_pos[2],
-                         last_yaw + math.atan2(math.sin(turn), math.cos(turn)))
-    else:
-      self._target[:3] = target_pos
-      self._target[3] = target_yaw
-    self._flags[:] = (limit_reached, result.speed_limited, unreachable)
-    self._q_start[:] = self._q_end
-    self._q_end[:] = result.qpos
-    self._write_setpoints(physics, self._q_start, (self._q_end - self._q_start) / dt)
+    step = floating_command if self._is_floating else arm_command_kernel()
+    step(float(vx), float(vy), float(yaw_rate), float(vz), self._control_dt, physics.data.act,
+         physics.data.ctrl, *self.step_arrays(physics))
 
   def _write_setpoints(self, physics, q_anchor, qd_ref):
     """Set-points start at ``q_anchor`` and move at ``qd_ref`` until the next call."""
@@ -249,3 +220,64 @@ def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end
     rate = (q_end[k] - q_start[k]) / dt
     ctrl[position_ids[k]] = rate
     ctrl[velocity_ids[k]] = rate
+
+
+@functools.lru_cache(maxsize=None)
+def arm_command_kernel():
+  """The arm's compiled control step (it calls MuJoCo's C functions, so it
+  compiles on first use in each process): ``arm_command(vx, vy, yaw_rate,
+  vz, dt, act, ctrl, *controller.step_arrays(physics))``.
+
+  As :func:`floating_command`, with the damped least-squares IK
+  (:func:`~graspsuite.control.inverse_kinematics.arm_solver`): an
+  unreachable target is not taken (the joints go towards the last reachable
+  one), and where the joint speed limits slowed the step the target advances
+  only as far as the joints got (at the commanded height; the yaw unwrapped
+  around the last target), so it never runs ahead of the hand.
+  """
+  solve = arm_solver()
+  kinematics = mujoco_functions.library().mj_kinematics
+
+  @numba.njit(nogil=True)
+  def arm_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end, flags, model,
+                  data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac, jac_rows,
+                  inverse_speed, home, lower, upper, damping, act_ids, position_ids,
+                  velocity_ids):
+    vx = _clip(vx, MAX_HAND_SPEED)
+    vy = _clip(vy, MAX_HAND_SPEED)
+    yaw_rate = _clip(yaw_rate, MAX_YAW_RATE)
+    vz = _clip(vz, MAX_LIFT_SPEED)
+    x, y, z = target[0] + dt * vx, target[1] + dt * vy, target[2] + dt * vz
+    yaw = target[3] + dt * yaw_rate
+    q = np.empty(q_end.shape[0])
+    position_error, rotation_error, limited, speed_limited = solve(
+        model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac, jac_rows,
+        inverse_speed, home, lower, upper, damping, q_end, x, y, z, yaw, dt, q)
+    unreachable = not (position_error <= _REACH_TOLERANCE_POS
+                       and rotation_error <= _REACH_TOLERANCE_ROT)
+    if unreachable:
+      _, _, held, speed_limited = solve(
+          model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac,
+          jac_rows, inverse_speed, home, lower, upper, damping, q_end, target[0], target[1],
+          target[2], target[3], dt, q)
+      limited = limited or held
+    elif speed_limited:
+      for k in range(qpos_index.shape[0]):  # the palm where the joints got
+        qpos[qpos_index[k]] = q[k]
+      kinematics(model, data)
+      heading = math.atan2(site_xmat[site_id, 5], site_xmat[site_id, 2])
+      turn = heading - target[3]
+      target[0], target[1], target[2] = site_xpos[site_id, 0], site_xpos[site_id, 1], z
+      target[3] = target[3] + math.atan2(math.sin(turn), math.cos(turn))
+    else:
+      target[0], target[1], target[2], target[3] = x, y, z, yaw
+    flags[0], flags[1], flags[2] = limited, speed_limited, unreachable
+    for k in range(q.shape[0]):
+      q_start[k] = q_end[k]
+      q_end[k] = q[k]
+      act[act_ids[k]] = q_start[k]
+      rate = (q_end[k] - q_start[k]) / dt
+      ctrl[position_ids[k]] = rate
+      ctrl[velocity_ids[k]] = rate
+
+  return arm_command

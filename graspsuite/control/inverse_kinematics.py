@@ -11,11 +11,14 @@ the new pose target (deterministic, independent of contact dynamics).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import mujoco
 import numba
 import numpy as np
+
+from graspsuite import mujoco_functions
 
 # Damping of the least-squares solve (m): keeps steps bounded near singularities.
 _DLS_DAMPING = 1e-2
@@ -194,6 +197,10 @@ class ArmIK:
     self._inverse_speed = 1.0 / np.asarray(speed_limits, dtype=float)
     self._home = np.asarray(home_qpos, dtype=float)
     self._jac = np.zeros((6, model.nv))  # rows: translation, rotation
+    # Addresses of its translation and rotation halves, for mj_jacSite.
+    self._jac_rows = np.array([self._jac.ctypes.data, self._jac[3:].ctypes.data], dtype=np.int64)
+    self._qpos_index = np.asarray(bound.qposadr, dtype=np.int64).reshape(-1)
+    self._dof_index = np.asarray(bound.dofadr, dtype=np.int64).reshape(-1)
     self._damping = _DLS_DAMPING ** 2
 
   def forward(self, qpos):
@@ -206,11 +213,6 @@ class ArmIK:
     self._data.qpos[self._qpos_adr] = qpos
     mujoco.mj_kinematics(self._model, self._data)
 
-  def _pose_error(self, target_pos, target_rot):
-    """Pose error (6,) of the palm at the last ``_kinematics``."""
-    data, site = self._data, self._site_id
-    return _pose_error_kernel(data.site_xpos[site], data.site_xmat[site], target_pos, target_rot)
-
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     """Joint angles that put the palm at ``target_pos`` with heading ``target_yaw``.
 
@@ -221,32 +223,74 @@ class ArmIK:
       dt: if given, the step from ``q_seed`` is bounded by the joint speed
         limits over ``dt`` seconds.
     """
-    target_rot = palm_rotation(target_yaw)
-    target_pos = np.asarray(target_pos, dtype=float)
-    q_seed = np.asarray(q_seed, dtype=float)
+    tx, ty, tz = (float(v) for v in target_pos)
+    q = np.empty(len(self._home))
+    position_error, rotation_error, limited, speed_limited = arm_solver()(
+        *self.kernel_arguments, np.asarray(q_seed, dtype=float), tx, ty, tz, float(target_yaw),
+        -1.0 if dt is None else float(dt), q)
+    return IKResult(q, position_error, rotation_error, limited, speed_limited)
+
+  @property
+  def kernel_arguments(self):
+    """The leading arguments of :func:`arm_solver`'s kernel for this solver:
+    its scratch model and data (addresses and arrays), ids, Jacobian and limits."""
+    data = self._data
+    return (self._model._address, data._address, data.qpos, data.site_xpos, data.site_xmat,  # pylint: disable=protected-access
+            self._qpos_index, self._dof_index, self._site_id, self._jac, self._jac_rows,
+            self._inverse_speed, self._home, self._lower, self._upper, self._damping)
+
+
+@functools.lru_cache(maxsize=None)
+def arm_solver():
+  """The compiled :meth:`ArmIK.solve` (it calls MuJoCo's C functions, so it
+  compiles on first use in each process): ``solve(*ik.kernel_arguments,
+  q_seed, tx, ty, tz, yaw, dt, q_out)`` fills ``q_out`` and returns
+  (position error, rotation error, limited, speed limited); ``dt <= 0``
+  leaves the speed unbounded."""
+  library = mujoco_functions.library()
+  kinematics, com_pos, jac_site = library.mj_kinematics, library.mj_comPos, library.mj_jacSite
+
+  @numba.njit(nogil=True)
+  def solve(model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac,
+            jac_rows, inverse_speed, home, lower, upper, damping, q_seed, tx, ty, tz, yaw, dt,
+            q_out):
+    # ArmIK.solve's steps: Newton passes of damped least squares from q_seed,
+    # the residual at the result, the joint speed bound over dt (if dt > 0).
+    c, s = math.cos(yaw), math.sin(yaw)
+    target_rot = np.array([[-s, 0.0, c], [c, 0.0, s], [0.0, 1.0, 0.0]])
+    target_pos = np.array([tx, ty, tz])
+    columns = np.empty((6, dof_index.shape[0]))
     q = q_seed
     limited = False
     for _ in range(_NEWTON_ITERATIONS):
-      self._kinematics(q)
-      error = self._pose_error(target_pos, target_rot)
-      mujoco.mj_comPos(self._model, self._data)
-      mujoco.mj_jacSite(self._model, self._data, self._jac[:3], self._jac[3:], self._site_id)
-      q, clipped = _dls_step(self._jac[:, self._dof_adr], error, q, self._home, self._lower,
-                             self._upper, self._damping, _POSTURE_GAIN)
+      for k in range(qpos_index.shape[0]):
+        qpos[qpos_index[k]] = q[k]
+      kinematics(model, data)
+      error = _pose_error_kernel(site_xpos[site_id], site_xmat[site_id], target_pos, target_rot)
+      com_pos(model, data)
+      jac_site(model, data, jac_rows[0], jac_rows[1], site_id)
+      for i in range(6):
+        for k in range(dof_index.shape[0]):
+          columns[i, k] = jac[i, dof_index[k]]
+      q, clipped = _dls_step(columns, error, q, home, lower, upper, damping, _POSTURE_GAIN)
       limited = limited or clipped
-    # Reachability is judged on the full step; the speed bound only slows it.
-    self._kinematics(q)
-    error = self._pose_error(target_pos, target_rot)
+    for k in range(qpos_index.shape[0]):
+      qpos[qpos_index[k]] = q[k]
+    kinematics(model, data)
+    error = _pose_error_kernel(site_xpos[site_id], site_xmat[site_id], target_pos, target_rot)
     position_error = math.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
     rotation_error = math.sqrt(error[3] ** 2 + error[4] ** 2 + error[5] ** 2)
     speed_limited = False
-    if dt is not None:
+    if dt > 0.0:
       step = q - q_seed
-      ratio = float((np.abs(step) * self._inverse_speed).max()) / dt
+      ratio = (np.abs(step) * inverse_speed).max() / dt
       if ratio > 1.0:
         q = q_seed + step / ratio
         speed_limited = True
-    return IKResult(q, position_error, rotation_error, limited, speed_limited)
+    q_out[:] = q
+    return position_error, rotation_error, limited, speed_limited
+
+  return solve
 
 
 def _as_index(addresses):

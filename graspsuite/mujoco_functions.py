@@ -1,42 +1,45 @@
-"""MuJoCo's C functions for compiled callers.
+"""MuJoCo's C functions for compiled (numba) kernels.
 
-numba cannot call the Python bindings, but it can call C functions loaded
-with ``ctypes``: :func:`library` is the shared library the bindings load,
-with the signatures of the functions the compiled kernels call (every
-pointer as ``void*``: kernels pass the ``_address`` of an ``MjModel`` or
-``MjData`` and ``array.ctypes.data`` of a NumPy array). Kernels that call
-them cannot go into numba's on-disk cache; they compile on first use in
-each process.
+numba cannot call the Python bindings, but it can call C functions by name.
+The shared library the bindings load is made known to LLVM
+(``llvmlite``'s ``load_library_permanently``, at import) and each function
+the kernels call is declared as a numba ``ExternalFunction``, so those
+kernels compile once and go into numba's on-disk cache like any other.
+Pointers travel as int64 addresses (an ``MjModel``'s or ``MjData``'s
+``_address``, ``array.ctypes.data``), which the C calling conventions of the
+64-bit platforms MuJoCo supports pass exactly as they pass pointers.
 """
 
 from __future__ import annotations
 
-import ctypes
-import functools
 import glob
 import os
 
+import llvmlite.binding
 import mujoco
-
-# name: extra arguments after (const mjModel*, mjData*)
-_SIGNATURES = {
-    "mj_step": (), "mj_step1": (), "mj_step2": (), "mj_kinematics": (), "mj_comPos": (),
-    "mj_jacSite": (ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int),  # jacp, jacr, site id
-}
+from numba import types
 
 
-@functools.lru_cache(maxsize=None)
-def library():
-  """The MuJoCo shared library of the Python bindings, its used functions typed."""
+def _library_path():
   folder = os.path.dirname(mujoco.__file__)
   candidates = sorted(glob.glob(os.path.join(folder, "libmujoco.so*"))
                       + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
                       + glob.glob(os.path.join(folder, "mujoco*.dll")))
   if not candidates:
     raise ImportError(f"no MuJoCo shared library next to {mujoco.__file__}")
-  loaded = ctypes.CDLL(candidates[0])
-  for name, extra in _SIGNATURES.items():
-    function = getattr(loaded, name)
-    function.argtypes = [ctypes.c_void_p, ctypes.c_void_p, *extra]
-    function.restype = None
-  return loaded
+  return candidates[0]
+
+
+llvmlite.binding.load_library_permanently(_library_path())
+
+_ADDRESS = types.int64
+_MODEL_DATA = types.void(_ADDRESS, _ADDRESS)  # (const mjModel*, mjData*)
+
+mj_step = types.ExternalFunction("mj_step", _MODEL_DATA)
+mj_step1 = types.ExternalFunction("mj_step1", _MODEL_DATA)
+mj_step2 = types.ExternalFunction("mj_step2", _MODEL_DATA)
+mj_kinematics = types.ExternalFunction("mj_kinematics", _MODEL_DATA)
+mj_comPos = types.ExternalFunction("mj_comPos", _MODEL_DATA)  # pylint: disable=invalid-name
+# (m, d, jacp (3 x nv), jacr (3 x nv), site id)
+mj_jacSite = types.ExternalFunction(  # pylint: disable=invalid-name
+    "mj_jacSite", types.void(_ADDRESS, _ADDRESS, _ADDRESS, _ADDRESS, types.int32))

@@ -18,61 +18,55 @@ test ``Physics.check_invalid_state`` makes.
 
 from __future__ import annotations
 
-import functools
-
 import mujoco
 import numba
 import numpy as np
 from numba import typed
 
-from graspsuite import mujoco_functions
+from graspsuite.mujoco_functions import mj_step, mj_step1, mj_step2
 
 
-@functools.lru_cache(maxsize=None)
-def _compiled():
-  """(parallel kernel, serial kernel), compiled on first use (ctypes calls
-  cannot go into numba's on-disk cache)."""
+@numba.njit(nogil=True, cache=True)
+def _advance_one(model, data, warnings, substeps, rk4):
+  before = warnings.copy()
+  if rk4:
+    for _ in range(substeps):
+      mj_step(model, data)
+  else:
+    mj_step2(model, data)
+    for _ in range(substeps - 1):
+      mj_step(model, data)
+  mj_step1(model, data)
+  for k in range(warnings.shape[0]):
+    if warnings[k] > before[k]:
+      return True
+  return False
+
+
+@numba.njit(nogil=True, parallel=True, cache=True)
+def _advance_parallel(models, datas, warnings, substeps, rk4, worlds, diverged):
+  for k in numba.prange(worlds.shape[0]):
+    i = worlds[k]
+    diverged[i] = _advance_one(models[i], datas[i], warnings[i], substeps, rk4)
+
+
+@numba.njit(nogil=True, cache=True)
+def _advance_serial(models, datas, warnings, substeps, rk4, worlds, diverged):
+  for k in range(worlds.shape[0]):
+    i = worlds[k]
+    diverged[i] = _advance_one(models[i], datas[i], warnings[i], substeps, rk4)
+
+
+def _use_numbas_thread_pool():
+  """numba's own thread pool (its workqueue layer) rather than OpenMP, unless
+  ``NUMBA_THREADING_LAYER`` says otherwise; chosen at the first parallel call.
+
+  An OpenMP launch sets the calling thread's OpenMP thread count, which torch
+  shares (a process that set torch to one thread found two after a physics
+  call), and OpenMP's spinning threads lose 2.3-2.7x when the cores are busy
+  (16 worlds on 2 loaded cores; docs/performance.md)."""
   if numba.config.THREADING_LAYER == "default":  # NUMBA_THREADING_LAYER unset
-    # numba's own thread pool rather than OpenMP: an OpenMP launch sets the
-    # calling thread's OpenMP thread count, which torch shares (a process
-    # that set torch to one thread found two after a physics call), and
-    # OpenMP's spinning threads lose 2.3-2.7x when the cores are busy
-    # (16 worlds on 2 loaded cores; docs/performance.md).
     numba.config.THREADING_LAYER = "workqueue"
-  library = mujoco_functions.library()
-  mj_step, mj_step1, mj_step2 = library.mj_step, library.mj_step1, library.mj_step2
-
-  def advance_one(model, data, warnings, substeps, rk4):
-    before = warnings.copy()
-    if rk4:
-      for _ in range(substeps):
-        mj_step(model, data)
-    else:
-      mj_step2(model, data)
-      for _ in range(substeps - 1):
-        mj_step(model, data)
-    mj_step1(model, data)
-    for k in range(warnings.shape[0]):
-      if warnings[k] > before[k]:
-        return True
-    return False
-
-  advance_one = numba.njit(nogil=True)(advance_one)
-
-  @numba.njit(nogil=True, parallel=True)
-  def advance_parallel(models, datas, warnings, substeps, rk4, worlds, diverged):
-    for k in numba.prange(worlds.shape[0]):
-      i = worlds[k]
-      diverged[i] = advance_one(models[i], datas[i], warnings[i], substeps, rk4)
-
-  @numba.njit(nogil=True)
-  def advance_serial(models, datas, warnings, substeps, rk4, worlds, diverged):
-    for k in range(worlds.shape[0]):
-      i = worlds[k]
-      diverged[i] = advance_one(models[i], datas[i], warnings[i], substeps, rk4)
-
-  return advance_parallel, advance_serial
-
 
 
 class MultiWorldStepper:
@@ -110,19 +104,18 @@ class MultiWorldStepper:
   def advance(self, worlds=None):
     """Steps ``worlds`` (indices; default all) on numba's threads; returns the
     diverged flags of every world (valid for the stepped ones)."""
-    parallel, _ = _compiled()
+    _use_numbas_thread_pool()
     worlds = self._all if worlds is None else np.asarray(worlds, dtype=np.int64)
     if self._threads is not None:
       numba.set_num_threads(self._threads)
-    parallel(self._models, self._datas, self._warnings, self._substeps, self._rk4, worlds,
+    _advance_parallel(self._models, self._datas, self._warnings, self._substeps, self._rk4, worlds,
              self._diverged)
     return self._diverged
 
   def advance_serial(self, worlds=None):
     """Steps ``worlds`` one after the other in the calling thread, without the GIL
     (for a caller that runs its own threads)."""
-    _, serial = _compiled()
     worlds = self._all if worlds is None else np.asarray(worlds, dtype=np.int64)
-    serial(self._models, self._datas, self._warnings, self._substeps, self._rk4, worlds,
+    _advance_serial(self._models, self._datas, self._warnings, self._substeps, self._rk4, worlds,
            self._diverged)
     return self._diverged

@@ -12,17 +12,16 @@ velocity as feed-forward: no Python runs per physics step.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import typing
 
 import numba
 import numpy as np
 
-from graspsuite import mujoco_functions
 from graspsuite.control.inverse_kinematics import (_REACH_TOLERANCE_POS, _REACH_TOLERANCE_ROT,
-                                                   ArmIK, FloatingIK, arm_solver,
+                                                   ArmIK, FloatingIK, arm_solve,
                                                    floating_joints)
+from graspsuite.mujoco_functions import mj_kinematics
 from graspsuite.per_model import PerModel
 
 # Hand speed bounds of the seed paper (section State and Action Space).
@@ -65,7 +64,7 @@ class HandMotionController:
     self._is_floating = hasattr(mount, "yaw_body")
     self._model_parts = PerModel(self._build_model_parts)
     # The state a control step carries to the next, in arrays that a compiled
-    # step updates in place (:func:`floating_command`, :func:`arm_command_kernel`;
+    # step updates in place (:func:`floating_command`, :func:`arm_command`;
     # also for many hands at once: :class:`graspsuite.control.motion_batch.MotionBatch`).
     self._target = np.zeros(4)  # palm target x, y, z (m) and yaw (rad)
     joints = len(mount.joints)
@@ -119,7 +118,7 @@ class HandMotionController:
 
   def step_arrays(self, physics):
     """What this mount's compiled control step (:func:`floating_command`, or
-    :func:`arm_command_kernel`'s) reads and updates in place, in its order
+    :func:`arm_command`) reads and updates in place, in its order
     after the ``mjData`` arrays: target, q_start, q_end, flags, the IK's
     arguments (the floating mount's geometry, the arm solver's
     :attr:`~graspsuite.control.inverse_kinematics.ArmIK.kernel_arguments`)
@@ -161,7 +160,7 @@ class HandMotionController:
 
   def command(self, physics, vx, vy, yaw_rate, vz=0.0):
     """Integrates one control step of hand velocity into new joint targets."""
-    step = floating_command if self._is_floating else arm_command_kernel()
+    step = floating_command if self._is_floating else arm_command
     step(float(vx), float(vy), float(yaw_rate), float(vz), self._control_dt, physics.data.act,
          physics.data.ctrl, *self.step_arrays(physics))
 
@@ -222,62 +221,53 @@ def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end
     ctrl[velocity_ids[k]] = rate
 
 
-@functools.lru_cache(maxsize=None)
-def arm_command_kernel():
-  """The arm's compiled control step (it calls MuJoCo's C functions, so it
-  compiles on first use in each process): ``arm_command(vx, vy, yaw_rate,
-  vz, dt, act, ctrl, *controller.step_arrays(physics))``.
+@numba.njit(nogil=True, cache=True)
+def arm_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end, flags, model, data,
+                qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac, jac_rows,
+                inverse_speed, home, lower, upper, damping, act_ids, position_ids, velocity_ids):
+  """One control step of an arm-mounted hand, in place: ``arm_command(vx, vy,
+  yaw_rate, vz, dt, act, ctrl, *controller.step_arrays(physics))``.
 
   As :func:`floating_command`, with the damped least-squares IK
-  (:func:`~graspsuite.control.inverse_kinematics.arm_solver`): an
-  unreachable target is not taken (the joints go towards the last reachable
-  one), and where the joint speed limits slowed the step the target advances
-  only as far as the joints got (at the commanded height; the yaw unwrapped
-  around the last target), so it never runs ahead of the hand.
+  (:func:`~graspsuite.control.inverse_kinematics.arm_solve`): an unreachable
+  target is not taken (the joints go towards the last reachable one), and
+  where the joint speed limits slowed the step the target advances only as
+  far as the joints got (at the commanded height; the yaw unwrapped around
+  the last target), so it never runs ahead of the hand.
   """
-  solve = arm_solver()
-  kinematics = mujoco_functions.library().mj_kinematics
-
-  @numba.njit(nogil=True)
-  def arm_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end, flags, model,
-                  data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac, jac_rows,
-                  inverse_speed, home, lower, upper, damping, act_ids, position_ids,
-                  velocity_ids):
-    vx = _clip(vx, MAX_HAND_SPEED)
-    vy = _clip(vy, MAX_HAND_SPEED)
-    yaw_rate = _clip(yaw_rate, MAX_YAW_RATE)
-    vz = _clip(vz, MAX_LIFT_SPEED)
-    x, y, z = target[0] + dt * vx, target[1] + dt * vy, target[2] + dt * vz
-    yaw = target[3] + dt * yaw_rate
-    q = np.empty(q_end.shape[0])
-    position_error, rotation_error, limited, speed_limited = solve(
+  vx = _clip(vx, MAX_HAND_SPEED)
+  vy = _clip(vy, MAX_HAND_SPEED)
+  yaw_rate = _clip(yaw_rate, MAX_YAW_RATE)
+  vz = _clip(vz, MAX_LIFT_SPEED)
+  x, y, z = target[0] + dt * vx, target[1] + dt * vy, target[2] + dt * vz
+  yaw = target[3] + dt * yaw_rate
+  q = np.empty(q_end.shape[0])
+  position_error, rotation_error, limited, speed_limited = arm_solve(
+      model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac, jac_rows,
+      inverse_speed, home, lower, upper, damping, q_end, x, y, z, yaw, dt, q)
+  unreachable = not (position_error <= _REACH_TOLERANCE_POS
+                     and rotation_error <= _REACH_TOLERANCE_ROT)
+  if unreachable:
+    _, _, held, speed_limited = arm_solve(
         model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac, jac_rows,
-        inverse_speed, home, lower, upper, damping, q_end, x, y, z, yaw, dt, q)
-    unreachable = not (position_error <= _REACH_TOLERANCE_POS
-                       and rotation_error <= _REACH_TOLERANCE_ROT)
-    if unreachable:
-      _, _, held, speed_limited = solve(
-          model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac,
-          jac_rows, inverse_speed, home, lower, upper, damping, q_end, target[0], target[1],
-          target[2], target[3], dt, q)
-      limited = limited or held
-    elif speed_limited:
-      for k in range(qpos_index.shape[0]):  # the palm where the joints got
-        qpos[qpos_index[k]] = q[k]
-      kinematics(model, data)
-      heading = math.atan2(site_xmat[site_id, 5], site_xmat[site_id, 2])
-      turn = heading - target[3]
-      target[0], target[1], target[2] = site_xpos[site_id, 0], site_xpos[site_id, 1], z
-      target[3] = target[3] + math.atan2(math.sin(turn), math.cos(turn))
-    else:
-      target[0], target[1], target[2], target[3] = x, y, z, yaw
-    flags[0], flags[1], flags[2] = limited, speed_limited, unreachable
-    for k in range(q.shape[0]):
-      q_start[k] = q_end[k]
-      q_end[k] = q[k]
-      act[act_ids[k]] = q_start[k]
-      rate = (q_end[k] - q_start[k]) / dt
-      ctrl[position_ids[k]] = rate
-      ctrl[velocity_ids[k]] = rate
-
-  return arm_command
+        inverse_speed, home, lower, upper, damping, q_end, target[0], target[1], target[2],
+        target[3], dt, q)
+    limited = limited or held
+  elif speed_limited:
+    for k in range(qpos_index.shape[0]):  # the palm where the joints got
+      qpos[qpos_index[k]] = q[k]
+    mj_kinematics(model, data)
+    heading = math.atan2(site_xmat[site_id, 5], site_xmat[site_id, 2])
+    turn = heading - target[3]
+    target[0], target[1], target[2] = site_xpos[site_id, 0], site_xpos[site_id, 1], z
+    target[3] = target[3] + math.atan2(math.sin(turn), math.cos(turn))
+  else:
+    target[0], target[1], target[2], target[3] = x, y, z, yaw
+  flags[0], flags[1], flags[2] = limited, speed_limited, unreachable
+  for k in range(q.shape[0]):
+    q_start[k] = q_end[k]
+    q_end[k] = q[k]
+    act[act_ids[k]] = q_start[k]
+    rate = (q_end[k] - q_start[k]) / dt
+    ctrl[position_ids[k]] = rate
+    ctrl[velocity_ids[k]] = rate

@@ -11,14 +11,13 @@ the new pose target (deterministic, independent of contact dynamics).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import mujoco
 import numba
 import numpy as np
 
-from graspsuite import mujoco_functions
+from graspsuite.mujoco_functions import mj_comPos, mj_jacSite, mj_kinematics
 
 # Damping of the least-squares solve (m): keeps steps bounded near singularities.
 _DLS_DAMPING = 1e-2
@@ -225,14 +224,14 @@ class ArmIK:
     """
     tx, ty, tz = (float(v) for v in target_pos)
     q = np.empty(len(self._home))
-    position_error, rotation_error, limited, speed_limited = arm_solver()(
+    position_error, rotation_error, limited, speed_limited = arm_solve(
         *self.kernel_arguments, np.asarray(q_seed, dtype=float), tx, ty, tz, float(target_yaw),
         -1.0 if dt is None else float(dt), q)
     return IKResult(q, position_error, rotation_error, limited, speed_limited)
 
   @property
   def kernel_arguments(self):
-    """The leading arguments of :func:`arm_solver`'s kernel for this solver:
+    """The leading arguments of :func:`arm_solve` for this solver:
     its scratch model and data (addresses and arrays), ids, Jacobian and limits."""
     data = self._data
     return (self._model._address, data._address, data.qpos, data.site_xpos, data.site_xmat,  # pylint: disable=protected-access
@@ -240,57 +239,52 @@ class ArmIK:
             self._inverse_speed, self._home, self._lower, self._upper, self._damping)
 
 
-@functools.lru_cache(maxsize=None)
-def arm_solver():
-  """The compiled :meth:`ArmIK.solve` (it calls MuJoCo's C functions, so it
-  compiles on first use in each process): ``solve(*ik.kernel_arguments,
-  q_seed, tx, ty, tz, yaw, dt, q_out)`` fills ``q_out`` and returns
-  (position error, rotation error, limited, speed limited); ``dt <= 0``
-  leaves the speed unbounded."""
-  library = mujoco_functions.library()
-  kinematics, com_pos, jac_site = library.mj_kinematics, library.mj_comPos, library.mj_jacSite
+@numba.njit(nogil=True, cache=True)
+def arm_solve(model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac,
+              jac_rows, inverse_speed, home, lower, upper, damping, q_seed, tx, ty, tz, yaw, dt,
+              q_out):
+  """:meth:`ArmIK.solve` compiled: ``arm_solve(*ik.kernel_arguments, q_seed,
+  tx, ty, tz, yaw, dt, q_out)`` fills ``q_out`` and returns (position error,
+  rotation error, limited, speed limited); ``dt <= 0`` leaves the speed
+  unbounded.
 
-  @numba.njit(nogil=True)
-  def solve(model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac,
-            jac_rows, inverse_speed, home, lower, upper, damping, q_seed, tx, ty, tz, yaw, dt,
-            q_out):
-    # ArmIK.solve's steps: Newton passes of damped least squares from q_seed,
-    # the residual at the result, the joint speed bound over dt (if dt > 0).
-    c, s = math.cos(yaw), math.sin(yaw)
-    target_rot = np.array([[-s, 0.0, c], [c, 0.0, s], [0.0, 1.0, 0.0]])
-    target_pos = np.array([tx, ty, tz])
-    columns = np.empty((6, dof_index.shape[0]))
-    q = q_seed
-    limited = False
-    for _ in range(_NEWTON_ITERATIONS):
-      for k in range(qpos_index.shape[0]):
-        qpos[qpos_index[k]] = q[k]
-      kinematics(model, data)
-      error = _pose_error_kernel(site_xpos[site_id], site_xmat[site_id], target_pos, target_rot)
-      com_pos(model, data)
-      jac_site(model, data, jac_rows[0], jac_rows[1], site_id)
-      for i in range(6):
-        for k in range(dof_index.shape[0]):
-          columns[i, k] = jac[i, dof_index[k]]
-      q, clipped = _dls_step(columns, error, q, home, lower, upper, damping, _POSTURE_GAIN)
-      limited = limited or clipped
+  Newton passes of damped least squares from ``q_seed`` on the solver's
+  scratch ``mjData`` (MuJoCo's kinematics and site Jacobian), the residual at
+  the result, then the joint speed bound over ``dt``.
+  """
+  c, s = math.cos(yaw), math.sin(yaw)
+  target_rot = np.array([[-s, 0.0, c], [c, 0.0, s], [0.0, 1.0, 0.0]])  # palm_rotation(yaw)
+  target_pos = np.array([tx, ty, tz])
+  columns = np.empty((6, dof_index.shape[0]))
+  q = q_seed
+  limited = False
+  for _ in range(_NEWTON_ITERATIONS):
     for k in range(qpos_index.shape[0]):
       qpos[qpos_index[k]] = q[k]
-    kinematics(model, data)
+    mj_kinematics(model, data)
     error = _pose_error_kernel(site_xpos[site_id], site_xmat[site_id], target_pos, target_rot)
-    position_error = math.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
-    rotation_error = math.sqrt(error[3] ** 2 + error[4] ** 2 + error[5] ** 2)
-    speed_limited = False
-    if dt > 0.0:
-      step = q - q_seed
-      ratio = (np.abs(step) * inverse_speed).max() / dt
-      if ratio > 1.0:
-        q = q_seed + step / ratio
-        speed_limited = True
-    q_out[:] = q
-    return position_error, rotation_error, limited, speed_limited
-
-  return solve
+    mj_comPos(model, data)
+    mj_jacSite(model, data, jac_rows[0], jac_rows[1], np.int32(site_id))
+    for i in range(6):
+      for k in range(dof_index.shape[0]):
+        columns[i, k] = jac[i, dof_index[k]]
+    q, clipped = _dls_step(columns, error, q, home, lower, upper, damping, _POSTURE_GAIN)
+    limited = limited or clipped
+  for k in range(qpos_index.shape[0]):
+    qpos[qpos_index[k]] = q[k]
+  mj_kinematics(model, data)
+  error = _pose_error_kernel(site_xpos[site_id], site_xmat[site_id], target_pos, target_rot)
+  position_error = math.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
+  rotation_error = math.sqrt(error[3] ** 2 + error[4] ** 2 + error[5] ** 2)
+  speed_limited = False
+  if dt > 0.0:
+    step = q - q_seed
+    ratio = (np.abs(step) * inverse_speed).max() / dt
+    if ratio > 1.0:
+      q = q_seed + step / ratio
+      speed_limited = True
+  q_out[:] = q
+  return position_error, rotation_error, limited, speed_limited
 
 
 def _as_index(addresses):

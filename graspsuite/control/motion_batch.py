@@ -1,8 +1,8 @@
 """One control step of many hands in one compiled call.
 
 Each hand's step is its controller's own compiled step
-(:func:`~graspsuite.control.hand_motion.floating_command`, or the arm's
-:func:`~graspsuite.control.hand_motion.arm_command_kernel`) on the
+(:func:`~graspsuite.control.hand_motion.floating_command` or
+:func:`~graspsuite.control.hand_motion.arm_command`) on the
 controller's state arrays and its world's ``mjData``, as
 :meth:`HandMotionController.command` runs it for one hand, followed by the
 three finger torques. :class:`MotionBatch` holds those arrays for N worlds
@@ -14,13 +14,11 @@ once per world. Same kernels, same inputs: the same set-points bit for bit
 
 from __future__ import annotations
 
-import functools
-
 import numba
 import numpy as np
 from numba import typed
 
-from graspsuite.control.hand_motion import arm_command_kernel, floating_command
+from graspsuite.control.hand_motion import arm_command, floating_command
 
 # Which of HandMotionController.step_arrays' entries are each world's own
 # (the rest, ids and limits, are the same in every world of one model):
@@ -49,25 +47,17 @@ def _set_fingers(controls, finger_ids, torques):
     controls[finger_ids[k]] = torques[k]
 
 
-@functools.lru_cache(maxsize=None)
-def _arm_worlds():
-  """The arm's loop over worlds (compiled on first use: it calls MuJoCo)."""
-  arm_command = arm_command_kernel()
-
-  @numba.njit(nogil=True)
-  def arm_worlds(commands, finger_torques, finger_ids, dt, act, ctrl, target, q_start, q_end,
-                 flags, model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id,
-                 jac, jac_rows, inverse_speed, home, lower, upper, damping, act_ids,
-                 position_ids, velocity_ids):
-    for i in range(commands.shape[0]):
-      arm_command(commands[i, 0], commands[i, 1], commands[i, 2], commands[i, 3], dt, act[i],
-                  ctrl[i], target[i], q_start[i], q_end[i], flags[i], model[i], data[i],
-                  qpos[i], site_xpos[i], site_xmat[i], qpos_index, dof_index, site_id, jac[i],
-                  jac_rows[i], inverse_speed, home, lower, upper, damping, act_ids,
-                  position_ids, velocity_ids)
-      _set_fingers(ctrl[i], finger_ids, finger_torques[i])
-
-  return arm_worlds
+@numba.njit(nogil=True, cache=True)
+def _arm_worlds(commands, finger_torques, finger_ids, dt, act, ctrl, target, q_start, q_end, flags,
+                model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac,
+                jac_rows, inverse_speed, home, lower, upper, damping, act_ids, position_ids,
+                velocity_ids):
+  for i in range(commands.shape[0]):
+    arm_command(commands[i, 0], commands[i, 1], commands[i, 2], commands[i, 3], dt, act[i],
+                ctrl[i], target[i], q_start[i], q_end[i], flags[i], model[i], data[i], qpos[i],
+                site_xpos[i], site_xmat[i], qpos_index, dof_index, site_id, jac[i], jac_rows[i],
+                inverse_speed, home, lower, upper, damping, act_ids, position_ids, velocity_ids)
+    _set_fingers(ctrl[i], finger_ids, finger_torques[i])
 
 
 def _same(a, b):
@@ -131,6 +121,6 @@ class MotionBatch:
       raise ValueError(f"need commands ({self._num_worlds}, 4) and finger torques "
                        f"({self._num_worlds}, {self._finger_ids.shape[0]}), got "
                        f"{commands.shape} and {finger_torques.shape}")
-    kernel = _floating_worlds if self._floating else _arm_worlds()
+    kernel = _floating_worlds if self._floating else _arm_worlds
     kernel(commands, finger_torques, self._finger_ids, self._dt, self._act, self._ctrl,
            *self._arguments)

@@ -138,17 +138,28 @@ class AnalyticUpdate:
     x = actor(observation)
     return x, (x if critic is actor else critic(observation))
 
+  def log_prob(self, x, preimage, jacobian):
+    """log pi (B,) of the stored actions under the actor's current weights."""
+    loc, _, _ = self._actor.forward(x)
+    scale = self._log_std.exp().clamp_min(self._scale_floor)
+    offset = preimage - loc
+    normal = -(offset * offset) / (2 * scale * scale) - scale.log() - LOG_SQRT_TWO_PI
+    return jacobian + normal.sum(-1)
+
   def losses_and_gradients(self, x, x_critic, preimage, jacobian, old_log_prob, advantage,
-                           value_target):
+                           value_target, sample_weight=None):
     """(objective, critic loss, {id(parameter): gradient}) of one minibatch of
     normalised observations ``x``, ``x_critic`` (B, n) from :meth:`normalized`;
     ``preimage``, ``jacobian`` from :meth:`preimage`; the rest as
-    ``LeanClipPPOLoss.forward`` takes them."""
+    ``LeanClipPPOLoss.forward`` takes them. ``sample_weight`` (B, 1): factors
+    of the (normalised) advantages, for the decoupled objective (:meth:`run`)."""
     module = self._module
     rows = x.shape[0]
     if module.normalize_advantage and advantage.numel() > 1:
       advantage = (advantage - advantage.mean()) / advantage.std().clamp_min(
           torch.finfo(torch.float).resolution)
+    if sample_weight is not None:
+      advantage = advantage * sample_weight
     loc, inputs, pre = self._actor.forward(x)
     raw_scale = self._log_std.exp()
     scale = raw_scale.clamp_min(self._scale_floor)
@@ -180,15 +191,31 @@ class AnalyticUpdate:
       gradients[id(layer.weight)], gradients[id(layer.bias)] = weight, bias
     return objective, critic, gradients
 
-  def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm):
+  def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm, decoupled=False):
     """The epochs of one update on ``data`` (a flat batch with observation,
     action, action_log_prob, advantage, value_target); returns
-    [[objective, critic, entropy (0)]] per minibatch, as the lean update."""
+    [[objective, critic, entropy (0)]] per minibatch, as the lean update.
+
+    ``decoupled``: clip the ratio around the policy at the update's start
+    rather than around the one that collected the batch, and weight each
+    sample's advantage by the ratio of the two (the decoupled objective of
+    Hilton et al., 2021, "Batch size-invariance for policy optimization").
+    For batches collected with weights one update behind
+    (``collector.overlap``); with the collecting weights current it is the
+    usual objective up to the float32 round-off between the draw's
+    log-density and this one's.
+    """
     with torch.no_grad():
       x, x_critic = self.normalized(data["observation"])
       preimage, jacobian = self.preimage(data["action"])
-      columns = (x, x_critic, preimage, jacobian, data["action_log_prob"], data["advantage"],
-                 data["value_target"])
+      old_log_prob = data["action_log_prob"]
+      extra = ()
+      if decoupled:
+        proximal = self.log_prob(x, preimage, jacobian)
+        extra = ((proximal - old_log_prob).exp().unsqueeze(-1),)
+        old_log_prob = proximal
+      columns = (x, x_critic, preimage, jacobian, old_log_prob, data["advantage"],
+                 data["value_target"]) + extra
       size = x.shape[0]
       minibatch_size = min(minibatch_size, size)
       history = []

@@ -282,6 +282,9 @@ def train(config, resume=False, progress=True):
   if ppo.get("compile", False) and loss_kind != "lean":
     raise ValueError(f"ppo.compile=true compiles the lean loss: it needs ppo.loss=lean, got "
                      f"{loss_kind!r}")
+  if ppo.get("decoupled", False) and loss_kind != "analytic":
+    raise ValueError(f"ppo.decoupled=true is an objective of the analytic update: it needs "
+                     f"ppo.loss=analytic, got {loss_kind!r}")
   analytic = None
   if loss_kind in ("lean", "analytic"):
     loss_module = LeanClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
@@ -376,7 +379,8 @@ def train(config, resume=False, progress=True):
           advantage(data)
         if analytic is not None:
           losses = analytic.run(optimizer, data.reshape(-1), int(ppo.epochs),
-                                int(ppo.minibatch_size), float(ppo.max_grad_norm))
+                                int(ppo.minibatch_size), float(ppo.max_grad_norm),
+                                decoupled=bool(ppo.get("decoupled", False)))
         elif loss_kind == "lean":
           losses = _lean_update(loss_module, optimizer, data.reshape(-1), int(ppo.epochs),
                                 int(ppo.minibatch_size), float(ppo.max_grad_norm),

@@ -152,3 +152,60 @@ def test_a_run_trains_with_it_close_to_the_lean_updates_run(tmp_path):
     weights[kind] = load_checkpoint(out / "checkpoint.pt")["actor"]
   for key, want in weights["lean"].items():
     torch.testing.assert_close(weights["analytic"][key], want, rtol=1e-3, atol=1e-4, msg=key)
+
+
+def test_the_decoupled_objective_clips_around_the_current_policy_and_weights_by_the_lag():
+  # The batch's actor moved after drawing it (as with collector.overlap): the
+  # decoupled gradients are autograd's of -mean(min(w r A, w clip(r) A)) with
+  # r = pi / pi_now and w = pi_now / pi_drawn (advantages not normalised, so
+  # that LeanClipPPOLoss with old log-prob pi_now and advantages w A is that
+  # objective).
+  actor, critic = _networks()
+  data = _batch(actor)
+  loss = _loss(actor, critic, normalize=False)
+  update = AnalyticUpdate(loss)
+  with torch.no_grad():
+    x, x_critic = update.normalized(data["observation"])
+    preimage, jacobian = update.preimage(data["action"])
+    proximal = update.log_prob(x, preimage, jacobian)
+    lag = (proximal - data["action_log_prob"]).exp().unsqueeze(-1)
+  assert (lag - 1).abs().max() > 0.2  # the lag is not negligible here
+  parameters = list(loss.parameters())
+  with torch.no_grad():  # move the actor on, so that r != 1 within the update
+    for parameter in actor.parameters():
+      parameter.add_(0.03 * torch.randn_like(parameter))
+  expected = loss(data["observation"], data["action"], proximal, lag * data["advantage"],
+                  data["value_target"])
+  expected_grads = torch.autograd.grad(sum(expected), parameters)
+  with torch.no_grad():
+    objective, critic_loss, gradients = update.losses_and_gradients(
+        x, x_critic, preimage, jacobian, proximal, data["advantage"], data["value_target"],
+        sample_weight=lag)
+  torch.testing.assert_close(objective, expected[0].detach(), rtol=1e-5, atol=1e-6)
+  for parameter, want in zip(parameters, expected_grads):
+    torch.testing.assert_close(gradients[id(parameter)], want, rtol=1e-4, atol=1e-6)
+
+
+def test_the_decoupled_update_is_the_usual_one_when_the_batch_is_current():
+  actor, critic = _networks()
+  data = _batch(actor)
+  with torch.no_grad():  # the batch's log-probs under the current weights: no lag
+    update = AnalyticUpdate(_loss(actor, critic))
+    x, _ = update.normalized(data["observation"])
+    data["action_log_prob"] = update.log_prob(x, *update.preimage(data["action"]))
+  weights = []
+  for decoupled in (False, True):
+    actor_k, critic_k = copy.deepcopy(actor), copy.deepcopy(critic)
+    loss = _loss(actor_k, critic_k)
+    optimizer = torch.optim.Adam(loss.parameters(), lr=3e-4, fused=True)
+    torch.manual_seed(3)
+    AnalyticUpdate(loss).run(optimizer, data.clone(), 2, 100, 0.5, decoupled=decoupled)
+    weights.append([p.detach().clone() for p in loss.parameters()])
+  for want, got in zip(*weights):
+    torch.testing.assert_close(got, want, rtol=1e-5, atol=1e-7)
+
+
+def test_the_decoupled_objective_needs_the_analytic_update(tmp_path):
+  with pytest.raises(ValueError, match="needs ppo.loss=analytic"):
+    train(load_config(overrides=TINY + ["ppo.loss=lean", "ppo.decoupled=true",
+                                        f"logging.output_dir={tmp_path}"]), progress=False)

@@ -70,6 +70,7 @@ ppo:
   # on plain tensors, minibatches drawn as its replay buffer draws them: seed for seed the same
   # run, 1.3-1.8x cheaper updates; needed for an entropy bonus) | torchrl
   loss: analytic
+  decoupled: false          # analytic only: clip around the weights at the update's start, samples weighted by their ratio to the collecting ones (for collector.overlap: docs/training.md)
   compile: false            # lean only: torch.compile the loss (4-20 s once; a further 1.1-1.5x; rounds differently)
 
 logging:

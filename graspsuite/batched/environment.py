@@ -128,8 +128,9 @@ class BatchedGraspEnvironment(ComposerWorlds):
     return out
 
   def _begin_steps_in_one_call(self, actions):
-    """Every world's before-step half, the hands commanded in one call: what ``GraspTask.before_step`` does world by world (prepare the
-    action, clip it, command the hand and the fingers, apply the pushes)."""
+    """Every world's before-step half, the hands commanded in one call: what
+    ``GraspTask.before_step`` does world by world (prepare the action, clip
+    it, command the hand and the fingers, apply the pushes)."""
     prepared = np.empty_like(actions)
     commands = np.empty((self.num_worlds, 4))
     for i, env in enumerate(self._envs):

@@ -539,7 +539,7 @@ class GraspTask(GraspWorld):
             index["bbox_offset"], index["half_extents"]]
 
   def key_points(self, physics):
-    """True key points of the object, computed once per step."""
+    """(27, 3) the object's true key points at the current step (computed once per step)."""
     return self._measurements(physics)[1]
 
   def _perception_of(self, physics):

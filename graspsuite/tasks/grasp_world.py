@@ -60,7 +60,8 @@ ACTION_MAXIMUM = -ACTION_MINIMUM
 
 def clip_actions(actions, shape):
   """``actions`` (of ``shape``: one action, or one per world) as floats clipped
-  to the action bounds; a ValueError names any that is not finite."""
+  to the action bounds; a ValueError, showing them, if their shape differs or
+  a value is not finite."""
   actions = np.asarray(actions, dtype=float)
   if actions.shape != tuple(shape) or not np.isfinite(actions).all():
     raise ValueError(f"action must be {len(ACTION_NAMES)} finite numbers "

@@ -184,6 +184,32 @@ def _clip(value, bound):
 
 
 @numba.njit(cache=True)
+def _integrated_target(target, vx, vy, yaw_rate, vz, dt):
+  """The palm target (x, y, z, yaw) ``dt`` on from ``target`` at the hand
+  velocity, clipped to the paper's bounds."""
+  vx = _clip(vx, MAX_HAND_SPEED)
+  vy = _clip(vy, MAX_HAND_SPEED)
+  yaw_rate = _clip(yaw_rate, MAX_YAW_RATE)
+  vz = _clip(vz, MAX_LIFT_SPEED)
+  return (target[0] + dt * vx, target[1] + dt * vy, target[2] + dt * vz,
+          target[3] + dt * yaw_rate)
+
+
+@numba.njit(cache=True)
+def _ramp_setpoints(q, q_start, q_end, dt, act, ctrl, act_ids, position_ids, velocity_ids):
+  """The new joint target ``q`` ends the ramp: ``q_start`` takes ``q_end``,
+  ``q_end`` takes ``q``, and the servos' set-points start at ``q_start`` and
+  move at the ramp's rate over ``dt`` (as :meth:`HandMotionController._write_setpoints`)."""
+  for k in range(q.shape[0]):
+    q_start[k] = q_end[k]
+    q_end[k] = q[k]
+    act[act_ids[k]] = q_start[k]
+    rate = (q_end[k] - q_start[k]) / dt
+    ctrl[position_ids[k]] = rate
+    ctrl[velocity_ids[k]] = rate
+
+
+@numba.njit(cache=True)
 def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end, flags, origin,
                      offset, rails, act_ids, position_ids, velocity_ids):
   """One control step of a floating mount's hand, in place.
@@ -196,12 +222,7 @@ def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end
   a rail) is not taken: the joints hold the last reachable one. ``flags``:
   (a rail clipped a slide, speed limited (never here), target unreachable).
   """
-  vx = _clip(vx, MAX_HAND_SPEED)
-  vy = _clip(vy, MAX_HAND_SPEED)
-  yaw_rate = _clip(yaw_rate, MAX_YAW_RATE)
-  vz = _clip(vz, MAX_LIFT_SPEED)
-  x, y, z = target[0] + dt * vx, target[1] + dt * vy, target[2] + dt * vz
-  yaw = target[3] + dt * yaw_rate
+  x, y, z, yaw = _integrated_target(target, vx, vy, yaw_rate, vz, dt)
   q = np.empty(q_end.shape[0])
   error, limited = floating_joints(x, y, z, yaw, origin, offset, rails, q)
   unreachable = not error <= _REACH_TOLERANCE_POS
@@ -212,13 +233,7 @@ def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end
   else:
     target[0], target[1], target[2], target[3] = x, y, z, yaw
   flags[0], flags[1], flags[2] = limited, False, unreachable
-  for k in range(q.shape[0]):
-    q_start[k] = q_end[k]
-    q_end[k] = q[k]
-    act[act_ids[k]] = q_start[k]
-    rate = (q_end[k] - q_start[k]) / dt
-    ctrl[position_ids[k]] = rate
-    ctrl[velocity_ids[k]] = rate
+  _ramp_setpoints(q, q_start, q_end, dt, act, ctrl, act_ids, position_ids, velocity_ids)
 
 
 @numba.njit(nogil=True, cache=True)
@@ -235,12 +250,7 @@ def arm_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end, fla
   far as the joints got (at the commanded height; the yaw unwrapped around
   the last target), so it never runs ahead of the hand.
   """
-  vx = _clip(vx, MAX_HAND_SPEED)
-  vy = _clip(vy, MAX_HAND_SPEED)
-  yaw_rate = _clip(yaw_rate, MAX_YAW_RATE)
-  vz = _clip(vz, MAX_LIFT_SPEED)
-  x, y, z = target[0] + dt * vx, target[1] + dt * vy, target[2] + dt * vz
-  yaw = target[3] + dt * yaw_rate
+  x, y, z, yaw = _integrated_target(target, vx, vy, yaw_rate, vz, dt)
   q = np.empty(q_end.shape[0])
   position_error, rotation_error, limited, speed_limited = arm_solve(
       model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, site_id, jac, jac_rows,
@@ -264,10 +274,4 @@ def arm_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end, fla
   else:
     target[0], target[1], target[2], target[3] = x, y, z, yaw
   flags[0], flags[1], flags[2] = limited, speed_limited, unreachable
-  for k in range(q.shape[0]):
-    q_start[k] = q_end[k]
-    q_end[k] = q[k]
-    act[act_ids[k]] = q_start[k]
-    rate = (q_end[k] - q_start[k]) / dt
-    ctrl[position_ids[k]] = rate
-    ctrl[velocity_ids[k]] = rate
+  _ramp_setpoints(q, q_start, q_end, dt, act, ctrl, act_ids, position_ids, velocity_ids)

@@ -188,8 +188,6 @@ class ArmIK:
     self._data = mujoco.MjData(model)
     self._data.qpos[:] = model.qpos0
     bound = physics.bind(joints)
-    self._qpos_adr = _as_index(bound.qposadr)
-    self._dof_adr = _as_index(bound.dofadr)
     self._site_id = int(physics.bind(palm_site).element_id)
     self._lower = np.asarray(joint_limits, dtype=float)[:, 0] + _LIMIT_MARGIN
     self._upper = np.asarray(joint_limits, dtype=float)[:, 1] - _LIMIT_MARGIN
@@ -201,16 +199,6 @@ class ArmIK:
     self._qpos_index = np.asarray(bound.qposadr, dtype=np.int64).reshape(-1)
     self._dof_index = np.asarray(bound.dofadr, dtype=np.int64).reshape(-1)
     self._damping = _DLS_DAMPING ** 2
-
-  def forward(self, qpos):
-    """Palm (position, rotation) at joint angles ``qpos``."""
-    self._kinematics(qpos)
-    return (self._data.site_xpos[self._site_id].copy(),
-            self._data.site_xmat[self._site_id].reshape(3, 3).copy())
-
-  def _kinematics(self, qpos):
-    self._data.qpos[self._qpos_adr] = qpos
-    mujoco.mj_kinematics(self._model, self._data)
 
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     """Joint angles that put the palm at ``target_pos`` with heading ``target_yaw``.
@@ -287,15 +275,6 @@ def arm_solve(model, data, qpos, site_xpos, site_xmat, qpos_index, dof_index, si
   return position_error, rotation_error, limited, speed_limited
 
 
-def _as_index(addresses):
-  """A slice if the addresses are consecutive (a view, no copy), else an index array."""
-  addresses = np.asarray(addresses, dtype=int).reshape(-1)
-  if addresses.size and np.array_equal(addresses, np.arange(addresses[0],
-                                                            addresses[0] + addresses.size)):
-    return slice(int(addresses[0]), int(addresses[0]) + addresses.size)
-  return addresses
-
-
 class FloatingIK:
   """Closed-form joint targets of the x-y-z-yaw floating mount.
 
@@ -311,10 +290,6 @@ class FloatingIK:
     self._origin = bound_yaw.xpos - physics.bind(joints).qpos[:3]
     self._limits = np.asarray(joint_limits, dtype=float)
     self._rails = np.ascontiguousarray(self._limits[:3])
-
-  def forward(self, qpos):
-    pos = self._origin + qpos[:3] + _yaw_matrix(qpos[3]) @ self._offset
-    return pos, palm_rotation(qpos[3])
 
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     del q_seed, dt  # Closed form; the servos bound the speed.
@@ -356,8 +331,3 @@ def floating_joints(tx, ty, tz, yaw, origin, offset, rails, q):
     limited = limited or value != wanted[k]
   q[3] = yaw
   return math.sqrt(error), limited
-
-
-def _yaw_matrix(yaw):
-  c, s = np.cos(yaw), np.sin(yaw)
-  return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

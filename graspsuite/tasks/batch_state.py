@@ -100,11 +100,8 @@ class BatchStateReader:
                          "read each world's state through its own task")
     self._tasks, self._physics = tasks, physics
     self._datas = [world.data.ptr for world in physics]
-    index, (prop, inner, outer, _) = layout
-    self._shared = (index["grasp_sites"], index["hull_sites"], index["centre_site"],
-                    index["prop_body"], index["inner_sensors"], int(index["velocity"][0]), prop,
-                    inner, outer, tasks[0].contact_count == "regions", index["bbox_offset"],
-                    index["half_extents"])
+    index = layout[0]
+    self._shared = tasks[0].measurement_constants(physics[0])
     self._palm_site, self._tip_sites = index["palm_site"], index["tip_sites"]
     self._finger_adr, self._inner_adr = index["finger_qpos"], index["inner_sensors"]
     settings = tasks[0].perception

@@ -529,14 +529,19 @@ class GraspTask(GraspWorld):
 
   def _measurement_inputs(self, physics):
     """The state arrays, ids and masks :func:`measure_state` reads, in its order."""
-    index, data = self._indices(physics), physics.data
-    prop, inner, outer, _ = self._geom_masks(physics)
+    data = physics.data
     contact = data.ptr.contact
     return [data.site_xpos, data.site_xmat, data.xpos, data.xmat, data.sensordata,
-            contact.geom1, contact.geom2, index["grasp_sites"], index["hull_sites"],
-            index["centre_site"], index["prop_body"], index["inner_sensors"],
-            index["velocity"][0], prop, inner, outer, self._contact_count == "regions",
-            index["bbox_offset"], index["half_extents"]]
+            contact.geom1, contact.geom2, *self.measurement_constants(physics)]
+
+  def measurement_constants(self, physics):
+    """The ids, masks and settings :func:`measure_state` reads after the
+    contacts, in its order: fixed by the compiled model and the task."""
+    index = self._indices(physics)
+    prop, inner, outer, _ = self._geom_masks(physics)
+    return (index["grasp_sites"], index["hull_sites"], index["centre_site"], index["prop_body"],
+            index["inner_sensors"], index["velocity"][0], prop, inner, outer,
+            self._contact_count == "regions", index["bbox_offset"], index["half_extents"])
 
   def key_points(self, physics):
     """(27, 3) the object's true key points at the current step (computed once per step)."""

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from graspsuite.batched import BatchedGraspEnvironment, SequentialWorlds
+from graspsuite.batched import physics as physics_module
 from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.tasks.grasp import GRASP_STEPS
 
@@ -129,6 +130,31 @@ def test_serial_and_threaded_physics_calls_agree_with_dm_control():
     np.testing.assert_array_equal(other.data.qvel, physics.data.qvel)
     np.testing.assert_array_equal(other.data.sensordata, physics.data.sensordata)
   assert not np.array_equal(before, physics.data.qpos)  # the state moved
+
+
+def test_one_physics_thread_steps_in_the_calling_thread(monkeypatch):
+  # One thread: the worlds step in the caller, never through numba's pool;
+  # more threads go through the pool. Both give dm_control's next state.
+  worlds = BatchedGraspEnvironment("static", 1, seed=0, task_kwargs={"mount": "floating"})
+  worlds.reset()
+  original = worlds.environments[0].physics
+  original.data.qvel[:3] = (0.3, -0.2, 0.1)
+  reference, one, two = [original.copy(share_model=True) for _ in range(3)]
+  reference.step(10)
+  pool_calls = []
+  parallel = physics_module._advance_parallel
+  monkeypatch.setattr(physics_module, "_advance_parallel",
+                      lambda *args: pool_calls.append(1) or parallel(*args))
+  serial = MultiWorldStepper([one.model.ptr], [one.data.ptr], substeps=10, threads=1)
+  assert serial.threads == 1
+  serial.advance()
+  assert pool_calls == []
+  pooled = MultiWorldStepper([two.model.ptr], [two.data.ptr], substeps=10, threads=2)
+  pooled.advance()
+  assert pool_calls == ([1] if pooled.threads > 1 else [])  # numba's threads: one per core
+  for stepped in (one, two):
+    np.testing.assert_array_equal(stepped.data.qpos, reference.data.qpos)
+    np.testing.assert_array_equal(stepped.data.qvel, reference.data.qvel)
 
 
 def test_the_physics_threads_leave_torchs_thread_count_alone():

@@ -101,9 +101,21 @@ class MultiWorldStepper:
   def num_worlds(self):
     return len(self._datas)
 
+  @property
+  def threads(self):
+    """The threads :meth:`advance` steps the worlds on."""
+    return numba.config.NUMBA_NUM_THREADS if self._threads is None else self._threads
+
   def advance(self, worlds=None):
     """Steps ``worlds`` (indices; default all) on numba's threads; returns the
-    diverged flags of every world (valid for the stepped ones)."""
+    diverged flags of every world (valid for the stepped ones).
+
+    With one thread the worlds are stepped in the calling thread
+    (:meth:`advance_serial`): handing one thread's work to numba's pool costs
+    10-20 us a world-step, 10-15 % of calm physics, in a process whose
+    other core is busy or idle alike (docs/performance.md)."""
+    if self.threads == 1:
+      return self.advance_serial(worlds)
     _use_numbas_thread_pool()
     worlds = self._all if worlds is None else np.asarray(worlds, dtype=np.int64)
     if self._threads is not None:

@@ -71,3 +71,28 @@ def test_the_reader_refuses_worlds_it_cannot_share():
     BatchStateReader([a.task, b.task], [a.physics, b.physics])
   with pytest.raises(ValueError, match="one physics per task"):
     BatchStateReader([a.task], [a.physics, b.physics])
+
+
+def test_the_reader_gives_each_arms_own_safety_flags():
+  # Three arm worlds in one call: one free, one with a joint 5 mrad inside its
+  # limit, one folded onto itself; the reader's flags are each task's own and
+  # end the episode as the task's own check does.
+  envs = [suite.load("grasp", "static", seed=seed, task_kwargs={"mount": "arm"})
+          for seed in range(3)]
+  for env in envs:
+    env.reset()
+  tasks, physics = [env.task for env in envs], [env.physics for env in envs]
+  high = tasks[1].mount.joint_limits[6, 1]
+  physics[1].bind(tasks[1].mount.joints[6]).qpos = high - 0.005  # the flange's turn
+  physics[2].bind(tasks[2].mount.joints).qpos = [-1.97, 1.66, 0.09, -2.72, 0.72, 2.91, 0.65]
+  for world in physics:
+    world.forward()
+  reader = BatchStateReader(tasks, physics)
+  reader.measure()
+  want = [(False, False), (True, False), (False, True)]
+  for task, world, flags in zip(tasks, physics, want):
+    assert task.robot_safety(world) == flags
+    assert task._safety[1] == flags  # pylint: disable=protected-access
+    assert task._robot_safety_now(world) == flags  # pylint: disable=protected-access
+  assert [task._safety_failure(world) for task, world in zip(tasks, physics)] == [  # pylint: disable=protected-access
+      None, "joint_limit", "self_collision"]

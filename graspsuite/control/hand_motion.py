@@ -96,6 +96,12 @@ class HandMotionController:
     return MotionStatus(limit, speed, unreachable)
 
   @property
+  def joint_limit_held(self):
+    """True if the last control step held a joint target at its limit
+    (``status.joint_limit_reached``, without building the status)."""
+    return bool(self._flags[0])
+
+  @property
   def target_position(self):
     return self._target[:3].copy()
 

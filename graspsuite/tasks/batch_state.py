@@ -2,7 +2,8 @@
 
 A world's task reads its state twice a control step: after the physics its
 measurements (:func:`~graspsuite.tasks.step_state.measure_state`: key points,
-contact counts, reward terms, the stable-grasp flag) and, after its own
+contact counts, reward terms, the stable-grasp flag; on the arm also
+:func:`~graspsuite.tasks.robot_safety.safety_flags`) and, after its own
 after-step logic, the policy's noisy view
 (:func:`~graspsuite.tasks.step_state.perceive`). World by world each is a
 compiled call on some twenty-five arguments, and handing them over costs more
@@ -28,16 +29,19 @@ from numba import typed
 from graspsuite.geometry import NUM_KEY_POINTS
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE, STABLE_SPEED
 from graspsuite.tasks.rewards import TERM_NAMES
+from graspsuite.tasks.robot_safety import safety_flags
 from graspsuite.tasks.step_state import measure_state, perceive
 
 
 @numba.njit(cache=True)
-def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, geom1, geom2, contact_start,
-                    grasp_sites, hull_sites, centre_site, prop_body, inner_adr, velocity_adr,
-                    prop_mask, inner_mask, outer_mask, count_regions, bbox_offset, half_extents,
-                    facets, tolerance, stable_speed, key_points, counts, terms, done, stable):
+def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, geom2,
+                    contact_start, grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
+                    velocity_adr, prop_mask, inner_mask, outer_mask, count_regions, bbox_offset,
+                    half_extents, facets, tolerance, stable_speed, check_safety, qpos_adr, lower,
+                    upper, robot_mask, key_points, counts, terms, done, stable, safety):
   """:func:`measure_state` of every world ``i`` (its arrays at index ``i``, its
-  contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``)."""
+  contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``)
+  and, where ``check_safety``, its :func:`safety_flags`."""
   for i in range(len(site_xpos)):
     start, end = contact_start[i], contact_start[i + 1]
     done[i], stable[i] = measure_state(
@@ -46,6 +50,9 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, geom1, geom2, 
         velocity_adr, prop_mask, inner_mask, outer_mask, count_regions, bbox_offset,
         half_extents, facets[i], False, tolerance, stable_speed, key_points[i], counts[i],
         terms[i])
+    if check_safety:
+      safety[i, 0], safety[i, 1] = safety_flags(qpos[i], geom1[start:end], geom2[start:end],
+                                                qpos_adr, lower, upper, robot_mask)
 
 
 @numba.njit(cache=True)
@@ -95,13 +102,17 @@ class BatchStateReader:
     for task, world in zip(tasks[1:], physics[1:]):
       if (not _same_layout(task.step_state_layout(world), layout)
           or task.perception != tasks[0].perception
-          or task.contact_count != tasks[0].contact_count):
-        raise ValueError("the worlds differ in their model, perception or contact counting: "
-                         "read each world's state through its own task")
+          or task.contact_count != tasks[0].contact_count
+          or task.mount_kind != tasks[0].mount_kind):
+        raise ValueError("the worlds differ in their model, mount, perception or contact "
+                         "counting: read each world's state through its own task")
     self._tasks, self._physics = tasks, physics
     self._datas = [world.data.ptr for world in physics]
     index = layout[0]
     self._shared = tasks[0].measurement_constants(physics[0])
+    # The arm's safety checks, in the same call (a floating mount has none).
+    self._check_safety = tasks[0].mount_kind == "arm"
+    self._safety_constants = tasks[0].safety_constants(physics[0])
     self._palm_site, self._tip_sites = index["palm_site"], index["tip_sites"]
     self._finger_adr, self._inner_adr = index["finger_qpos"], index["inner_sensors"]
     settings = tasks[0].perception
@@ -142,13 +153,16 @@ class BatchStateReader:
     key_points = np.empty((n, NUM_KEY_POINTS, 3))
     counts, terms = np.empty((n, 2)), np.empty((n, len(TERM_NAMES)))
     done, stable = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    safety = np.zeros((n, 2), dtype=np.bool_)
     _measure_worlds(self._site_xpos, self._site_xmat, self._xpos, self._xmat, self._sensordata,
-                    np.concatenate(geom1), np.concatenate(geom2), start, *self._shared,
-                    self._facets, self._tolerance, STABLE_SPEED, key_points, counts, terms, done,
-                    stable)
+                    self._qpos, np.concatenate(geom1), np.concatenate(geom2), start,
+                    *self._shared, self._facets, self._tolerance, STABLE_SPEED,
+                    self._check_safety, *self._safety_constants, key_points, counts, terms, done,
+                    stable, safety)
     for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
       if done[i]:
-        task.store_measurements(world, key_points[i], counts[i], terms[i], stable[i])
+        task.store_measurements(world, key_points[i], counts[i], terms[i], stable[i],
+                                safety[i] if self._check_safety else None)
       # Else its hull's faces went stale: the task finds them anew on first use.
 
   def perceive(self):

@@ -182,6 +182,7 @@ class GraspTask(GraspWorld):
     self._geom_masks = PerModel(self._lookup_geom_masks)
     self._perceived = None  # (step key, observed points, X_r, d, policy state)
     self._measured = None  # (step key, key points, contact counts, reward terms, stable grasp)
+    self._safety = None  # (step key, robot_safety flags) stored by a batch reader
     self._hull_test = rewards.ConvexHullTest()  # keeps the hand hull's facets between steps
     self._indices = PerModel(self._lookup_indices)
     self._add_policy_observables()
@@ -323,7 +324,7 @@ class GraspTask(GraspWorld):
   def initialize_episode(self, physics, random_state):
     self._random = random_state
     self._episode += 1
-    self._perceived = self._measured = None
+    self._perceived = self._measured = self._safety = None
     self._reset_episode_state()
     self._phases = self._grasp_only_phases
     if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:
@@ -472,9 +473,10 @@ class GraspTask(GraspWorld):
 
   def _safety_failure(self, physics):
     if self.mount_kind == "arm":
-      if self.joint_limit_reached(physics):
+      joint_outside, collision = self._robot_safety_now(physics)
+      if self.controller.joint_limit_held or joint_outside:  # joint_limit_reached
         return "joint_limit"
-      if self.self_collision(physics):
+      if collision:  # self_collision
         return "self_collision"
     x, y, _ = physics.data.site_xpos[self._indices(physics)["centre_site"]].tolist()
     if not (OBJECT_BOUNDS_X[0] <= x <= OBJECT_BOUNDS_X[1]
@@ -527,6 +529,13 @@ class GraspTask(GraspWorld):
       self._measured = (key, points, counts, terms, bool(stable))
     return self._measured
 
+  def _robot_safety_now(self, physics):
+    """:meth:`robot_safety` of the current state, as stored by
+    :meth:`store_measurements` for it, else computed."""
+    if self._safety is not None and self._safety[0] == (self._episode, physics.time()):
+      return self._safety[1]
+    return self.robot_safety(physics)
+
   def _measurement_inputs(self, physics):
     """The state arrays, ids and masks :func:`measure_state` reads, in its order."""
     data = physics.data
@@ -576,10 +585,14 @@ class GraspTask(GraspWorld):
     """The hand hull's :class:`~graspsuite.tasks.rewards.ConvexHullTest` (its faces persist)."""
     return self._hull_test
 
-  def store_measurements(self, physics, key_points, counts, terms, stable):
+  def store_measurements(self, physics, key_points, counts, terms, stable, safety=None):
     """Takes the current step's :func:`measure_state` results, computed elsewhere
-    on this world's arrays with this task's current hull faces."""
-    self._measured = ((self._episode, physics.time()), key_points, counts, terms, bool(stable))
+    on this world's arrays with this task's current hull faces, and where given
+    its ``safety`` flags (:meth:`robot_safety`, on the arm)."""
+    key = (self._episode, physics.time())
+    self._measured = (key, key_points, counts, terms, bool(stable))
+    if safety is not None:
+      self._safety = (key, (bool(safety[0]), bool(safety[1])))
 
   def draw_perception_noise(self):
     """(noise, noisy) of the current step's view, from this task's random state."""

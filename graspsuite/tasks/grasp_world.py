@@ -25,7 +25,8 @@ from graspsuite.entities.floating_mount import FloatingMount
 from graspsuite.entities.panda_arm import PandaArm
 from graspsuite.entities.props import Prop, make_prop
 from graspsuite.per_model import PerModel
-from graspsuite.tasks.contacts import count_contacts, geom_mask
+from graspsuite.tasks.contacts import geom_mask
+from graspsuite.tasks.robot_safety import JOINT_LIMIT_MARGIN, safety_flags
 
 CONTROL_TIMESTEP = 0.02  # 50 Hz high-level loop (paper)
 PHYSICS_TIMESTEP = 0.002  # 500 Hz low-level loop (paper)
@@ -120,8 +121,7 @@ class GraspWorld(composer.Task):
       observable_.enabled = bool(privileged_observables)
     # Vertical hand speed used by the lift test (m/s); 0 keeps the height.
     self.lift_velocity = 0.0
-    self._robot_mask = PerModel(self._lookup_robot_mask)
-    self._joint_bounds = PerModel(self._lookup_joint_bounds)
+    self._safety_constants = PerModel(self._lookup_safety_constants)
 
   # Accessors.
 
@@ -201,23 +201,31 @@ class GraspWorld(composer.Task):
 
   def self_collision(self, physics):
     """True if two robot parts touch: arm links with each other or the hand."""
-    mask = self._robot_mask(physics)
-    return count_contacts(physics, mask, mask) > 0
+    return self.robot_safety(physics)[1]
 
   def joint_limit_reached(self, physics):
     """True if an arm joint is at (within 0.01 rad of) its limit, or the last
     IK step had to hold a joint at its position or speed limit."""
-    if self._controller.status.joint_limit_reached:
-      return True
-    adr, low, high = self._joint_bounds(physics)
-    qpos = physics.data.qpos[adr].tolist()
-    return any(q < lo or q > hi for q, lo, hi in zip(qpos, low, high))
+    return self._controller.joint_limit_held or self.robot_safety(physics)[0]
 
-  def _lookup_joint_bounds(self, physics):
-    """(qpos addresses, lower, upper) of the mount joints, 0.01 rad inside the limits."""
+  def robot_safety(self, physics):
+    """(a mount joint within 0.01 rad of its limit, two robot parts touching)
+    of the current state, in one compiled call (:func:`safety_flags`)."""
+    contact = physics.data.ptr.contact
+    return safety_flags(physics.data.ptr.qpos, contact.geom1, contact.geom2,
+                        *self._safety_constants(physics))
+
+  def safety_constants(self, physics):
+    """What :func:`safety_flags` reads after the state: the mount joints' qpos
+    addresses, their bounds (0.01 rad inside the limits) and the robot's geom
+    mask; fixed by the compiled model."""
+    return self._safety_constants(physics)
+
+  def _lookup_safety_constants(self, physics):
     limits = self._mount.joint_limits
-    return (np.array(physics.bind(self._mount.joints).qposadr),
-            (limits[:, 0] + 0.01).tolist(), (limits[:, 1] - 0.01).tolist())
+    return (np.array(physics.bind(self._mount.joints).qposadr, dtype=np.int64),
+            limits[:, 0] + JOINT_LIMIT_MARGIN, limits[:, 1] - JOINT_LIMIT_MARGIN,
+            self._lookup_robot_mask(physics))
 
   def target_unreachable(self):
     """True if the last commanded hand pose was outside the mount's reach."""

@@ -18,8 +18,9 @@ import numba
 
 from graspsuite.tasks.contacts import _count
 
-# How far inside its range a joint counts as at its limit, rad: the servos
-# hold a target set at the limit a few mrad short of it.
+# A joint this close to its limit counts as at it, rad (0.57 deg): a joint the
+# IK holds at its limit sits within it, the band of the servo's tracking
+# error (tests/test_hand_motion.py, the folded elbow).
 JOINT_LIMIT_MARGIN = 0.01
 
 

@@ -95,21 +95,25 @@ def main():
   ends = sorted(policies)
   print(f"{config.env.task} ({config.env.task_kwargs.mount}), default config, seed {args.seed}, "
         f"{args.frames} frames, {cores} cores; {wall:.0f} s from start to end")
-  print("stretch (iterations)   frames/s   limit   / limit")
-  total_frames = total_seconds = limit_seconds = 0.0
+  print("stretch (iterations)   frames/s   limit   / limit   collection / limit   update share")
+  totals = np.zeros(4)  # frames, collection s, update s, s at the limit
+
+  def line(label, frames, collect, update, limit):
+    rate = frames / (collect + update)
+    print(f"{label:21s} {rate:9.0f} {limit:7.0f}   {rate / limit:6.2f}   "
+          f"{frames / collect / limit:18.2f}   {update / (collect + update):12.2f}")
+
   for first, last in zip(ends, ends[1:]):
     stretch = [r for r in rows if first < int(r["iteration"]) <= last]
     frames = int(stretch[-1]["frames"]) - first * FRAMES_PER_BATCH
-    seconds = sum(float(r["collect_seconds"]) + float(r["update_seconds"]) for r in stretch)
+    collect = sum(float(r["collect_seconds"]) for r in stretch)
+    update = sum(float(r["update_seconds"]) for r in stretch)
     # The limit of the states at both ends, pooled: the mean time of a state.
     limit = cores / np.mean([seconds_per_state[first], seconds_per_state[last]])
-    total_frames += frames
-    total_seconds += seconds
-    limit_seconds += frames / limit
-    print(f"{first:5d}-{last:<5d}           {frames / seconds:8.0f} {limit:7.0f}   {frames / seconds / limit:6.2f}")
-  rate, limit = total_frames / total_seconds, total_frames / limit_seconds
-  print(f"whole run              {rate:8.0f} {limit:7.0f}   {rate / limit:6.2f}   "
-        f"(collection and updates; the workers' start and the checkpoints excluded)")
+    totals += (frames, collect, update, frames / limit)
+    line(f"{first:5d}-{last:<5d}", frames, collect, update, limit)
+  line("whole run", *totals[:3], totals[0] / totals[3])
+  print("(frames/s: collection and updates; the workers' start and the checkpoints excluded)")
 
 
 if __name__ == "__main__":

@@ -119,23 +119,6 @@ class GraspEnvironment(composer.Environment):
       raise RuntimeError("the episode has ended: reset the environment before stepping it")
     self._hooks._episode_step_count += 1  # pylint: disable=protected-access
 
-  @property
-  def after_step_is_the_tasks(self):
-    """True if no entity or extra hook acts after a step: the task's
-    ``after_step`` is all that :meth:`end_step`'s hooks do."""
-    hooks = self._hooks._after_step  # pylint: disable=protected-access
-    return not (hooks.entity_hooks or hooks.extra_hooks)
-
-  def end_step_outside(self):
-    """:meth:`end_step` for a driver that ran the task's after-step work itself
-    (the batched backend advances many worlds' episodes in one call): reward,
-    discount and episode end. Only while :attr:`after_step_is_the_tasks` and
-    for a step whose physics did not diverge; returns ``(reward, discount,
-    last)``."""
-    reward, discount, last = self._score(False)
-    self._reset_next_step = last
-    return reward, discount, last
-
   def end_step(self, physics_is_divergent):
     """The second half: after-step hooks, reward, discount and episode end,
     exactly as :meth:`step`; returns ``(reward, discount, last)``."""

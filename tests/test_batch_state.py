@@ -93,8 +93,6 @@ def test_the_reader_gives_each_arms_own_safety_flags():
   for task, world, flags in zip(tasks, physics, want):
     assert task.robot_safety(world) == flags
     assert task._safety[1] == flags  # pylint: disable=protected-access
-    assert task.robot_failures(world) == flags
-  for task, world in zip(tasks, physics):
-    task.after_step(world, None)  # the episode's checks, on the stored flags
-  assert [task.episode_metrics["terminated_by"] for task in tasks] == [
+    assert task._robot_safety_now(world) == flags  # pylint: disable=protected-access
+  assert [task._safety_failure(world) for task, world in zip(tasks, physics)] == [  # pylint: disable=protected-access
       None, "joint_limit", "self_collision"]

@@ -6,7 +6,6 @@ import pytest
 from graspsuite.batched import BatchedGraspEnvironment, SequentialWorlds
 from graspsuite.batched import physics as physics_module
 from graspsuite.batched.physics import MultiWorldStepper
-from graspsuite.tasks.batch_episodes import EpisodeBatch
 from graspsuite.tasks.grasp import GRASP_STEPS
 
 
@@ -64,40 +63,6 @@ def test_evaluation_rows_on_the_arm_match_composer(task):
   seen = _drive(SequentialWorlds(task, 2, seed=7, task_kwargs=kwargs),
                 BatchedGraspEnvironment(task, 2, seed=7, task_kwargs=kwargs), steps=420)
   assert seen["terminated"] + seen["truncated"] >= 2
-
-
-def test_episodes_advance_in_one_call_where_no_task_draws_mid_episode():
-  # The training task's worlds advance their episodes together; the dynamic
-  # re-grasp's move-out push is drawn inside its task's after-step, so its
-  # worlds advance one by one (and EpisodeBatch refuses them).
-  train = BatchedGraspEnvironment("train", 2, task_kwargs={"mount": "floating"})
-  regrasp = BatchedGraspEnvironment("dynamic_regrasp", 2, task_kwargs={"mount": "floating"})
-  train.reset(), regrasp.reset()
-  assert train._episodes is not None and regrasp._episodes is None  # pylint: disable=protected-access
-  with pytest.raises(ValueError, match="move-out"):
-    EpisodeBatch(regrasp.tasks, [env.physics for env in regrasp.environments])
-
-
-def test_a_stale_hull_world_matches_composer():
-  # World 1's hull faces go stale mid-run in both backends: its task measures
-  # itself, and its episode still advances with the others'.
-  kwargs = {"mount": "floating"}
-  a = SequentialWorlds("train", 3, seed=5, task_kwargs=kwargs)
-  b = BatchedGraspEnvironment("train", 3, seed=5, task_kwargs=kwargs)
-  np.testing.assert_array_equal(a.reset(), b.reset())
-  rng = np.random.default_rng(1)
-  rebuilds = b.tasks[1].hull_test.rebuilds
-  for t in range(60):
-    if t % 20 == 10:
-      for worlds in (a, b):
-        worlds.tasks[1].hull_test._facets = np.zeros((0, 3), dtype=np.int64)  # pylint: disable=protected-access
-    actions = rng.uniform(a.action_minimum, a.action_maximum, size=(3, 6))
-    sa, sb = a.step(actions), b.step(actions)
-    for field in sa._fields:
-      np.testing.assert_array_equal(getattr(sa, field), getattr(sb, field))
-    if sa.last.any():
-      np.testing.assert_array_equal(a.reset(sa.last), b.reset(sb.last))
-  assert b.tasks[1].hull_test.rebuilds >= rebuilds + 3
 
 
 def test_diverged_physics_ends_the_episode_as_in_composer():

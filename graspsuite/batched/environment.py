@@ -15,13 +15,10 @@ step is
    (:class:`~graspsuite.batched.physics.MultiWorldStepper`),
 3. every world's measurements in one compiled call
    (:meth:`BatchStateReader.measure <graspsuite.tasks.batch_state.BatchStateReader.measure>`),
-   every world's after-step half (the task's episode step: counters,
-   phases, the safety checks, all worlds in one compiled call
-   (:class:`~graspsuite.tasks.batch_episodes.EpisodeBatch`, over the kernel
-   each task runs for itself) where no task draws mid-episode, else
-   :meth:`GraspEnvironment.end_step` world by world; then reward and episode
-   end, reading those measurements) and every world's policy observation in
-   one more call (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`).
+   every world's after-step half (:meth:`GraspEnvironment.end_step`: phases,
+   safety, reward, episode end, reading those measurements) and every
+   world's policy observation in one more call
+   (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`).
 
 So the physics of all worlds spreads over the cores while the task code stays
 the one definition, shared with the composer tasks; the transitions equal
@@ -39,7 +36,6 @@ import numpy as np
 from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.batched.worlds import ComposerWorlds
 from graspsuite.control.motion_batch import MotionBatch
-from graspsuite.tasks.batch_episodes import EpisodeBatch
 from graspsuite.tasks.batch_state import BatchStateReader
 from graspsuite.tasks.grasp import GraspTask
 from graspsuite.tasks.grasp_world import clip_actions
@@ -81,7 +77,6 @@ class BatchedGraspEnvironment(ComposerWorlds):
     self._physics_threads = physics_threads
     self._stepper = None
     self._reader = None
-    self._episodes = None
     self._motion = None
     self._stepped_datas = None
 
@@ -96,11 +91,6 @@ class BatchedGraspEnvironment(ComposerWorlds):
       physics = [env.physics for env in self._envs]
       self._reader = BatchStateReader(self.tasks, physics)
       tasks = self.tasks
-      self._episodes = None
-      if (all(type(task).after_step is GraspTask.after_step and not task.has_move_out
-              for task in tasks)
-          and all(env.after_step_is_the_tasks for env in self._envs)):
-        self._episodes = EpisodeBatch(tasks, physics)
       self._motion = None
       if (all(type(task).before_step is GraspTask.before_step for task in tasks)
           and all(env.before_step_is_the_tasks for env in self._envs)):
@@ -125,49 +115,17 @@ class BatchedGraspEnvironment(ComposerWorlds):
     clock.lap("before-step half")
     diverged = self._stepper.advance()
     clock.lap("physics")
-    measured = self._reader.measure()
+    self._reader.measure()
     clock.lap("measurements")
     out = self._new_step()
-    if self._episodes is None:
-      for i, env in enumerate(envs):
-        reward, discount, last = env.end_step(bool(diverged[i]))
-        self._record_world(out, i, reward, discount, last)
-    else:
-      self._end_steps_in_one_call(diverged, measured, out)
+    for i, env in enumerate(envs):
+      reward, discount, last = env.end_step(bool(diverged[i]))
+      self._record_world(out, i, reward, discount, last)
     clock.lap("after-step half")
     out.observation[:] = self._reader.perceive()
     self._last_observation[:] = out.observation
     clock.lap("policy observation")
     return out
-
-  def _end_steps_in_one_call(self, diverged, measured, out):
-    """Every world's after-step half, the episodes advanced in one call: what
-    ``GraspEnvironment.end_step`` does world by world (the task's after-step,
-    then reward, discount and episode end). A world whose physics diverged
-    goes through its own ``end_step``, as does a stale-hull world's state
-    (its task measures itself)."""
-    done, stable, safety = measured
-    n = self.num_worlds
-    joint_limit, collision = np.zeros(n, dtype=bool), safety[:, 1].copy()
-    stepped = []
-    for i, env in enumerate(self._envs):
-      if diverged[i]:
-        continue
-      task, physics = env.task, env.physics
-      if not done[i]:
-        stable[i] = task.stable_grasp(physics)
-        joint_limit[i], collision[i] = task.robot_failures(physics)
-      else:
-        joint_limit[i] = task.mount_kind == "arm" and (task.controller.joint_limit_held
-                                                       or safety[i, 0])
-      stepped.append(i)
-    self._episodes.advance(stepped, stable, joint_limit, collision)
-    for i, env in enumerate(self._envs):
-      if diverged[i]:
-        reward, discount, last = env.end_step(True)
-      else:
-        reward, discount, last = env.end_step_outside()
-      self._record_world(out, i, reward, discount, last)
 
   def _begin_steps_in_one_call(self, actions):
     """Every world's before-step half, the hands commanded in one call: what

@@ -137,10 +137,7 @@ class BatchStateReader:
     return len(self._tasks)
 
   def measure(self):
-    """Every world's measurements of its current physics state, stored in its
-    task; returns (done, stable, safety) over the worlds: False in ``done``
-    where the world was left to its task (its hull's faces went stale), the
-    stable-grasp test, and on the arm the :func:`safety_flags` (N, 2)."""
+    """Every world's measurements of its current physics state, stored in its task."""
     n = len(self._tasks)
     geom1, geom2 = [], []
     start = self._contact_start
@@ -167,7 +164,6 @@ class BatchStateReader:
         task.store_measurements(world, key_points[i], counts[i], terms[i], stable[i],
                                 safety[i] if self._check_safety else None)
       # Else its hull's faces went stale: the task finds them anew on first use.
-    return done, stable, safety
 
   def perceive(self):
     """Every world's view of its current state, stored in its task; returns

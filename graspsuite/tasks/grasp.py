@@ -30,10 +30,8 @@ from dm_control.composer.observation import observable
 
 from graspsuite.geometry import NUM_KEY_POINTS
 from graspsuite.per_model import PerModel
-from graspsuite.tasks import episode_logic, initial_states, rewards, scenarios
+from graspsuite.tasks import initial_states, rewards, scenarios
 from graspsuite.tasks.contacts import count_contacts, geom_mask
-from graspsuite.tasks.episode_logic import (NUM_PHASES, PHASE, PHASE_STEP, REST_CENTRE_Z,
-                                            STABLE_SINCE, STEP, advance_episode)
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM, GraspWorld
 from graspsuite.tasks.perception import PerceptionSettings, draw_noise
 from graspsuite.tasks.step_state import measure_state, perceive
@@ -72,7 +70,6 @@ STABLE_SPEED = 0.1  # m/s
 # The object may not leave this box (beyond it the arm cannot follow).
 OBJECT_BOUNDS_X = (0.25, 0.90)
 OBJECT_BOUNDS_Y = (-0.45, 0.45)
-OBJECT_BOUNDS = np.array(OBJECT_BOUNDS_X + OBJECT_BOUNDS_Y)  # x low, x high, y low, y high
 
 # The paper's state S = {X_r, theta, q, d, F}: the policy observables, in
 # order, with their sizes (17 values in all).
@@ -108,13 +105,6 @@ def _test_phases(test):
 
 # Which success flag each scored phase sets.
 _PHASE_RESULT = {"hold": "lift", "shake_12": "shake_12", "shake_15": "shake_15"}
-
-
-def _phase_kind(name):
-  """The phase's kind in :mod:`~graspsuite.tasks.episode_logic`."""
-  if name == "grasp":
-    return episode_logic.GRASP
-  return episode_logic.SCORED if name in _PHASE_RESULT else episode_logic.LIFT
 
 
 class GraspTask(GraspWorld):
@@ -196,9 +186,6 @@ class GraspTask(GraspWorld):
     self._hull_test = rewards.ConvexHullTest()  # keeps the hand hull's facets between steps
     self._indices = PerModel(self._lookup_indices)
     self._add_policy_observables()
-    # The episode's counters and phase table, advanced by a compiled step
-    # (graspsuite.tasks.episode_logic); a batched driver may share them.
-    self._counters, self._phase_table = episode_logic.new_state()
     self._reset_episode_state()
 
   # Observables.
@@ -283,11 +270,11 @@ class GraspTask(GraspWorld):
 
   @property
   def phase(self):
-    return self._phases[int(self._counters[PHASE])][0]
+    return self._phases[self._phase_index][0]
 
   @property
   def step_count(self):
-    return int(self._counters[STEP])
+    return self._step
 
   @property
   def reward_terms(self):
@@ -305,12 +292,12 @@ class GraspTask(GraspWorld):
   @property
   def stable_grasp_now(self):
     """True while the grasp phase's current stable grasp lasts (see STABLE_SPEED)."""
-    return not np.isnan(self._counters[STABLE_SINCE])
+    return self._stable_since is not None
 
   @property
   def episode_metrics(self):
     """What an evaluator reads at the end of an episode (see module docstring)."""
-    return dict(self._metrics, steps=self.step_count)
+    return dict(self._metrics)
 
   @property
   def disturbance_log(self):
@@ -320,12 +307,15 @@ class GraspTask(GraspWorld):
   # Episode.
 
   def _reset_episode_state(self):
-    self._counters[:] = 0.0  # in place: a batched driver may share the arrays
-    self._counters[STABLE_SINCE] = np.nan
+    self._step = 0
+    self._phase_index = 0
+    self._phase_step = 0
     self._pushes = []
     self._failure = None
     self._moved_out = False
+    self._stable_since = None
     self._failure_event_time = None
+    self._rest_height = 0.0
     self._metrics = {"scenario": self._scenario.name, "test": self._test,
                      "initial_state": None, "terminated_by": None, "lift": None,
                      "shake_12": None, "shake_15": None, "failure_event_time": None,
@@ -340,10 +330,6 @@ class GraspTask(GraspWorld):
     if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:
       self._phases = self._training_lift_phases
     self._episode_steps = sum(steps for _, steps, _ in self._phases)
-    self._phase_table[:] = 0
-    for k, (name, steps, _) in enumerate(self._phases):
-      self._phase_table[:, k] = (steps, _phase_kind(name))
-    self._counters[NUM_PHASES] = len(self._phases)
     self.lift_velocity = 0.0
     self.hand.reset_coupling(physics)
     physics.data.xfrc_applied[:] = 0.0
@@ -353,7 +339,7 @@ class GraspTask(GraspWorld):
                else random_state.choice([scenarios.CLOSE_FINGER, scenarios.SHALLOW]))
     initial_states.PLACERS[state](self, physics, random_state)
     self._metrics["initial_state"] = state
-    self._counters[REST_CENTRE_Z] = self.prop.resting_height + self.prop.bbox_offset[2]
+    self._rest_height = self.prop.resting_height
     self._plan_disturbances(random_state)
     if self._scenario.recovery_from == "start" or (
         self._scenario.initial_state == scenarios.TRAINING_MIX and state != "random"):
@@ -406,7 +392,7 @@ class GraspTask(GraspWorld):
   def apply_pushes(self, physics):
     """The last part of :meth:`before_step`: this step's pushes on the object."""
     # Forces act over whole control steps: a 0.3 s push spans 15 steps.
-    time = self.step_count * self.control_timestep + 1e-9
+    time = self._step * self.control_timestep + 1e-9
     force = np.zeros(3)
     for start, duration, vector in self._pushes:
       if start <= time < start + duration:
@@ -415,61 +401,39 @@ class GraspTask(GraspWorld):
 
   def after_step(self, physics, random_state):
     del random_state  # Unused.
-    if self._move_out_pending():
-      self._maybe_move_out(physics, (self.step_count + 1) * self.control_timestep)
-    joint_limit, collision = self.robot_failures(physics)
-    failure, ended, last = advance_episode(
-        self._counters, self._phase_table, self.stable_grasp(physics),
-        physics.data.site_xpos[self._indices(physics)["centre_site"]], self.mount_kind == "arm",
-        joint_limit, collision, OBJECT_BOUNDS, HELD_HEIGHT, self.control_timestep)
-    self.finish_episode_step(failure, ended, last)
-
-  def robot_failures(self, physics):
-    """(joint limit reached, self-collision) of the current state on the arm
-    (both False floating), as the episode's safety checks take them."""
-    if self.mount_kind != "arm":
-      return False, False
-    joint_outside, collision = self._robot_safety_now(physics)
-    return self.controller.joint_limit_held or joint_outside, collision  # joint_limit_reached
-
-  def share_episode_state(self, counters, phase_table):
-    """Keeps the episode's counters and phase table in ``counters``
-    (:data:`~graspsuite.tasks.episode_logic.COUNTERS` values) and ``phase_table``
-    (2, :data:`~graspsuite.tasks.episode_logic.MAX_PHASES`) from now on (rows
-    of a batched driver's arrays), their current values copied in."""
-    counters[:] = self._counters
-    phase_table[:] = self._phase_table
-    self._counters, self._phase_table = counters, phase_table
-
-  @property
-  def has_move_out(self):
-    """True if this scenario pushes the object out of the hand mid-episode (a
-    draw from the task's random state in its after-step)."""
-    return self._scenario.disturbance == scenarios.MOVE_OUT
-
-  def _move_out_pending(self):
-    """True while the move-out push of the dynamic re-grasp may still come (the
-    grasp phase of that scenario, before the push)."""
-    return self.has_move_out and not self._moved_out and self.phase == "grasp"
-
-  def finish_episode_step(self, failure, ended, last):
-    """What follows from :func:`~graspsuite.tasks.episode_logic.advance_episode`'s
-    result (failure code, ended phase or -1, last phase): the metrics, the
-    failure's name, the recovery time."""
-    if failure:
-      self._failure = episode_logic.FAILURES[failure]
-      if failure == episode_logic.DROPPED:
-        self._metrics[_PHASE_RESULT[self.phase]] = False
+    self._step += 1
+    self._phase_step += 1
+    time = self._step * self.control_timestep
+    phase = self.phase
+    if phase == "grasp":
+      self._track_grasp(physics, time)
+    elif phase in _PHASE_RESULT and not self._held(physics):
+      self._metrics[_PHASE_RESULT[phase]] = False
+      self._failure = "dropped"
+    if self._failure is None:
+      self._failure = self._safety_failure(physics)
+    if self._failure is not None:
       self._metrics["terminated_by"] = self._failure
-    elif ended >= 0:
-      name = self._phases[ended][0]
-      if name in _PHASE_RESULT:
-        self._metrics[_PHASE_RESULT[name]] = True
-      if name == "grasp":
-        since = self._counters[STABLE_SINCE]
-        self._metrics["stable_grasp_time"] = None if np.isnan(since) else float(since)
-      if last:
+    elif self._phase_step >= self._phases[self._phase_index][1]:
+      if phase in _PHASE_RESULT:
+        self._metrics[_PHASE_RESULT[phase]] = True
+      if phase == "grasp":
+        self._metrics["stable_grasp_time"] = self._stable_since
+      if self._phase_index + 1 < len(self._phases):
+        self._phase_index += 1
+        self._phase_step = 0
+      else:
         self._finish_recovery()
+    self._metrics["steps"] = self._step
+
+  def _track_grasp(self, physics, time):
+    if self._scenario.disturbance == scenarios.MOVE_OUT and not self._moved_out:
+      self._maybe_move_out(physics, time)
+    if self._stable_grasp(physics):
+      if self._stable_since is None:
+        self._stable_since = time
+    else:
+      self._stable_since = None
 
   def _maybe_move_out(self, physics, time):
     if time < scenarios.MOVE_OUT_EARLIEST:
@@ -487,7 +451,7 @@ class GraspTask(GraspWorld):
     self._moved_out = True
     self._failure_event_time = time
     self._metrics["failure_event_time"] = time
-    self._counters[STABLE_SINCE] = np.nan
+    self._stable_since = None
 
   def _finish_recovery(self):
     """Recovery time: failure event to the stable grasp that went on to pass."""
@@ -499,9 +463,26 @@ class GraspTask(GraspWorld):
       self._metrics["recovery_time"] = max(
           0.0, self._metrics["stable_grasp_time"] - self._failure_event_time)
 
-  def stable_grasp(self, physics):
-    """The stable-grasp test of the current state (see STABLE_SPEED)."""
+  def _held(self, physics):
+    centre = physics.data.site_xpos[self._indices(physics)["centre_site"]]
+    resting_centre = self._rest_height + self.prop.bbox_offset[2]
+    return bool(centre[2] - resting_centre > HELD_HEIGHT or self.phase == "lift")
+
+  def _stable_grasp(self, physics):
     return self._measurements(physics)[4]
+
+  def _safety_failure(self, physics):
+    if self.mount_kind == "arm":
+      joint_outside, collision = self._robot_safety_now(physics)
+      if self.controller.joint_limit_held or joint_outside:  # joint_limit_reached
+        return "joint_limit"
+      if collision:  # self_collision
+        return "self_collision"
+    x, y, _ = physics.data.site_xpos[self._indices(physics)["centre_site"]].tolist()
+    if not (OBJECT_BOUNDS_X[0] <= x <= OBJECT_BOUNDS_X[1]
+            and OBJECT_BOUNDS_Y[0] <= y <= OBJECT_BOUNDS_Y[1]):
+      return "object_left_workspace"
+    return None
 
   def physics_diverged(self):
     """The environment found the physics unstable this step: the episode ends here."""
@@ -515,7 +496,7 @@ class GraspTask(GraspWorld):
 
   def should_terminate_episode(self, physics):
     del physics  # Unused.
-    return self._failure is not None or self.step_count >= self._episode_steps
+    return self._failure is not None or self._step >= self._episode_steps
 
   def get_discount(self, physics):
     del physics  # Unused.

@@ -6,6 +6,7 @@ import pytest
 from agents.scripted import ScriptedGrasper
 from graspsuite import suite
 from graspsuite.tasks.batch_state import BatchStateReader
+from graspsuite.tasks.grasp_world import GraspWorld
 
 
 def _clear(task):
@@ -91,8 +92,8 @@ def test_the_reader_gives_each_arms_own_safety_flags():
   reader.measure()
   want = [(False, False), (True, False), (False, True)]
   for task, world, flags in zip(tasks, physics, want):
-    assert task.robot_safety(world) == flags
+    assert GraspWorld.robot_safety(task, world) == flags  # computed anew
     assert task._safety[1] == flags  # pylint: disable=protected-access
-    assert task._robot_safety_now(world) == flags  # pylint: disable=protected-access
+    assert task.robot_safety(world) == flags  # as stored
   assert [task._safety_failure(world) for task, world in zip(tasks, physics)] == [  # pylint: disable=protected-access
       None, "joint_limit", "self_collision"]

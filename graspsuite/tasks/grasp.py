@@ -473,10 +473,10 @@ class GraspTask(GraspWorld):
 
   def _safety_failure(self, physics):
     if self.mount_kind == "arm":
-      joint_outside, collision = self._robot_safety_now(physics)
-      if self.controller.joint_limit_held or joint_outside:  # joint_limit_reached
+      joint_limit, collision = self.robot_failures(physics)
+      if joint_limit:
         return "joint_limit"
-      if collision:  # self_collision
+      if collision:
         return "self_collision"
     x, y, _ = physics.data.site_xpos[self._indices(physics)["centre_site"]].tolist()
     if not (OBJECT_BOUNDS_X[0] <= x <= OBJECT_BOUNDS_X[1]
@@ -529,12 +529,12 @@ class GraspTask(GraspWorld):
       self._measured = (key, points, counts, terms, bool(stable))
     return self._measured
 
-  def _robot_safety_now(self, physics):
-    """:meth:`robot_safety` of the current state, as stored by
-    :meth:`store_measurements` for it, else computed."""
+  def robot_safety(self, physics):
+    """:meth:`GraspWorld.robot_safety`, taken from :meth:`store_measurements`
+    where a batch reader stored it for the current state."""
     if self._safety is not None and self._safety[0] == (self._episode, physics.time()):
       return self._safety[1]
-    return self.robot_safety(physics)
+    return super().robot_safety(physics)
 
   def _measurement_inputs(self, physics):
     """The state arrays, ids and masks :func:`measure_state` reads, in its order."""

@@ -201,12 +201,18 @@ class GraspWorld(composer.Task):
 
   def self_collision(self, physics):
     """True if two robot parts touch: arm links with each other or the hand."""
-    return self.robot_safety(physics)[1]
+    return self.robot_failures(physics)[1]
 
   def joint_limit_reached(self, physics):
     """True if an arm joint is at (within 0.01 rad of) its limit, or the last
     IK step had to hold a joint at its position or speed limit."""
-    return self._controller.joint_limit_held or self.robot_safety(physics)[0]
+    return self.robot_failures(physics)[0]
+
+  def robot_failures(self, physics):
+    """(:meth:`joint_limit_reached`, :meth:`self_collision`) of the current
+    state, from one :meth:`robot_safety` call."""
+    joint_outside, collision = self.robot_safety(physics)
+    return self._controller.joint_limit_held or joint_outside, collision
 
   def robot_safety(self, physics):
     """(a mount joint within 0.01 rad of its limit, two robot parts touching)

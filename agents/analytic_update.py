@@ -59,6 +59,7 @@ class _Network:
   def __init__(self, mlp):
     layers, activation = mlp_layers(mlp)  # tanh, relu, elu or None (one layer)
     self.layers = layers
+    self.activation = activation
     self._activate = {None: None, "tanh": torch.tanh, "relu": torch.relu,
                       "elu": nn.functional.elu}[activation]
     self._derivative = _DERIVATIVES.get(activation)

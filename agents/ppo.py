@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from agents.analytic_update import AnalyticUpdate
 from agents.checkpoint import load_checkpoint, save_checkpoint
+from agents.compiled_update import CompiledUpdate
 from agents.curriculum import stages
 from agents.lean_collector import DRAWS, CollectorError, LeanCollector
 from agents.networks import build_networks, collect_normalizer_statistics
@@ -42,11 +43,14 @@ from graspsuite.tasks.rewards import TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
 COLLECTOR_KINDS = ("single", "multisync", "lean", "ray")
-# ppo.loss: "analytic" (agents.analytic_update, gradients in closed form), "lean"
-# (agents.ppo_loss, plain tensors, autograd) or "torchrl" (ClipPPOLoss on
-# tensordicts); the same losses and gradients (tests/test_ppo_loss.py,
-# tests/test_analytic_update.py).
-LOSS_KINDS = ("lean", "analytic", "torchrl")
+# ppo.loss: "compiled" (agents.compiled_update: the analytic update's epochs
+# in one numba call), "analytic" (agents.analytic_update, gradients in closed
+# form, in torch), "lean" (agents.ppo_loss, plain tensors, autograd) or
+# "torchrl" (ClipPPOLoss on tensordicts); the same losses and gradients
+# (tests/test_ppo_loss.py, tests/test_analytic_update.py,
+# tests/test_compiled_update.py).
+LOSS_KINDS = ("lean", "analytic", "compiled", "torchrl")
+ANALYTIC_KINDS = {"analytic": AnalyticUpdate, "compiled": CompiledUpdate}
 NORMALIZATION_KINDS = ("physical", "random_steps")
 
 
@@ -276,17 +280,17 @@ def train(config, resume=False, progress=True):
                        "(breakaway): set env.backend=composer")
   actor, critic, normalizer = build_agent(config, probe_env)
   ppo = config.ppo
-  loss_kind = ppo.get("loss", "analytic")
+  loss_kind = ppo.get("loss", "compiled")
   if loss_kind not in LOSS_KINDS:
     raise ValueError(f"unknown ppo.loss {loss_kind!r}; valid: {', '.join(LOSS_KINDS)}")
   if ppo.get("compile", False) and loss_kind != "lean":
     raise ValueError(f"ppo.compile=true compiles the lean loss: it needs ppo.loss=lean, got "
                      f"{loss_kind!r}")
-  if ppo.get("decoupled", False) and loss_kind != "analytic":
+  if ppo.get("decoupled", False) and loss_kind not in ANALYTIC_KINDS:
     raise ValueError(f"ppo.decoupled=true is an objective of the analytic update: it needs "
-                     f"ppo.loss=analytic, got {loss_kind!r}")
+                     f"ppo.loss=compiled or analytic, got {loss_kind!r}")
   analytic = None
-  if loss_kind in ("lean", "analytic"):
+  if loss_kind in ("lean", *ANALYTIC_KINDS):
     loss_module = LeanClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                                   entropy_coeff=float(ppo.entropy_coeff),
                                   critic_coeff=float(ppo.critic_coeff),
@@ -294,8 +298,8 @@ def train(config, resume=False, progress=True):
     # torch.compile fuses the loss's small operations into a few kernels
     # (compiled once, in the first update: about 20 s here).
     compiled_loss = compiled_losses(loss_module) if ppo.get("compile", False) else loss_module
-    if loss_kind == "analytic":  # the same losses, gradients in closed form
-      analytic = AnalyticUpdate(loss_module)
+    if loss_kind in ANALYTIC_KINDS:  # the same losses, gradients in closed form
+      analytic = ANALYTIC_KINDS[loss_kind](loss_module)
   else:
     loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                               entropy_bonus=float(ppo.entropy_coeff) > 0,

@@ -17,12 +17,13 @@
 4. Training: ``agents.train`` with the default config, starting from the
    shipped weights (``init_from``) so that it visits the states of step 1,
    for ``--iterations`` iterations; frames/s over the iterations after the
-   first (startup excluded), collection and update included, for nine
+   first (startup excluded), collection and update included, for ten
    set-ups: the lean collector with the lean loss, the same with the
    actor's torch draw (``collector.draw=torch``), with the analytic update
-   (``ppo.loss=analytic``), and with the next batch collected during the
-   update (``collector.overlap=true``: another run, its weights one update
-   behind) with either update; TorchRL's collector with
+   (``ppo.loss=analytic``), with the compiled update (``ppo.loss=compiled``),
+   and with the next batch collected during the update
+   (``collector.overlap=true``: another run, its weights one update behind)
+   with the lean loss or the compiled update; TorchRL's collector with
    the batched backend and the lean loss, the same compiled, and with
    TorchRL's ClipPPOLoss (all four the same run, seed for seed, bar the
    compiled loss's rounding); and the composer backend with ClipPPOLoss (the
@@ -173,11 +174,14 @@ def main():
       "training, lean collector + analytic update": [
           "collector.kind=lean", "env.backend=batched", "ppo.loss=analytic", "ppo.compile=false",
           serial, compiled],
+      "training, lean collector + compiled update": [
+          "collector.kind=lean", "env.backend=batched", "ppo.loss=compiled", "ppo.compile=false",
+          serial, compiled],
       "training, lean collector overlapped + lean loss": [
           "collector.kind=lean", "env.backend=batched", "ppo.loss=lean", "ppo.compile=false",
           "collector.overlap=true", compiled],
-      "training, lean collector overlapped + analytic update": [
-          "collector.kind=lean", "env.backend=batched", "ppo.loss=analytic", "ppo.compile=false",
+      "training, lean collector overlapped + compiled update": [
+          "collector.kind=lean", "env.backend=batched", "ppo.loss=compiled", "ppo.compile=false",
           "collector.overlap=true", compiled],
       "training, batched + lean loss": ["collector.kind=multisync", "env.backend=batched",
                                         "ppo.loss=lean", "ppo.compile=false", serial],

@@ -18,7 +18,10 @@ target is a ratio over the whole run. Here:
 3. The whole run's limit is its frames over the time its stretches would
    take at their limits; the ratio is the run's rate over it.
 
-    python benchmarks/whole_run.py [--frames 960000] [--seed 4] [--snapshot-every 30] [--output DIR]
+    python benchmarks/whole_run.py [--frames 960000] [--seed 4] [--snapshot-every 30] [--output DIR] [key=value ...]
+
+Config overrides after the options train a variant instead of the default
+config (for example ``ppo.loss=analytic``).
 """
 
 from __future__ import annotations
@@ -69,6 +72,7 @@ def main():
   parser.add_argument("--record-steps", type=int, default=150)
   parser.add_argument("--output", default=None,
                       help="keep the run and its snapshots in this folder (default: a temporary one)")
+  parser.add_argument("overrides", nargs="*", help="config overrides (key=value)")
   args = parser.parse_args()
   if args.frames % FRAMES_PER_BATCH or args.frames < FRAMES_PER_BATCH * args.snapshot_every:
     parser.error(f"--frames must be a multiple of {FRAMES_PER_BATCH} and at least one stretch")
@@ -79,7 +83,7 @@ def main():
     config = load_config(overrides=[
         f"seed={args.seed}", f"collector.total_frames={args.frames}",
         f"logging.output_dir={folder / 'run'}", "logging.tensorboard=false",
-        f"logging.checkpoint_every={args.snapshot_every}"])
+        f"logging.checkpoint_every={args.snapshot_every}"] + args.overrides)
     start = time.perf_counter()
     snapshots = train_with_snapshots(config, folder, args.snapshot_every)
     wall = time.perf_counter() - start
@@ -93,7 +97,8 @@ def main():
       model, states = record_states(config, actor, args.record_steps)
       seconds_per_state[iteration] = 1.0 / raw_rate(model, states)
   ends = sorted(policies)
-  print(f"{config.env.task} ({config.env.task_kwargs.mount}), default config, seed {args.seed}, "
+  label = "default config" + "".join(f", {o}" for o in args.overrides)
+  print(f"{config.env.task} ({config.env.task_kwargs.mount}), {label}, seed {args.seed}, "
         f"{args.frames} frames, {cores} cores; {wall:.0f} s from start to end")
   print("stretch (iterations)   frames/s   limit   / limit   collection / limit   update share")
   totals = np.zeros(4)  # frames, collection s, update s, s at the limit

@@ -206,6 +206,6 @@ def test_the_decoupled_update_is_the_usual_one_when_the_batch_is_current():
 
 
 def test_the_decoupled_objective_needs_the_analytic_update(tmp_path):
-  with pytest.raises(ValueError, match="needs ppo.loss=analytic"):
+  with pytest.raises(ValueError, match="needs ppo.loss=compiled or analytic"):
     train(load_config(overrides=TINY + ["ppo.loss=lean", "ppo.decoupled=true",
                                         f"logging.output_dir={tmp_path}"]), progress=False)

@@ -64,13 +64,15 @@ ppo:
   max_grad_norm: 0.5
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
-  # analytic (agents/analytic_update.py: the lean update's losses with the gradients in closed
-  # form, no autograd; float32 round-off from lean's; no entropy bonus: docs/training.md, "The
-  # compiled draw and the analytic update") | lean (agents/ppo_loss.py: ClipPPOLoss's gradients
-  # on plain tensors, minibatches drawn as its replay buffer draws them: seed for seed the same
-  # run, 1.3-1.8x cheaper updates; needed for an entropy bonus) | torchrl
-  loss: analytic
-  decoupled: false          # analytic only: clip around the weights at the update's start, samples weighted by their ratio to the collecting ones (for collector.overlap: docs/training.md)
+  # compiled (agents/compiled_update.py: the analytic update's epochs in one numba call, 2.3-2.6x
+  # cheaper than in torch; float32 round-off from it) | analytic (agents/analytic_update.py: the
+  # lean update's losses with the gradients in closed form, no autograd; float32 round-off from
+  # lean's; no entropy bonus: docs/training.md, "The compiled draw and the analytic update") |
+  # lean (agents/ppo_loss.py: ClipPPOLoss's gradients on plain tensors, minibatches drawn as its
+  # replay buffer draws them: seed for seed the same run, 1.3-1.8x cheaper updates; needed for an
+  # entropy bonus) | torchrl
+  loss: compiled
+  decoupled: false          # compiled or analytic only: clip around the weights at the update's start, samples weighted by their ratio to the collecting ones (for collector.overlap: docs/training.md)
   compile: false            # lean only: torch.compile the loss (4-20 s once; a further 1.1-1.5x; rounds differently)
 
 logging:

@@ -27,11 +27,18 @@ import collections
 
 import numba
 import numpy as np
+import scipy.linalg.cython_blas  # noqa: F401  (numba's np.dot calls it: loaded for _BLAS to find)
 import torch
+from threadpoolctl import ThreadpoolController
 
 from agents.analytic_update import AnalyticUpdate
 from agents.sampling_policy import LOG_SQRT_TWO_PI
 
+# numba's np.dot calls scipy's OpenBLAS, whose default pool of one thread per
+# core spins for about 0.1 s of CPU after each update (measured: 0.10 s of CPU
+# in a 0.5 s sleep after it), taken from the collector's workers, for a 10 %
+# faster update (0.047 against 0.052 s). The update holds it to one thread.
+_BLAS = ThreadpoolController()
 _ACTIVATION_CODES = {"tanh": 0, None: 0, "relu": 1, "elu": 2}  # None: one layer, unused
 # torch.finfo(float32).resolution: the floor of the advantages' spread, as the lean loss.
 _STD_FLOOR = float(torch.finfo(torch.float32).resolution)
@@ -355,8 +362,9 @@ class CompiledUpdate(AnalyticUpdate):
       adam = Adam(float(group["lr"]), float(beta1), float(beta2), float(group["eps"]))
       loss = self._loss._replace(normalize_advantage=self._loss.normalize_advantage
                                  and minibatch_size > 1)
-      history = _epochs(theta, first, second, step, adam, batch, orders.reshape(epochs, size),
-                        minibatch_size, self._layout, loss, float(max_grad_norm))
+      with _BLAS.limit(limits=1, user_api="blas"):
+        history = _epochs(theta, first, second, step, adam, batch, orders.reshape(epochs, size),
+                          minibatch_size, self._layout, loss, float(max_grad_norm))
       _unflatten(theta, self._flat)
       _unflatten(first, [state["exp_avg"] for state in states])
       _unflatten(second, [state["exp_avg_sq"] for state in states])

@@ -2,6 +2,7 @@
 
 import copy
 import math
+import time
 
 import numpy as np
 import pytest
@@ -149,6 +150,22 @@ def test_torchs_adam_carries_on_from_the_state_it_leaves():
   for a, b in zip(want[0].parameters(), got[0].parameters()):
     torch.testing.assert_close(b, a, rtol=1e-4, atol=1e-6)
   assert all(state["step"].item() == 20 for state in got[1].state_dict()["state"].values())
+
+
+def test_no_blas_thread_spins_on_after_the_update():
+  # A BLAS pool left spinning after the update takes CPU from the collector's
+  # workers (0.1 s of CPU after every update without the one-thread limit).
+  actor, critic = _networks()
+  data = _batch(actor)
+  loss = _loss(actor, critic)
+  update = CompiledUpdate(loss)
+  optimizer = torch.optim.Adam(loss.parameters(), lr=3e-4, fused=True)
+  update.run(optimizer, data, 2, 100, 0.5)  # compiled or loaded from the cache
+  for _ in range(2):  # minibatches of 500: matrix products that OpenBLAS splits over threads
+    update.run(optimizer, data, 10, 500, 0.5)
+    before = time.process_time()
+    time.sleep(0.3)
+    assert time.process_time() - before < 0.03
 
 
 def test_another_optimiser_is_refused():

@@ -35,6 +35,7 @@ import json
 import math
 import pathlib
 import statistics
+import textwrap
 import typing
 
 from agents.cli import reports_bad_input
@@ -187,8 +188,9 @@ def plot(variants, rows, png_path, metric="lift"):
       values = [r * 100 for r in rates(variant, row, metric)]
       offsets = [(j - (len(values) - 1) / 2) * 0.08 for j in range(len(values))]
       axis.scatter([k + o for o in offsets], values, color="tab:blue", s=18, zorder=3)
-    axis.set_xticks(list(positions), [f"{v.label}\n{m:.0f} %" for v, m in zip(variants, means)],
-                    fontsize=8)
+    # Labels wrapped to about a bar's width, so that neighbours do not overlap.
+    axis.set_xticks(list(positions), [f"{textwrap.fill(v.label, 16)}\n{m:.0f} %"
+                                      for v, m in zip(variants, means)], fontsize=8)
     trials = variants[0].runs[0][1][row]["trials"]
     axis.set_title(f"{row} ({trials} trials a run)", fontsize=9)
     axis.set_ylim(0, 105)

@@ -11,9 +11,12 @@ all epochs in one numba call on a flat float32 copy of the parameters and
 of Adam's moments: the same minibatches (the permutations still come from
 torch's generator, one ``randperm`` per epoch), the same losses and
 gradients, ``clip_grad_norm_``'s clip and Adam's rule, with the matrix
-products in BLAS. The weights and moments are copied back into the torch
-parameters and the optimiser's state afterwards, so checkpoints and
-``--resume`` see what the torch update would leave.
+products in BLAS (held to one thread, see ``_BLAS``) and tanh in a
+vectorising polynomial form (:func:`tanh_into`). The weights and moments are
+copied back into the torch parameters and the optimiser's state afterwards,
+so checkpoints, ``--resume`` and a later torch update see what the torch
+update would leave. The same update takes 0.052-0.054 s, 2.5-2.6x less than
+the analytic update's 0.133-0.139 s (docs/performance.md).
 
 Rounding differs from the torch update's (other summation orders, libm's
 exp and tanh): the losses, gradients and a whole update's weights agree with

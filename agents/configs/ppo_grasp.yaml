@@ -64,7 +64,7 @@ ppo:
   max_grad_norm: 0.5
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
-  # compiled (agents/compiled_update.py: the analytic update's epochs in one numba call, 2.3-2.6x
+  # compiled (agents/compiled_update.py: the analytic update's epochs in one numba call, 2.5-2.6x
   # cheaper than in torch; float32 round-off from it) | analytic (agents/analytic_update.py: the
   # lean update's losses with the gradients in closed form, no autograd; float32 round-off from
   # lean's; no entropy bonus: docs/training.md, "The compiled draw and the analytic update") |

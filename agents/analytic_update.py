@@ -192,6 +192,21 @@ class AnalyticUpdate:
       gradients[id(layer.weight)], gradients[id(layer.bias)] = weight, bias
     return objective, critic, gradients
 
+  def columns(self, data, decoupled=False):
+    """The arguments of :meth:`losses_and_gradients` for all of ``data`` (see
+    :meth:`run`): with ``decoupled``, the old log-probabilities are the
+    current policy's and the samples' weights (B, 1) follow."""
+    x, x_critic = self.normalized(data["observation"])
+    preimage, jacobian = self.preimage(data["action"])
+    old_log_prob = data["action_log_prob"]
+    extra = ()
+    if decoupled:
+      proximal = self.log_prob(x, preimage, jacobian)
+      extra = ((proximal - old_log_prob).exp().unsqueeze(-1),)
+      old_log_prob = proximal
+    return (x, x_critic, preimage, jacobian, old_log_prob, data["advantage"],
+            data["value_target"]) + extra
+
   def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm, decoupled=False):
     """The epochs of one update on ``data`` (a flat batch with observation,
     action, action_log_prob, advantage, value_target); returns
@@ -207,17 +222,8 @@ class AnalyticUpdate:
     log-density and this one's.
     """
     with torch.no_grad():
-      x, x_critic = self.normalized(data["observation"])
-      preimage, jacobian = self.preimage(data["action"])
-      old_log_prob = data["action_log_prob"]
-      extra = ()
-      if decoupled:
-        proximal = self.log_prob(x, preimage, jacobian)
-        extra = ((proximal - old_log_prob).exp().unsqueeze(-1),)
-        old_log_prob = proximal
-      columns = (x, x_critic, preimage, jacobian, old_log_prob, data["advantage"],
-                 data["value_target"]) + extra
-      size = x.shape[0]
+      columns = self.columns(data, decoupled)
+      size = columns[0].shape[0]
       minibatch_size = min(minibatch_size, size)
       history = []
       for _ in range(epochs):

@@ -300,10 +300,9 @@ class CompiledUpdate(AnalyticUpdate):
     # The parameters in the flat vector's order: each layer's weight and bias, log sigma last.
     self._flat = [p for layer in actor_layers + critic_layers
                   for p in (layer.weight, layer.bias)] + [self._log_std]
-    module = loss_module
-    self._loss = Loss(np.float32(self._scale_floor), np.float32(module.clip_low),
-                      np.float32(module.clip_high), np.float32(module.critic_coeff),
-                      bool(module.normalize_advantage))
+    self._loss = Loss(np.float32(self._scale_floor), np.float32(loss_module.clip_low),
+                      np.float32(loss_module.clip_high), np.float32(loss_module.critic_coeff),
+                      bool(loss_module.normalize_advantage))  # (the kernel skips it for one row)
 
   def _batch(self, x, x_critic, preimage, jacobian, old_log_prob, advantage, value_target,
              sample_weight=None):
@@ -322,16 +321,10 @@ class CompiledUpdate(AnalyticUpdate):
     gradient = np.zeros_like(theta)
     batch = self._batch(x, x_critic, preimage, jacobian, old_log_prob, advantage, value_target,
                         sample_weight)
-    rows = np.arange(x.shape[0])
-    loss = self._loss._replace(normalize_advantage=self._loss.normalize_advantage
-                               and x.shape[0] > 1)
-    objective, critic = minibatch_gradient(theta, gradient, rows, batch, self._layout, loss)
-    gradients, position = {}, 0
-    for parameter in self._flat:
-      count = parameter.numel()
-      gradients[id(parameter)] = torch.from_numpy(
-          gradient[position:position + count].copy()).reshape(parameter.shape)
-      position += count
+    objective, critic = minibatch_gradient(theta, gradient, np.arange(x.shape[0]), batch,
+                                           self._layout, self._loss)
+    gradients = {id(p): piece.clone()
+                 for p, piece in zip(self._flat, _pieces(gradient, self._flat))}
     return torch.tensor(objective), torch.tensor(critic), gradients
 
   def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm, decoupled=False):
@@ -340,21 +333,12 @@ class CompiledUpdate(AnalyticUpdate):
     steps would); returns [[objective, critic, entropy (0)]] per minibatch."""
     group = _adam_group(optimizer)
     with torch.no_grad():
-      x, x_critic = self.normalized(data["observation"])
-      preimage, jacobian = self.preimage(data["action"])
-      old_log_prob = data["action_log_prob"]
-      weight = None
-      if decoupled:
-        proximal = self.log_prob(x, preimage, jacobian)
-        weight = (proximal - old_log_prob).exp()
-        old_log_prob = proximal
-      batch = self._batch(x, x_critic, preimage, jacobian, old_log_prob, data["advantage"],
-                          data["value_target"], weight)
-      size = x.shape[0]
+      batch = self._batch(*self.columns(data, decoupled))
+      size = batch.x.shape[0]
       minibatch_size = min(minibatch_size, size)
       # the lean update's draws: one permutation per epoch, then the sampler's next pass
-      orders = np.stack([torch.randperm(size).numpy() for _ in range(epochs)]
-                        or [np.zeros(0, dtype=np.int64)])[:epochs]
+      orders = np.array([torch.randperm(size).numpy() for _ in range(epochs)],
+                        dtype=np.int64).reshape(epochs, size)
       torch.randperm(size)
       states = _adam_states(optimizer, self._flat)
       step = float(states[0]["step"])
@@ -363,11 +347,9 @@ class CompiledUpdate(AnalyticUpdate):
       second = _flatten([state["exp_avg_sq"] for state in states])
       beta1, beta2 = group["betas"]
       adam = Adam(float(group["lr"]), float(beta1), float(beta2), float(group["eps"]))
-      loss = self._loss._replace(normalize_advantage=self._loss.normalize_advantage
-                                 and minibatch_size > 1)
       with _BLAS.limit(limits=1, user_api="blas"):
-        history = _epochs(theta, first, second, step, adam, batch, orders.reshape(epochs, size),
-                          minibatch_size, self._layout, loss, float(max_grad_norm))
+        history = _epochs(theta, first, second, step, adam, batch, orders, minibatch_size,
+                          self._layout, self._loss, float(max_grad_norm))
       _unflatten(theta, self._flat)
       _unflatten(first, [state["exp_avg"] for state in states])
       _unflatten(second, [state["exp_avg_sq"] for state in states])
@@ -405,9 +387,14 @@ def _flatten(tensors):
   return np.concatenate([t.detach().reshape(-1).numpy() for t in tensors]).astype(np.float32)
 
 
-def _unflatten(flat, tensors):
+def _pieces(flat, tensors):
+  """The parts of ``flat`` laid out as ``tensors`` (as :func:`_flatten` lays them), as tensors."""
   position = 0
   for t in tensors:
-    count = t.numel()
-    t.copy_(torch.from_numpy(flat[position:position + count]).reshape(t.shape))
-    position += count
+    yield torch.from_numpy(flat[position:position + t.numel()]).reshape(t.shape)
+    position += t.numel()
+
+
+def _unflatten(flat, tensors):
+  for t, piece in zip(tensors, _pieces(flat, tensors)):
+    t.copy_(piece)

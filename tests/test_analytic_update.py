@@ -50,20 +50,34 @@ def _loss(actor, critic, normalize=True):
                          normalize_advantage=normalize)
 
 
+# (hidden widths, activation) of the networks the gradient tests check
+NETWORK_SHAPES = [((64, 64), "tanh"), ((32,), "relu"), ((48, 16), "elu")]
+
+
+def _inputs(update, data, lagged=False):
+  """The arguments of ``update.losses_and_gradients`` for the whole batch;
+  ``lagged``: with sample weights, as the decoupled objective weights them."""
+  with torch.no_grad():
+    x, x_critic = update.normalized(data["observation"])
+    preimage, jacobian = update.preimage(data["action"])
+    columns = [x, x_critic, preimage, jacobian, data["action_log_prob"], data["advantage"],
+               data["value_target"]]
+    if lagged:
+      columns.append((update.log_prob(x, preimage, jacobian) - data["action_log_prob"]).exp()
+                     .unsqueeze(-1))
+  return columns
+
+
 def _analytic(loss, data):
   """(objective, critic, gradients in the loss module's parameter order)."""
   update = AnalyticUpdate(loss)
   with torch.no_grad():
-    x, x_critic = update.normalized(data["observation"])
-    preimage, jacobian = update.preimage(data["action"])
-    objective, critic, gradients = update.losses_and_gradients(
-        x, x_critic, preimage, jacobian, data["action_log_prob"], data["advantage"], data["value_target"])
+    objective, critic, gradients = update.losses_and_gradients(*_inputs(update, data))
   return objective, critic, [gradients[id(p)] for p in loss.parameters()]
 
 
 @pytest.mark.parametrize("normalize", [True, False])
-@pytest.mark.parametrize("hidden, activation", [((64, 64), "tanh"), ((32,), "relu"),
-                                                ((48, 16), "elu")])
+@pytest.mark.parametrize("hidden, activation", NETWORK_SHAPES)
 def test_losses_and_gradients_match_autograd_and_clip_ppo_loss(normalize, hidden, activation):
   actor, critic = _networks(hidden, activation)
   data = _batch(actor)

@@ -14,7 +14,7 @@ from agents.compiled_update import CompiledUpdate, tanh_into
 from agents.config import load_config
 from agents.ppo import train
 from agents.ppo_loss import LeanClipPPOLoss
-from tests.test_analytic_update import _batch, _loss, _networks
+from tests.test_analytic_update import NETWORK_SHAPES, _batch, _inputs, _loss, _networks
 from tests.test_ppo import TINY
 
 
@@ -35,21 +35,8 @@ def test_its_tanh_is_within_three_ulp_of_tanh_in_float64():
   assert (np.abs(np.tanh(x) - exact) / np.spacing(np.abs(exact).astype(np.float32))).max() < 3.0
 
 
-def _inputs(update, data, lagged=False):
-  with torch.no_grad():
-    x, x_critic = update.normalized(data["observation"])
-    preimage, jacobian = update.preimage(data["action"])
-    columns = [x, x_critic, preimage, jacobian, data["action_log_prob"], data["advantage"],
-               data["value_target"]]
-    if lagged:  # as the decoupled objective weights its samples
-      columns.append((update.log_prob(x, preimage, jacobian) - data["action_log_prob"]).exp()
-                     .unsqueeze(-1))
-  return columns
-
-
 @pytest.mark.parametrize("normalize", [True, False])
-@pytest.mark.parametrize("hidden, activation", [((64, 64), "tanh"), ((32,), "relu"),
-                                                ((48, 16), "elu")])
+@pytest.mark.parametrize("hidden, activation", NETWORK_SHAPES)
 def test_its_losses_and_gradients_are_the_analytic_updates(normalize, hidden, activation):
   actor, critic = _networks(hidden, activation)
   data = _batch(actor)

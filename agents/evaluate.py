@@ -29,7 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
-from graspsuite.tasks.grasp import GRASP_STEPS
+from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_SPEED_FRAMES
 from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
 
 UNSEEN_PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
@@ -288,6 +288,9 @@ def main(argv=None):
   parser.add_argument("--ycb-root", default=None, help="use the real YCB meshes from this folder")
   parser.add_argument("--push-time", default="start", choices=PUSH_TIMES,
                       help="when the dynamic rows' push acts: at t = 0, or drawn as in training")
+  parser.add_argument("--stable-speed-frame", default="hand", choices=STABLE_SPEED_FRAMES,
+                      help="the recovery time's stable-grasp test measures the object's speed "
+                           "against the hand's motion, or in the world")
   parser.add_argument("--no-plot", action="store_true")
   parser.add_argument("--output", default="outputs/evaluation")
   args = parser.parse_args(argv)
@@ -296,6 +299,8 @@ def main(argv=None):
   task_kwargs = {"mount": args.mount}
   if args.push_time != "start":
     task_kwargs["push_time"] = args.push_time
+  if args.stable_speed_frame != "hand":
+    task_kwargs["stable_speed_frame"] = args.stable_speed_frame
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root
   try:

@@ -9,7 +9,9 @@ shake_12, shake_15, lift_and_shake), ``mount`` (arm, floating), ``noise_std``
 term to weight), ``beta`` (train only), ``contact_count`` (regions,
 points), ``lift_probability`` and ``train_hold_steps`` (train only),
 ``test_hand_motion`` (robot, policy), ``push_time`` (start, training: when
-the dynamic rows' push acts), ``breakaway`` (bool),
+the dynamic rows' push acts), ``stable_speed_frame`` (hand, world: against
+what the stable-grasp test of the recovery time measures the object's
+speed), ``breakaway`` (bool),
 ``privileged_observables`` (bool).
 """
 
@@ -29,7 +31,8 @@ ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task i
 
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
                "beta", "contact_count", "lift_probability", "train_hold_steps",
-               "test_hand_motion", "push_time", "breakaway", "privileged_observables")
+               "test_hand_motion", "push_time", "stable_speed_frame", "breakaway",
+               "privileged_observables")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

@@ -26,7 +26,12 @@ def _reference_measurements(task, physics, counting):
       data.site_xpos[index["hull_sites"]], points, data.site_xpos[index["centre_site"]],
       n_con, n_c, data.sensordata[index["velocity"]])
   pads = data.sensordata[index["inner_sensors"]].tolist()
-  vx, vy, vz = data.sensordata[index["velocity"]].tolist()
+  velocity = data.sensordata[index["velocity"]]
+  if task.stable_speed_frame == "hand":  # against the hand's motion at the object's centre
+    linear, angular = (data.sensordata[a:a + 3] for a in index["palm_velocity"])
+    lever = data.site_xpos[index["centre_site"]] - data.site_xpos[index["palm_site"]]
+    velocity = velocity - (linear + np.cross(angular, lever))
+  vx, vy, vz = velocity.tolist()
   stable = bool(n_con > 0 and pads[5] + pads[6] > 0 and pads[1] + pads[2] + pads[3] + pads[4] > 0
                 and math.sqrt(vx * vx + vy * vy + vz * vz) < grasp.STABLE_SPEED)
   return points, np.array([n_con, n_c], dtype=float), terms, stable
@@ -42,9 +47,12 @@ def _reference_view(task, physics, key_points, random_state):
           rewards.nearest_distances(data.site_xpos[index["tip_sites"]], observed))
 
 
-@pytest.mark.parametrize("counting, complete_view", [("regions", False), ("points", True)])
-def test_compiled_step_state_equals_the_functions_over_a_scripted_grasp(counting, complete_view):
-  kwargs = {"test": "lift", "privileged_observables": True, "contact_count": counting}
+@pytest.mark.parametrize("counting, complete_view, frame",
+                         [("regions", False, "hand"), ("points", True, "world")])
+def test_compiled_step_state_equals_the_functions_over_a_scripted_grasp(counting, complete_view,
+                                                                         frame):
+  kwargs = {"test": "lift", "privileged_observables": True, "contact_count": counting,
+            "stable_speed_frame": frame}
   if complete_view:
     kwargs.update(noise_std=0.0, partial_view=False)
   env = suite.load("grasp", "static", seed=3, task_kwargs=kwargs)
@@ -87,7 +95,10 @@ def test_policy_observation_is_composers_observation():
                                   grasp.flat_policy_observation(timestep.observation))
 
 
-def test_stable_grasp_needs_f3_and_f1_or_f2_pressing_and_a_slow_object():
+def _stable_grasp_probe():
+  """A scripted static grasp run until the test first finds it stable, and a
+  function that reruns the test on that state with pads, the object's
+  velocity and the palm's motion replaced."""
   env = suite.load("grasp", "static", seed=3, task_kwargs={"privileged_observables": True})
   policy = ScriptedGrasper()
   timestep = env.reset()
@@ -95,22 +106,57 @@ def test_stable_grasp_needs_f3_and_f1_or_f2_pressing_and_a_slow_object():
   while not task.stable_grasp_now:
     timestep = env.step(policy(timestep.observation))
   inputs = task._measurement_inputs(physics)  # pylint: disable=protected-access
-  pads = task._indices(physics)["inner_sensors"]  # pylint: disable=protected-access
-  velocity = task._indices(physics)["velocity"]  # pylint: disable=protected-access
+  index = task._indices(physics)  # pylint: disable=protected-access
+  in_hand = 15  # measure_state's speed_in_hand
+  assert inputs[in_hand] is True and inputs[in_hand - 1] is index["palm_velocity"]
+  linear, angular = index["palm_velocity"]
+  lever = (physics.data.site_xpos[index["centre_site"]]
+           - physics.data.site_xpos[index["palm_site"]])
 
-  def stable(pressing=None, speed=None):
+  def stable(pressing=None, velocity=None, palm=(0.0, 0.0, 0.0), spin=(0.0, 0.0, 0.0),
+             frame="hand"):
     sensordata = inputs[4].copy()
     if pressing is not None:  # only these inner pads (palm 0, F1 1-2, F2 3-4, F3 5-6) press
-      sensordata[pads] = [1.0 if pad in pressing else 0.0 for pad in range(7)]
-    if speed is not None:
-      sensordata[velocity] = [speed, 0.0, 0.0]
+      sensordata[index["inner_sensors"]] = [1.0 if pad in pressing else 0.0 for pad in range(7)]
+    if velocity is not None:
+      sensordata[index["velocity"]] = velocity
+      sensordata[linear:linear + 3] = palm
+      sensordata[angular:angular + 3] = spin
+    arguments = list(inputs)
+    arguments[4], arguments[in_hand] = sensordata, frame == "hand"
     hull = rewards.ConvexHullTest()
     out = (np.empty((27, 3)), np.empty(2), np.empty(6))
-    return measure_state(*inputs[:4], sensordata, *inputs[5:], hull.facets, True, hull.tolerance,
-                         grasp.STABLE_SPEED, *out)[1]
+    return measure_state(*arguments, hull.facets, True, hull.tolerance, grasp.STABLE_SPEED,
+                         *out)[1]
 
+  return stable, lever
+
+
+def test_stable_grasp_needs_f3_and_f1_or_f2_pressing_and_a_slow_object():
+  stable, _ = _stable_grasp_probe()
   assert stable()
   assert stable(pressing={5, 1}) and stable(pressing={6, 4})
   assert not stable(pressing={1, 2, 3, 4})  # no F3 pad
   assert not stable(pressing={0, 5, 6})  # F3 and the palm only
-  assert not stable(speed=grasp.STABLE_SPEED) and stable(speed=0.9 * grasp.STABLE_SPEED)
+  limit = grasp.STABLE_SPEED
+  for frame in grasp.STABLE_SPEED_FRAMES:
+    assert not stable(velocity=(limit, 0.0, 0.0), frame=frame)
+    assert stable(velocity=(0.9 * limit, 0.0, 0.0), frame=frame)
+
+
+def test_a_carried_object_is_held_against_the_hand_and_moving_in_the_world():
+  stable, lever = _stable_grasp_probe()
+  assert 0.02 < np.linalg.norm(lever) < 0.1  # the cube's centre a few cm from the palm
+  # A fast turn (3 rad/s), so that the lever term alone exceeds the limit.
+  palm, spin = np.array([0.15, -0.05, 0.0]), np.array([0.0, 0.0, 3.0])
+  turning = np.cross(spin, lever)
+  assert np.linalg.norm(turning) > grasp.STABLE_SPEED
+  carried = palm + turning  # the cube moving with the hand
+  assert np.linalg.norm(carried) > 1.5 * grasp.STABLE_SPEED
+  assert stable(velocity=carried, palm=palm, spin=spin, frame="hand")
+  assert not stable(velocity=carried, palm=palm, spin=spin, frame="world")
+  # The same cube velocity with a hand that does not turn: slipping.
+  assert not stable(velocity=carried, palm=palm, frame="hand")
+  # The cube at rest in the world while the hand moves on: slipping in the hand.
+  assert not stable(velocity=(0.0, 0.0, 0.0), palm=palm, spin=spin, frame="hand")
+  assert stable(velocity=(0.0, 0.0, 0.0), palm=palm, spin=spin, frame="world")

@@ -183,6 +183,8 @@ def test_push_time_training_draws_the_dynamic_push_start_as_training_does():
   assert len(pushed) == 15 and start <= min(pushed) < start + 0.02
   with pytest.raises(ValueError, match="push_time"):
     suite.load("grasp", "dynamic_8n", task_kwargs={"push_time": "late"})
+  with pytest.raises(ValueError, match="stable_speed_frame"):
+    suite.load("grasp", "static", task_kwargs={"stable_speed_frame": "palm"})
 
 
 def test_training_push_is_one_lateral_push_in_the_first_half():

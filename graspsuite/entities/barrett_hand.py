@@ -129,6 +129,13 @@ class BarrettHand(composer.Entity):
         root.sensor.add("touch", name=f"{site.name}_force", site=site) for site in inner_sites]
     self._outer_touch_sensors = [
         root.sensor.add("touch", name=f"{site.name}_force", site=site) for site in outer_sites]
+    # The palm's motion in the world frame: an object at rest in the hand moves
+    # with it (the stable-grasp test measures the object's speed against it).
+    self._palm_velocity_sensors = (
+        root.sensor.add("framelinvel", name="palm_linear_velocity", objtype="site",
+                        objname=self._palm_site),
+        root.sensor.add("frameangvel", name="palm_angular_velocity", objtype="site",
+                        objname=self._palm_site))
     self._hull_sites = (self._fingertip_sites + self._proximal_joint_sites
                         + self._distal_joint_sites + self._palm_corner_sites)
     self._coupling_indices = PerModel(self._lookup_coupling_indices)
@@ -265,6 +272,11 @@ class BarrettHand(composer.Entity):
   @property
   def outer_touch_sensors(self):
     return tuple(self._outer_touch_sensors)
+
+  @property
+  def palm_velocity_sensors(self):
+    """(linear, angular) velocity of the palm site in the world frame (3-D each)."""
+    return self._palm_velocity_sensors
 
   @property
   def couplings(self):

@@ -36,8 +36,9 @@ from graspsuite.tasks.step_state import measure_state, perceive
 @numba.njit(cache=True)
 def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, geom2,
                     contact_start, grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
-                    velocity_adr, prop_mask, inner_mask, outer_mask, count_regions, bbox_offset,
-                    half_extents, facets, tolerance, stable_speed, check_safety, qpos_adr, lower,
+                    velocity_adr, palm_site, palm_velocity_adr, speed_in_hand, prop_mask,
+                    inner_mask, outer_mask, count_regions, bbox_offset, half_extents, facets,
+                    tolerance, stable_speed, check_safety, qpos_adr, lower,
                     upper, robot_mask, key_points, counts, terms, done, stable, safety):
   """:func:`measure_state` of every world ``i`` (its arrays at index ``i``, its
   contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``)
@@ -47,9 +48,9 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, g
     done[i], stable[i] = measure_state(
         site_xpos[i], site_xmat[i], xpos[i], xmat[i], sensordata[i], geom1[start:end],
         geom2[start:end], grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
-        velocity_adr, prop_mask, inner_mask, outer_mask, count_regions, bbox_offset,
-        half_extents, facets[i], False, tolerance, stable_speed, key_points[i], counts[i],
-        terms[i])
+        velocity_adr, palm_site, palm_velocity_adr, speed_in_hand, prop_mask, inner_mask,
+        outer_mask, count_regions, bbox_offset, half_extents, facets[i], False, tolerance,
+        stable_speed, key_points[i], counts[i], terms[i])
     if check_safety:
       safety[i, 0], safety[i, 1] = safety_flags(qpos[i], geom1[start:end], geom2[start:end],
                                                 qpos_adr, lower, upper, robot_mask)
@@ -103,9 +104,11 @@ class BatchStateReader:
       if (not _same_layout(task.step_state_layout(world), layout)
           or task.perception != tasks[0].perception
           or task.contact_count != tasks[0].contact_count
+          or task.stable_speed_frame != tasks[0].stable_speed_frame
           or task.mount_kind != tasks[0].mount_kind):
-        raise ValueError("the worlds differ in their model, mount, perception or contact "
-                         "counting: read each world's state through its own task")
+        raise ValueError("the worlds differ in their model, mount, perception, contact "
+                         "counting or stable-grasp frame: read each world's state through "
+                         "its own task")
     self._tasks, self._physics = tasks, physics
     self._datas = [world.data.ptr for world in physics]
     index = layout[0]

@@ -67,6 +67,11 @@ TRAIN_HOLD_STEPS = 100  # default: 2 s of hold after the 1 s lift
 # A stable grasp, for the recovery time: pads of F3 and of F1 or F2 touch the
 # object (opposition) and the object moves slower than this.
 STABLE_SPEED = 0.1  # m/s
+# Against what the stable-grasp test measures the object's speed: "hand" (the
+# default), the hand's own motion at the object's centre, so that a cube
+# carried in a firm grasp counts as held; "world", its speed in the world,
+# which counts carrying as slipping (docs/tasks.md measures the difference).
+STABLE_SPEED_FRAMES = ("hand", "world")
 # The object may not leave this box (beyond it the arm cannot follow).
 OBJECT_BOUNDS_X = (0.25, 0.90)
 OBJECT_BOUNDS_Y = (-0.45, 0.45)
@@ -128,6 +133,8 @@ class GraspTask(GraspWorld):
       (:data:`TEST_HAND_MOTIONS`).
     push_time: when a dynamic row's push acts (``scenarios.PUSH_TIMES``):
       at t = 0 (default) or at a start drawn as the training pushes'.
+    stable_speed_frame: against what the stable-grasp test (the recovery
+      time) measures the object's speed (:data:`STABLE_SPEED_FRAMES`).
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
@@ -135,7 +142,7 @@ class GraspTask(GraspWorld):
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
-               **world_kwargs):
+               stable_speed_frame: str = "hand", **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -154,6 +161,9 @@ class GraspTask(GraspWorld):
                        f"{', '.join(TEST_HAND_MOTIONS)}")
     if push_time not in scenarios.PUSH_TIMES:
       raise ValueError(f"unknown push_time {push_time!r}; valid: {', '.join(scenarios.PUSH_TIMES)}")
+    if stable_speed_frame not in STABLE_SPEED_FRAMES:
+      raise ValueError(f"unknown stable_speed_frame {stable_speed_frame!r}; valid: "
+                       f"{', '.join(STABLE_SPEED_FRAMES)}")
     if int(train_hold_steps) < 1:
       raise ValueError(f"train_hold_steps must be at least 1, got {train_hold_steps}")
     if lift_probability > 0 and test != scenarios.TEST_NONE:
@@ -165,6 +175,7 @@ class GraspTask(GraspWorld):
     self._lift_probability = float(lift_probability)
     self._test_hand_motion = test_hand_motion
     self._push_time = push_time
+    self._stable_speed_frame = stable_speed_frame
     self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
                                   ("hold", int(train_hold_steps), 0.0)]
@@ -254,6 +265,12 @@ class GraspTask(GraspWorld):
   @property
   def contact_count(self):
     return self._contact_count
+
+  @property
+  def stable_speed_frame(self):
+    """Against what the stable-grasp test measures the object's speed
+    (:data:`STABLE_SPEED_FRAMES`)."""
+    return self._stable_speed_frame
 
   @property
   def lift_probability(self):
@@ -549,7 +566,8 @@ class GraspTask(GraspWorld):
     index = self._indices(physics)
     prop, inner, outer, _ = self._geom_masks(physics)
     return (index["grasp_sites"], index["hull_sites"], index["centre_site"], index["prop_body"],
-            index["inner_sensors"], index["velocity"][0], prop, inner, outer,
+            index["inner_sensors"], index["velocity"][0], index["palm_site"],
+            index["palm_velocity"], self._stable_speed_frame == "hand", prop, inner, outer,
             self._contact_count == "regions", index["bbox_offset"], index["half_extents"])
 
   def key_points(self, physics):
@@ -630,10 +648,11 @@ class GraspTask(GraspWorld):
     hand, prop, model = self.hand, self.prop, physics.model
     touch = ids(hand.inner_touch_sensors)
     velocity = int(model.sensor_adr[physics.bind(prop.velocity_sensor).element_id])
+    palm_velocity = model.sensor_adr[ids(hand.palm_velocity_sensors)]  # linear, angular
     return {
         "inner_sensors": model.sensor_adr[touch],  # touch sensors are 1-D
         "finger_qpos": np.array(physics.bind(hand.proximal_joints).qposadr),
-        "velocity": np.arange(velocity, velocity + 3),
+        "velocity": np.arange(velocity, velocity + 3), "palm_velocity": palm_velocity,
         "grasp_sites": ids(hand.grasp_keypoint_sites), "hull_sites": ids(hand.hull_sites),
         "tip_sites": ids(hand.fingertip_sites), "palm_site": int(ids([hand.palm_site])[0]),
         "centre_site": int(ids([prop.centre_site])[0]),

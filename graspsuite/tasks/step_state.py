@@ -43,15 +43,18 @@ _F3_PADS = (5, 6)
 @numba.njit(cache=True)
 def measure_state(site_xpos, site_xmat, body_xpos, body_xmat, sensordata, geom1, geom2,
                   grasp_sites, hull_sites, centre_site, prop_body, inner_adr, velocity_adr,
-                  prop_mask, inner_mask, outer_mask, count_regions, bbox_offset, half_extents,
-                  facets, fresh_facets, tolerance, stable_speed, key_points, counts, terms):
+                  palm_site, palm_velocity_adr, speed_in_hand, prop_mask, inner_mask, outer_mask,
+                  count_regions, bbox_offset, half_extents, facets, fresh_facets, tolerance,
+                  stable_speed, key_points, counts, terms):
   """Fills ``key_points`` (27, 3), ``counts`` (2,: n_con, n_c) and ``terms`` (6,).
 
   Returns (done, stable): ``done`` False if the hand hull's ``facets`` went
   stale (``terms`` unfinished and ``stable`` False: find them anew and call
   again with ``fresh_facets``); ``stable`` the stable-grasp test (pads of F3 and of F1 or
   F2 pressing, some inner pad touching, the object slower than
-  ``stable_speed``).
+  ``stable_speed``: where ``speed_in_hand``, its speed against the hand's
+  motion at its centre, from the palm's world-frame linear and angular
+  velocity sensors at ``palm_velocity_adr``; else its speed in the world).
   """
   points = offset_box_key_points(body_xpos[prop_body], body_xmat[prop_body].reshape(3, 3),
                                  bbox_offset, half_extents)
@@ -85,8 +88,24 @@ def measure_state(site_xpos, site_xmat, body_xpos, body_xmat, sensordata, geom1,
   f3 = sensordata[inner_adr[_F3_PADS[0]]] + sensordata[inner_adr[_F3_PADS[1]]]
   f12 = (sensordata[inner_adr[_F12_PADS[0]]] + sensordata[inner_adr[_F12_PADS[1]]]
          + sensordata[inner_adr[_F12_PADS[2]]] + sensordata[inner_adr[_F12_PADS[3]]])
-  # terms[5] is the object's speed (p_objVel).
-  return True, bool(inner > 0 and f3 > 0 and f12 > 0 and terms[5] < stable_speed)
+  speed = terms[5]  # the object's speed in the world (p_objVel)
+  if speed_in_hand:
+    speed = _speed_against_hand(velocity, site_xpos[centre_site], site_xpos[palm_site],
+                                sensordata, palm_velocity_adr)
+  return True, bool(inner > 0 and f3 > 0 and f12 > 0 and speed < stable_speed)
+
+
+@numba.njit(cache=True)
+def _speed_against_hand(velocity, centre, palm, sensordata, palm_velocity_adr):
+  """|v - (v_palm + w_palm x (centre - palm))|: the object's speed against a
+  point fixed to the hand at its centre (zero when it rests in the hand)."""
+  lin, ang = palm_velocity_adr[0], palm_velocity_adr[1]
+  rx, ry, rz = centre[0] - palm[0], centre[1] - palm[1], centre[2] - palm[2]
+  wx, wy, wz = sensordata[ang], sensordata[ang + 1], sensordata[ang + 2]
+  dx = velocity[0] - (sensordata[lin] + wy * rz - wz * ry)
+  dy = velocity[1] - (sensordata[lin + 1] + wz * rx - wx * rz)
+  dz = velocity[2] - (sensordata[lin + 2] + wx * ry - wy * rx)
+  return np.sqrt(dx * dx + dy * dy + dz * dz)
 
 
 @numba.njit(cache=True)

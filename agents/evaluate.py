@@ -296,11 +296,10 @@ def main(argv=None):
   args = parser.parse_args(argv)
   if args.trials < 1:
     parser.error("--trials must be at least 1")
-  task_kwargs = {"mount": args.mount}
+  # The stable-grasp frame always, so that the results record what their recovery times measure.
+  task_kwargs = {"mount": args.mount, "stable_speed_frame": args.stable_speed_frame}
   if args.push_time != "start":
     task_kwargs["push_time"] = args.push_time
-  if args.stable_speed_frame != "hand":
-    task_kwargs["stable_speed_frame"] = args.stable_speed_frame
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root
   try:

@@ -6,7 +6,7 @@ import imageio.v2 as imageio
 import pytest
 
 from agents.config import load_config
-from agents.evaluate import UNSEEN_PROPS, evaluate, markdown_tables, summarize
+from agents.evaluate import UNSEEN_PROPS, evaluate, main, markdown_tables, summarize
 from agents.ppo import train
 from agents.render import render
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
@@ -69,6 +69,19 @@ def test_scripted_baseline_row_and_unseen_props(tmp_path):
   assert summary["rows"]["static"]["lift"] == 1.0
   assert set(summary["props"]) == set(UNSEEN_PROPS)
   assert "Unseen objects" in (tmp_path / "evaluation.md").read_text()
+
+
+def test_the_results_record_against_what_the_stable_grasp_test_measured(tmp_path, capsys):
+  assert main(["--policy", "scripted", "--trials", "1", "--rows", "close_finger_regrasp",
+               "--stable-speed-frame", "world", "--workers", "1", "--no-plot",
+               "--output", str(tmp_path)]) == 0
+  summary = json.loads((tmp_path / "evaluation.json").read_text())["summary"]
+  assert summary["task_kwargs"]["stable_speed_frame"] == "world"
+  assert summary["rows"]["close_finger_regrasp"]["trials"] == 1
+  capsys.readouterr()
+  with pytest.raises(SystemExit):
+    main(["--stable-speed-frame", "palm"])
+  assert "invalid choice: 'palm'" in capsys.readouterr().err
 
 
 def test_render_writes_the_expected_number_of_frames(tmp_path):

@@ -160,3 +160,25 @@ def test_a_carried_object_is_held_against_the_hand_and_moving_in_the_world():
   # The cube at rest in the world while the hand moves on: slipping in the hand.
   assert not stable(velocity=(0.0, 0.0, 0.0), palm=palm, spin=spin, frame="hand")
   assert stable(velocity=(0.0, 0.0, 0.0), palm=palm, spin=spin, frame="world")
+
+
+def test_a_cube_lifted_in_the_hand_rests_against_it_until_it_slips():
+  # The robot raises the hand at up to 0.2 m/s: over the stable-grasp speed in the world.
+  env = suite.load("grasp", "static", seed=3,
+                   task_kwargs={"test": "lift", "privileged_observables": True})
+  policy = ScriptedGrasper()
+  timestep = env.reset()
+  task, physics = env.task, env.physics
+  index = task._indices(physics)  # pylint: disable=protected-access
+  world_speeds, held = [], []
+  while task.phase != "hold":
+    timestep = env.step(policy(timestep.observation))
+    if task.phase == "lift":
+      world_speeds.append(np.linalg.norm(physics.data.sensordata[index["velocity"]]))
+      held.append(task._measurements(physics)[4])  # pylint: disable=protected-access
+  assert len(held) == grasp.LIFT_STEPS
+  # Steps 5-20 of the lift: moving at 0.17-0.2 m/s in the world, at rest in the hand.
+  assert min(world_speeds[5:21]) > 1.5 * grasp.STABLE_SPEED and all(held[5:21])
+  # Later in this lift the cube shifts from F1's pads onto F2's (0.33 m/s against
+  # the hand for a step): a slip, which the test still finds.
+  assert not all(held[21:])

@@ -150,3 +150,22 @@ def test_breakaway_lets_distal_keep_closing_when_proximal_is_blocked():
   beyond = dist_free - prox_free / 3
   assert np.max(beyond[blocked]) > 0.15
   np.testing.assert_allclose(beyond[~blocked], 0.0, atol=0.02)
+
+
+def test_palm_velocity_sensors_read_the_commanded_hand_motion_in_the_world_frame():
+  # The hand drives along +y at 0.3 m/s while it turns at 0.5 rad/s.
+  env, task = make_world("floating")
+  physics = env.physics
+  clear_workspace(task, physics)
+  linear, angular = task.hand.palm_velocity_sensors
+  step(env, (0.0, 0.3, 0.5, -2, -2, -2), 25)
+  v = physics.bind(linear).sensordata.copy()
+  w = physics.bind(angular).sensordata.copy()
+  np.testing.assert_allclose(w, [0.0, 0.0, 0.5], atol=0.03)
+  # The command is in the hand's yaw frame: its planar speed, whatever the heading.
+  assert np.hypot(v[0], v[1]) == pytest.approx(0.3, abs=0.03) and abs(v[2]) < 0.02
+  # The same numbers as the palm's position differentiated over one substep.
+  site = physics.bind(task.hand.palm_site)
+  before = site.xpos.copy()
+  physics.step()
+  np.testing.assert_allclose((site.xpos - before) / physics.timestep(), v, atol=0.01)

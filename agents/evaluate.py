@@ -231,6 +231,48 @@ def plot_actions(actions, path, control_timestep=0.02):
   return path
 
 
+def recovery_curves(records, rows):
+  """Per re-grasp row: (times, share of the row's trials recovered within each
+  time), steps of the empirical distribution over all its trials (a trial
+  that never recovered keeps the curve below 1)."""
+  curves = {}
+  for row in rows:
+    if row not in REGRASP_ROWS:
+      continue
+    trials = [r for r in records if r["row"] == row and r["prop"] is None]
+    times = np.sort([r["recovery_time"] for r in trials if r["recovery_time"] is not None])
+    if trials:
+      curves[row] = (times, np.arange(1, len(times) + 1) / len(trials))
+  return curves
+
+
+def plot_recovery(records, rows, path, grasp_seconds=GRASP_STEPS * 0.02):
+  """The share of each re-grasp row's trials recovered within t, with the
+  paper's mean recovery time: the spread that a mean alone hides."""
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  curves = recovery_curves(records, rows)
+  figure, axis = plt.subplots(figsize=(6.4, 3.8), dpi=120)
+  for k, (row, (times, shares)) in enumerate(curves.items()):
+    colour = f"C{k}"
+    axis.step(np.concatenate([[0.0], times, [grasp_seconds]]),
+              np.concatenate([[0.0], shares, shares[-1:] if len(shares) else [0.0]]),
+              where="post", color=colour, label=ROW_TITLES.get(row, row))
+    paper_mean = PAPER_TABLE_I.get(row, (None,) * 4)[3]
+    if paper_mean is not None:
+      axis.axvline(paper_mean, color=colour, linestyle=":", alpha=0.8)
+  axis.set(xlabel="recovery time t [s] (dotted: the paper's mean)",
+           ylabel="share of trials recovered within t", xlim=(0, grasp_seconds), ylim=(0, 1.02),
+           title="Recovery from the re-grasp rows' failures")
+  axis.grid(alpha=0.3)
+  axis.legend(fontsize=8, loc="lower right")
+  figure.tight_layout()
+  figure.savefig(path)
+  plt.close(figure)
+  return path
+
+
 def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, rows=TABLE_I_ROWS,
              props=False, task_kwargs=None, output="outputs/evaluation", plot=True, progress=True):
   """Runs the evaluation; returns the summary dict (also written to ``output``)."""
@@ -260,6 +302,8 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   if plot:
     canonical = records.pop()
     plot_actions(canonical["actions"], output / "actions_static.png")
+  if plot and any(row in REGRASP_ROWS for row in rows):
+    plot_recovery(records, rows, output / "recovery_times.png")
   label = policy if policy != "trained" else f"trained ({checkpoint or 'shipped checkpoint'})"
   summary = {"policy": label, "trials_per_row": trials, "seed": seed, "task_kwargs": task_kwargs,
              "rows": {row: summarize([r for r in records if r["row"] == row and r["prop"] is None])

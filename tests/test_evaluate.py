@@ -3,10 +3,12 @@
 import json
 
 import imageio.v2 as imageio
+import numpy as np
 import pytest
 
 from agents.config import load_config
-from agents.evaluate import UNSEEN_PROPS, evaluate, main, markdown_tables, summarize
+from agents.evaluate import (UNSEEN_PROPS, evaluate, main, markdown_tables, recovery_curves,
+                             summarize)
 from agents.ppo import train
 from agents.render import render
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
@@ -39,6 +41,7 @@ def test_two_trials_fill_every_row_and_column_of_tables_i_and_iii(checkpoint, tm
   data = json.loads((tmp_path / "evaluation.json").read_text())
   assert len(data["trials"]) == 2 * len(TABLE_I_ROWS)
   assert (tmp_path / "actions_static.png").stat().st_size > 10_000
+  assert (tmp_path / "recovery_times.png").stat().st_size > 10_000
 
 
 def _record(recovery_time, lift=True):
@@ -61,6 +64,18 @@ def test_recovery_is_summarised_by_mean_median_and_tail():
   assert "| Close Fingers Re-grasp | 10 | 1.00 | 0.50 | 1.00 |" in table
   assert "| Static Target Grasp | 10 |" not in table  # no recovery on rows without a failure
   assert summarize([_record(None)])["recovery_time_median"] is None
+
+
+def test_recovery_curves_count_every_trial_of_a_row():
+  records = [dict(_record(t), row="close_finger_regrasp", prop=None) for t in (0.5, 2.0, 0.25)]
+  records += [dict(_record(None, lift=False), row="close_finger_regrasp", prop=None),
+              dict(_record(1.0), row="close_finger_regrasp", prop="can"),  # a prop trial: not a row's
+              dict(_record(None), row="static", prop=None)]
+  curves = recovery_curves(records, ("static", "close_finger_regrasp"))
+  assert list(curves) == ["close_finger_regrasp"]  # rows without a failure event have none
+  times, shares = curves["close_finger_regrasp"]
+  np.testing.assert_allclose(times, [0.25, 0.5, 2.0])
+  np.testing.assert_allclose(shares, [0.25, 0.5, 0.75])  # the fourth trial never recovered
 
 
 def test_scripted_baseline_row_and_unseen_props(tmp_path):

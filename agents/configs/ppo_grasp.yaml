@@ -37,7 +37,7 @@ collector:
   kind: lean                # lean (agents/lean_collector.py: multisync's batches bit for bit, faster) | multisync | single | ray (docs/performance.md, docs/training.md)
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
-  envs_per_worker: 8        # environments stepped together in each process
+  envs_per_worker: 16       # environments stepped together in each process (8 before: 16 collects faster and learned as well or better, docs/training.md)
   overlap: false            # lean only: collect the next batch during the update (weights one update behind; 1.2-1.4x faster, learned less floating: docs/training.md)
   draw: compiled            # lean only: the workers' action draw: compiled (agents/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps

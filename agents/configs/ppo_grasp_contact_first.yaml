@@ -20,3 +20,5 @@ env:
 logging:
   output_dir: runs/ppo_contact_first
   tensorboard: false
+collector:
+  envs_per_worker: 8             # as the runs recorded from this config trained (the default is now 16)

@@ -8,3 +8,5 @@ seed: 1
 logging:
   output_dir: runs/ppo_contact_first_s1
   tensorboard: false
+collector:
+  envs_per_worker: 8             # as the runs recorded from this config trained (the default is now 16)

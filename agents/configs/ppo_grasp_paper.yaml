@@ -11,3 +11,5 @@ env:
       obj_vel: -2.0
 logging:
   output_dir: outputs/ppo_grasp_paper
+collector:
+  envs_per_worker: 8             # as the runs recorded from this config trained (the default is now 16)

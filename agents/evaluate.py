@@ -29,7 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
-from graspsuite.tasks.grasp import DEFAULT_STABLE_SPEED_FRAME, GRASP_STEPS, STABLE_SPEED_FRAMES
+from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_SPEED_FRAMES
 from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
 
 UNSEEN_PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
@@ -277,8 +277,6 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
              props=False, task_kwargs=None, output="outputs/evaluation", plot=True, progress=True):
   """Runs the evaluation; returns the summary dict (also written to ``output``)."""
   task_kwargs = dict(task_kwargs or {})
-  # Named in the results even when defaulted: it decides what the recovery times measure.
-  task_kwargs.setdefault("stable_speed_frame", DEFAULT_STABLE_SPEED_FRAME)
   output = writable_folder(output)
   # Load and check the policy (and its checkpoint) once here, before any
   # worker starts: a bad file is one clear error, not a pool of failing workers.
@@ -334,8 +332,7 @@ def main(argv=None):
   parser.add_argument("--ycb-root", default=None, help="use the real YCB meshes from this folder")
   parser.add_argument("--push-time", default="start", choices=PUSH_TIMES,
                       help="when the dynamic rows' push acts: at t = 0, or drawn as in training")
-  parser.add_argument("--stable-speed-frame", default=DEFAULT_STABLE_SPEED_FRAME,
-                      choices=STABLE_SPEED_FRAMES,
+  parser.add_argument("--stable-speed-frame", default="hand", choices=STABLE_SPEED_FRAMES,
                       help="the recovery time's stable-grasp test measures the object's speed "
                            "against the hand's motion, or in the world")
   parser.add_argument("--no-plot", action="store_true")
@@ -343,6 +340,7 @@ def main(argv=None):
   args = parser.parse_args(argv)
   if args.trials < 1:
     parser.error("--trials must be at least 1")
+  # The stable-grasp frame always, so that the results record what their recovery times measure.
   task_kwargs = {"mount": args.mount, "stable_speed_frame": args.stable_speed_frame}
   if args.push_time != "start":
     task_kwargs["push_time"] = args.push_time

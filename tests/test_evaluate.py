@@ -40,7 +40,6 @@ def test_two_trials_fill_every_row_and_column_of_tables_i_and_iii(checkpoint, tm
     assert title in table
   data = json.loads((tmp_path / "evaluation.json").read_text())
   assert len(data["trials"]) == 2 * len(TABLE_I_ROWS)
-  assert data["summary"]["task_kwargs"]["stable_speed_frame"] == "hand"  # named though defaulted
   assert (tmp_path / "actions_static.png").stat().st_size > 10_000
   assert (tmp_path / "recovery_times.png").stat().st_size > 10_000
 

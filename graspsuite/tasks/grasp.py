@@ -72,7 +72,6 @@ STABLE_SPEED = 0.1  # m/s
 # carried in a firm grasp counts as held; "world", its speed in the world,
 # which counts carrying as slipping (docs/tasks.md measures the difference).
 STABLE_SPEED_FRAMES = ("hand", "world")
-DEFAULT_STABLE_SPEED_FRAME = STABLE_SPEED_FRAMES[0]
 # The object may not leave this box (beyond it the arm cannot follow).
 OBJECT_BOUNDS_X = (0.25, 0.90)
 OBJECT_BOUNDS_Y = (-0.45, 0.45)
@@ -143,7 +142,7 @@ class GraspTask(GraspWorld):
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
-               stable_speed_frame: str = DEFAULT_STABLE_SPEED_FRAME, **world_kwargs):
+               stable_speed_frame: str = "hand", **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")

@@ -25,3 +25,10 @@ def test_the_shipped_checkpoint_is_a_trained_run():
   assert policy.frames >= 1_000_000
   with pytest.raises(FileNotFoundError):
     TrainedPolicy(SHIPPED_CHECKPOINT.with_name("missing.pt"))
+
+
+def test_the_policy_shipped_before_is_kept_beside_it():
+  earlier = SHIPPED_CHECKPOINT.with_name("ppo_grasp_arm_finetune_it310.pt")
+  policy = TrainedPolicy(earlier)
+  assert (policy.iteration, policy.frames) == (310, 1_240_000)
+  assert TrainedPolicy(SHIPPED_CHECKPOINT).frames != policy.frames

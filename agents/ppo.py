@@ -39,6 +39,7 @@ from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import BACKENDS, make_grasp_env
 from agents.training_log import TrainingLog, plot_learning_curve, weight_stages
+from graspsuite.entities.props import PROP_NAMES
 from graspsuite.tasks.rewards import TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
@@ -89,6 +90,7 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
   env_kwargs = {"task": config.env.task, "task_kwargs": task_kwargs,
                 "num_envs": int(config.collector.envs_per_worker), **backend_kwargs(config)}
   stride = int(config.collector.envs_per_worker)  # seeds: seed + i for every environment
+  props = training_props(config)
   if kind not in COLLECTOR_KINDS:
     raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
   common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left,
@@ -102,12 +104,13 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
   # The actor's own draw, without a distribution object per call (bit for bit the same).
   policy = SamplingPolicy(actor)
   if kind == "single":
-    return Collector(make_grasp_env, policy, create_env_kwargs=dict(env_kwargs, seed=seed), **common)
-  if kind == "ray":
-    return _ray_collector(config, policy, env_kwargs, workers, stride, seed, common)
+    return Collector(make_grasp_env, policy, create_env_kwargs=dict(
+        env_kwargs, seed=seed, props=worker_props(props, 0, stride)), **common)
   # Each worker seeds its torch generator (its policy's sampling noise) too.
-  worker_kwargs = [dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i)
-                   for i in range(workers)]
+  worker_kwargs = [dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i,
+                        props=worker_props(props, i, stride)) for i in range(workers)]
+  if kind == "ray":
+    return _ray_collector(config, policy, worker_kwargs, common)
   if kind == "lean":  # MultiSyncCollector's batches (bit for bit with draw=torch), leaner
     return LeanCollector(worker_kwargs, policy, common["frames_per_batch"], frames_left,
                          torch_threads=int(config.torch_threads), overlap=overlap, draw=draw)
@@ -132,7 +135,31 @@ def backend_kwargs(config):
   return {"backend": backend, "physics_threads": None if threads is None else int(threads)}
 
 
-def _ray_collector(config, policy, env_kwargs, workers, stride, seed, common):
+def training_props(config):
+  """``env.props`` as a list of prop names (None: every world has
+  ``env.task_kwargs.prop``); a ValueError names an unknown prop."""
+  props = config.env.get("props")
+  if props is None:
+    return None
+  props = [str(prop) for prop in (OmegaConf.to_container(props) if OmegaConf.is_config(props)
+                                  else props)]
+  unknown = sorted(set(props) - set(PROP_NAMES))
+  if not props or unknown:
+    raise ValueError(f"env.props must list props of {', '.join(PROP_NAMES)}, got {props}")
+  return props
+
+
+def worker_props(props, worker, worlds_per_worker):
+  """The props of one worker's worlds: ``props`` cycled over all workers'
+  worlds in order (world ``j`` overall gets ``props[j % len(props)]``), or
+  None when ``props`` is None."""
+  if props is None:
+    return None
+  first = worker * worlds_per_worker
+  return [props[(first + i) % len(props)] for i in range(worlds_per_worker)]
+
+
+def _ray_collector(config, policy, worker_kwargs, common):
   """TorchRL's RayCollector: ``workers`` remote collectors on a Ray cluster
   (``collector.ray_address``; empty: a local Ray instance), synchronous, so
   every batch comes from the latest weights, as with ``multisync``."""
@@ -141,6 +168,7 @@ def _ray_collector(config, policy, env_kwargs, workers, stride, seed, common):
     import ray  # noqa: F401  pylint: disable=import-outside-toplevel,unused-import
   except ImportError as error:
     raise ValueError("collector.kind=ray needs Ray: pip install 'graspsuite[ray]'") from error
+  workers = len(worker_kwargs)
   address = config.collector.get("ray_address") or None
   init = {"address": address, "ignore_reinit_error": True}
   if address is None:
@@ -150,8 +178,7 @@ def _ray_collector(config, policy, env_kwargs, workers, stride, seed, common):
   return RayCollector(
       [make_grasp_env] * workers, policy, num_collectors=workers, sync=True,
       collector_class=Collector,
-      collector_kwargs=[{"create_env_kwargs": dict(env_kwargs, seed=seed + stride * i,
-                                                   torch_seed=seed + i)} for i in range(workers)],
+      collector_kwargs=[{"create_env_kwargs": kwargs} for kwargs in worker_kwargs],
       ray_init_config=init, remote_configs={"num_cpus": 1, "memory": 2**30}, **common)
 
 
@@ -271,6 +298,7 @@ def train(config, resume=False, progress=True):
   torch.set_num_threads(int(config.torch_threads))
   task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
   run_stages = stages(config)  # [(end frames, task kwargs)]: one stage unless a curriculum
+  training_props(config)  # checked before any work
   probe_env = make_grasp_env(config.env.task, seed=int(config.seed), task_kwargs=task_kwargs)
   for _, stage_kwargs in run_stages:  # every stage's task kwargs are checked before any work
     stage_env = (probe_env if stage_kwargs == task_kwargs

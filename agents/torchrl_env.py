@@ -36,7 +36,7 @@ BACKENDS = ("composer", "batched")
 
 
 def make_grasp_env(task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu",
-                   torch_seed=None, backend="composer", physics_threads=None):
+                   torch_seed=None, backend="composer", physics_threads=None, props=None):
   """Module-level factory (picklable for collector workers).
 
   ``torch_seed`` also seeds the calling process's torch generator: a collector
@@ -46,14 +46,15 @@ def make_grasp_env(task="train", seed=0, task_kwargs=None, num_envs=1, device="c
   if torch_seed is not None:
     torch.manual_seed(int(torch_seed))
   return GraspEnv(task=task, seed=seed, task_kwargs=task_kwargs, num_envs=num_envs, device=device,
-                  backend=backend, physics_threads=physics_threads)
+                  backend=backend, physics_threads=physics_threads, props=props)
 
 
 class GraspEnv(EnvBase):
-  """TorchRL view of ``num_envs`` copies of ``graspsuite.suite.load("grasp", task)``."""
+  """TorchRL view of ``num_envs`` copies of ``graspsuite.suite.load("grasp", task)``
+  (``props``: one prop name per copy, see :class:`~graspsuite.batched.worlds.ComposerWorlds`)."""
 
   def __init__(self, task="train", seed=0, task_kwargs=None, num_envs=1, device="cpu",
-               backend="composer", physics_threads=None):
+               backend="composer", physics_threads=None, props=None):
     if num_envs < 1:
       raise ValueError(f"num_envs must be at least 1, got {num_envs}")
     if backend not in BACKENDS:
@@ -65,6 +66,7 @@ class GraspEnv(EnvBase):
     super().__init__(device=device, batch_size=batch)
     self._task_name = task
     self._task_kwargs = dict(task_kwargs or {})
+    self._props = None if props is None else tuple(props)
     self._build(seed)
     spec = self.composer_env.action_spec()
     self.observation_spec = Composite(
@@ -88,10 +90,11 @@ class GraspEnv(EnvBase):
     if self._backend == "batched":
       self._worlds = BatchedGraspEnvironment(self._task_name, self._num_envs, self._seed,
                                              self._task_kwargs,
-                                             physics_threads=self._physics_threads)
+                                             physics_threads=self._physics_threads,
+                                             props=self._props)
     else:
       self._worlds = SequentialWorlds(self._task_name, self._num_envs, self._seed,
-                                      self._task_kwargs)
+                                      self._task_kwargs, props=self._props)
     self._observation_size = self._worlds.observation_size
 
   @property

@@ -5,7 +5,7 @@ import pytest
 
 from agents.scripted import ScriptedGrasper
 from graspsuite import suite
-from graspsuite.tasks.batch_state import BatchStateReader
+from graspsuite.tasks.batch_state import BatchStateReader, GroupedStateReader
 from graspsuite.tasks.grasp_world import GraspWorld
 
 
@@ -72,6 +72,28 @@ def test_the_reader_refuses_worlds_it_cannot_share():
     BatchStateReader([a.task, b.task], [a.physics, b.physics])
   with pytest.raises(ValueError, match="one physics per task"):
     BatchStateReader([a.task], [a.physics, b.physics])
+
+
+def test_the_grouped_reader_reads_each_object_with_its_own_box():
+  # Worlds holding different objects: one reader per object, the observations
+  # in world order and each the world's own (as its task computes it alone).
+  props = ["cube", "can", "cube", "wood_block"]
+  envs = [suite.load("grasp", "static", seed=seed, task_kwargs={"prop": prop})
+          for seed, prop in enumerate(props)]
+  twins = [suite.load("grasp", "static", seed=seed, task_kwargs={"prop": prop})
+           for seed, prop in enumerate(props)]
+  for env in envs + twins:
+    env.reset()
+  reader = GroupedStateReader([env.task for env in envs], [env.physics for env in envs])
+  assert [group.tolist() for group in reader.groups] == [[0, 2], [1], [3]]
+  reader.measure()
+  observation = reader.perceive()
+  for i, twin in enumerate(twins):
+    (points, _, _, _), (_, _, _, view) = _own_state(twin.task, twin.physics)
+    np.testing.assert_array_equal(envs[i].task.key_points(envs[i].physics), points)
+    np.testing.assert_array_equal(observation[i], view)
+  with pytest.raises(ValueError, match="one physics per task"):
+    GroupedStateReader([envs[0].task], [])
 
 
 def test_the_reader_gives_each_arms_own_safety_flags():

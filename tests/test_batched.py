@@ -65,6 +65,22 @@ def test_evaluation_rows_on_the_arm_match_composer(task):
   assert seen["terminated"] + seen["truncated"] >= 2
 
 
+def test_worlds_with_different_props_match_composer_bit_for_bit():
+  # A mixed training distribution: each world its own object (its own
+  # compiled model), read in one call per object, stepped in one physics call.
+  kwargs = {"mount": "arm", "lift_probability": 1.0, "train_hold_steps": 20}
+  props = ["cube", "cylinder", "cube", "mustard_bottle"]
+  batched = BatchedGraspEnvironment("train", 4, seed=3, task_kwargs=kwargs, props=props)
+  seen = _drive(SequentialWorlds("train", 4, seed=3, task_kwargs=kwargs, props=props), batched,
+                steps=300, forward_from=240)
+  assert seen["terminated"] + seen["truncated"] >= 4
+  assert batched.props == tuple(props)
+  heights = [env.task.prop.half_extents[2] for env in batched.environments]
+  assert heights == pytest.approx([0.035, 0.070, 0.035, 0.0955])  # each world its own object
+  with pytest.raises(ValueError, match="one prop per world"):
+    SequentialWorlds("train", 2, props=["cube"])
+
+
 def test_diverged_physics_ends_the_episode_as_in_composer():
   a = SequentialWorlds("static", 2, seed=0, task_kwargs={"mount": "floating"})
   b = BatchedGraspEnvironment("static", 2, seed=0, task_kwargs={"mount": "floating"})

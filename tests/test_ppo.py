@@ -10,7 +10,7 @@ import torch
 from agents.checkpoint import load_checkpoint
 from agents.config import CONFIG_DIR, load_config
 from agents.policies import TrainedPolicy
-from agents.ppo import train
+from agents.ppo import train, worker_props
 from graspsuite import suite
 
 TINY = ["collector.kind=single", "collector.envs_per_worker=1", "collector.frames_per_batch=200",
@@ -208,6 +208,23 @@ def test_lean_and_torchrl_losses_train_to_the_same_weights(tmp_path):
   assert all(torch.isfinite(value).all() for value in lean.values())
   for key in lean:
     torch.testing.assert_close(lean[key], torchrl[key], rtol=0, atol=0, msg=key)
+
+
+def test_a_mixed_training_distribution_cycles_props_over_all_workers_worlds(tmp_path):
+  assert worker_props(["cube", "cube", "can"], 0, 4) == ["cube", "cube", "can", "cube"]
+  assert worker_props(["cube", "cube", "can"], 1, 4) == ["cube", "can", "cube", "cube"]
+  assert worker_props(None, 1, 4) is None
+  # Worlds of different objects train alike on both backends.
+  props = ["env.props=[cube,cylinder]"]
+  composer = _weights_after(tmp_path, "composer_props", props + ["env.backend=composer"])
+  batched = _weights_after(tmp_path, "batched_props", props + ["env.backend=batched"])
+  cube = _weights_after(tmp_path, "cube_only", ["env.backend=batched"])
+  for key in composer:
+    torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
+  assert any(not torch.equal(batched[key], cube[key]) for key in cube)  # the cylinder mattered
+  config = load_config(overrides=TINY + ["env.props=[cube,teapot]", f"logging.output_dir={tmp_path}"])
+  with pytest.raises(ValueError, match="teapot"):
+    train(config, progress=False)
 
 
 def test_unknown_backend_and_loss_are_refused(tmp_path):

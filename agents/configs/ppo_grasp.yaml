@@ -21,6 +21,9 @@ env:
     train_hold_steps: 250   # 5 s of hold after the 1 s lift
     reward_weights:
       obj_vel: -10.0        # paper: -2; the other five weights are the paper's
+  props: null              # a mixed training distribution: prop names cycled over all workers' worlds
+                            # (world j gets props[j % len]), e.g. [cube, cube, cylinder, can];
+                            # null: every world has task_kwargs.prop
 
 # Stages of task kwargs by frame count (agents/curriculum.py). Contact
 # first: p_objVel at the paper's -2 until the hand has learned to touch the

@@ -36,7 +36,7 @@ import numpy as np
 from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.batched.worlds import ComposerWorlds
 from graspsuite.control.motion_batch import MotionBatch
-from graspsuite.tasks.batch_state import BatchStateReader
+from graspsuite.tasks.batch_state import GroupedStateReader
 from graspsuite.tasks.grasp import GraspTask
 from graspsuite.tasks.grasp_world import clip_actions
 
@@ -64,12 +64,14 @@ class BatchedGraspEnvironment(ComposerWorlds):
   """N worlds of one grasp task stepped together (see the module docstring).
 
   Args:
-    task, num_worlds, seed, task_kwargs: as :class:`ComposerWorlds`.
+    task, num_worlds, seed, task_kwargs, props: as :class:`ComposerWorlds`
+      (worlds with different props are read in one call per prop).
     physics_threads: threads for the physics (default: one per core).
   """
 
-  def __init__(self, task="train", num_worlds=1, seed=0, task_kwargs=None, physics_threads=None):
-    super().__init__(task, num_worlds, seed, task_kwargs)
+  def __init__(self, task="train", num_worlds=1, seed=0, task_kwargs=None, physics_threads=None,
+               props=None):
+    super().__init__(task, num_worlds, seed, task_kwargs, props)
     if self._envs[0].substep_hooks_needed:
       raise ValueError("these worlds act between physics substeps (breakaway=True), which a "
                        "single physics call per control step cannot do: use the composer "
@@ -89,7 +91,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
       self._stepper = MultiWorldStepper(models, datas, self._envs[0].n_sub_steps,
                                         threads=self._physics_threads)
       physics = [env.physics for env in self._envs]
-      self._reader = BatchStateReader(self.tasks, physics)
+      self._reader = GroupedStateReader(self.tasks, physics)
       tasks = self.tasks
       self._motion = None
       if (all(type(task).before_step is GraspTask.before_step for task in tasks)

@@ -3,7 +3,9 @@
 The base of both ways of stepping them (:mod:`graspsuite.batched.sequential`,
 :mod:`graspsuite.batched.environment`). World ``i`` is
 ``graspsuite.suite.load("grasp", task, seed=seed + i, task_kwargs=...)``, so
-its episodes are those of that single environment.
+its episodes are those of that single environment. ``props`` gives each
+world its own object (a mixed training distribution); the rest of the task
+kwargs are shared.
 """
 
 from __future__ import annotations
@@ -24,21 +26,39 @@ class ComposerWorlds:
     num_worlds: how many worlds.
     seed: world ``i`` is seeded with ``seed + i``.
     task_kwargs: as ``graspsuite.suite.load``.
+    props: one prop name per world, replacing ``task_kwargs["prop"]`` world
+      by world (default: every world has the task kwargs' prop).
   """
 
   action_minimum = ACTION_MINIMUM
   action_maximum = ACTION_MAXIMUM
   observation_size = POLICY_OBSERVATION_SIZE
 
-  def __init__(self, task="train", num_worlds=1, seed=0, task_kwargs=None):
+  def __init__(self, task="train", num_worlds=1, seed=0, task_kwargs=None, props=None):
     if int(num_worlds) < 1:
       raise ValueError(f"num_worlds must be at least 1, got {num_worlds}")
     self._task_name = task
     self._task_kwargs = dict(task_kwargs or {})
     self._seed = int(seed)
-    self._envs = [suite.load("grasp", task, seed=self._seed + i, task_kwargs=self._task_kwargs)
+    if props is not None:
+      props = [str(prop) for prop in props]
+      if len(props) != int(num_worlds):
+        raise ValueError(f"props must name one prop per world ({num_worlds}), got {len(props)}")
+    self._props = tuple(props) if props is not None else None
+    self._envs = [suite.load("grasp", task, seed=self._seed + i,
+                             task_kwargs=self._world_kwargs(i))
                   for i in range(int(num_worlds))]
     self._last_observation = np.zeros((len(self._envs), self.observation_size))
+
+  def _world_kwargs(self, i):
+    if self._props is None:
+      return self._task_kwargs
+    return dict(self._task_kwargs, prop=self._props[i])
+
+  @property
+  def props(self):
+    """Each world's prop name."""
+    return tuple(self._props or [self._task_kwargs.get("prop", "cube")] * len(self._envs))
 
   @property
   def num_worlds(self):

@@ -84,6 +84,17 @@ def _same_layout(a, b):
           and all(np.array_equal(x, y) for x, y in zip(masks_a, masks_b)))
 
 
+def _readable_together(task_a, world_a, task_b, world_b, layout_a=None):
+  """True if one :class:`BatchStateReader` call can read both worlds: the same
+  step-state layout (ids, masks, the object's box) and task settings."""
+  layout_a = task_a.step_state_layout(world_a) if layout_a is None else layout_a
+  return (_same_layout(task_b.step_state_layout(world_b), layout_a)
+          and task_b.perception == task_a.perception
+          and task_b.contact_count == task_a.contact_count
+          and task_b.stable_speed_frame == task_a.stable_speed_frame
+          and task_b.mount_kind == task_a.mount_kind)
+
+
 class BatchStateReader:
   """Measures and perceives many worlds of one compiled model at once.
 
@@ -101,14 +112,10 @@ class BatchStateReader:
                        f"tasks and {len(physics)} physics")
     layout = tasks[0].step_state_layout(physics[0])
     for task, world in zip(tasks[1:], physics[1:]):
-      if (not _same_layout(task.step_state_layout(world), layout)
-          or task.perception != tasks[0].perception
-          or task.contact_count != tasks[0].contact_count
-          or task.stable_speed_frame != tasks[0].stable_speed_frame
-          or task.mount_kind != tasks[0].mount_kind):
+      if not _readable_together(tasks[0], physics[0], task, world, layout):
         raise ValueError("the worlds differ in their model, mount, perception, contact "
                          "counting or stable-grasp frame: read each world's state through "
-                         "its own task")
+                         "its own task, or group them (GroupedStateReader)")
     self._tasks, self._physics = tasks, physics
     self._datas = [world.data.ptr for world in physics]
     index = layout[0]
@@ -191,3 +198,55 @@ class BatchStateReader:
     for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
       task.store_perception(world, observed[i], centre[i], distances[i], state[i])
     return state.copy()
+
+
+class GroupedStateReader:
+  """A :class:`BatchStateReader` per group of worlds that one call can read
+  together (the same compiled model and task settings), for worlds that hold
+  different objects; one group is exactly a :class:`BatchStateReader`.
+
+  Args:
+    tasks, physics: as :class:`BatchStateReader`.
+  """
+
+  def __init__(self, tasks, physics):
+    tasks, physics = list(tasks), list(physics)
+    if not tasks or len(tasks) != len(physics):
+      raise ValueError(f"need one physics per task and at least one world, got {len(tasks)} "
+                       f"tasks and {len(physics)} physics")
+    groups = []  # [(first world, layout, [worlds])]
+    for i, (task, world) in enumerate(zip(tasks, physics)):
+      for first, layout, members in groups:
+        if _readable_together(tasks[first], physics[first], task, world, layout):
+          members.append(i)
+          break
+      else:
+        groups.append((i, task.step_state_layout(world), [i]))
+    self._groups = [np.array(members, dtype=np.int64) for _, _, members in groups]
+    self._readers = [BatchStateReader([tasks[i] for i in members], [physics[i] for i in members])
+                     for members in self._groups]
+    self._num_worlds = len(tasks)
+
+  @property
+  def num_worlds(self):
+    return self._num_worlds
+
+  @property
+  def groups(self):
+    """The worlds of each group, in order of their first world."""
+    return tuple(members.copy() for members in self._groups)
+
+  def measure(self):
+    """:meth:`BatchStateReader.measure` of every group."""
+    for reader in self._readers:
+      reader.measure()
+
+  def perceive(self):
+    """:meth:`BatchStateReader.perceive` of every group; the policy
+    observations of all worlds in world order, (N, 17)."""
+    if len(self._readers) == 1:
+      return self._readers[0].perceive()
+    state = np.empty((self._num_worlds, POLICY_OBSERVATION_SIZE))
+    for members, reader in zip(self._groups, self._readers):
+      state[members] = reader.perceive()
+    return state

@@ -380,8 +380,10 @@ def train(config, resume=False, progress=True):
                     resume_iteration=iteration if resume else None)
   updates_per_epoch = max(batch // int(ppo.minibatch_size), 1)
 
-  def checkpoint():
-    save_checkpoint(checkpoint_path, {
+  snapshot_every = int(config.logging.get("snapshot_every") or 0)
+
+  def checkpoint(path=None):
+    save_checkpoint(path or checkpoint_path, {
         "actor": actor.state_dict(), "critic": critic.state_dict(),
         "optimizer": optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
         "iteration": iteration, "frames": frames, "config": OmegaConf.to_container(config)})
@@ -432,6 +434,8 @@ def train(config, resume=False, progress=True):
         between_iterations = True
         if iteration % int(config.logging.checkpoint_every) == 0:
           checkpoint()
+        if snapshot_every and iteration % snapshot_every == 0:  # kept, for choosing among them
+          checkpoint(out / "snapshots" / f"iteration_{iteration:05d}.pt")
         start = time.perf_counter()
       collector.shutdown()
       collector = None

@@ -22,7 +22,8 @@ TINY = ["collector.kind=single", "collector.envs_per_worker=1", "collector.frame
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
   out = tmp_path_factory.mktemp("ppo")
-  config = load_config(overrides=TINY + ["collector.total_frames=400", f"logging.output_dir={out}"])
+  config = load_config(overrides=TINY + ["collector.total_frames=400", f"logging.output_dir={out}",
+                                         "logging.snapshot_every=2"])
   summary = train(config, progress=False)
   return out, summary
 
@@ -44,6 +45,12 @@ def test_two_iterations_give_finite_losses_and_a_checkpoint(tiny_run):
   assert state["iteration"] == 2 and state["frames"] == 400
   # The normaliser statistics were estimated, not left at zero mean, unit std.
   assert not torch.allclose(state["actor"]["module.0.module.0.scale"], torch.ones(17))
+  # logging.snapshot_every=2 kept iteration 2's weights beside the checkpoint.
+  assert sorted(path.name for path in (out / "snapshots").iterdir()) == ["iteration_00002.pt"]
+  snapshot = load_checkpoint(out / "snapshots" / "iteration_00002.pt")
+  assert snapshot["iteration"] == 2
+  for key, value in state["actor"].items():
+    assert torch.equal(snapshot["actor"][key], value)
 
 
 def test_reloaded_checkpoint_gives_identical_deterministic_actions(tiny_run):
@@ -261,10 +268,13 @@ def test_every_config_loads(path):
   assert ("grasp", config.env.task) in suite.ALL_TASKS and int(config.collector.total_frames) > 0
 
 
-@pytest.mark.parametrize("config_name", [
-    "ppo_grasp_floating_lift.yaml", "ppo_grasp_arm_finetune.yaml", "ppo_grasp_contact_first.yaml",
-    "ppo_grasp_contact_first_arm.yaml", "ppo_grasp_contact_first_regrasp.yaml",
-    "ppo_grasp_contact_first_s1.yaml", "ppo_grasp_contact_first_s1_arm.yaml"])
+def _committed_run_configs():
+  """The configs that write under runs/ (each a run kept in the repository)."""
+  return sorted(path.name for path in CONFIG_DIR.glob("*.yaml")
+                if str(load_config(path).logging.output_dir).startswith("runs/"))
+
+
+@pytest.mark.parametrize("config_name", _committed_run_configs())
 def test_each_committed_run_resumes_with_its_config(config_name):
   # `python -m agents.train --resume --config C` continues runs/<name>: the
   # config writes there, and its networks are those of the checkpoint.

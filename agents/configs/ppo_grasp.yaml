@@ -81,4 +81,5 @@ ppo:
 logging:
   output_dir: outputs/ppo_grasp
   checkpoint_every: 5
+  snapshot_every: 0         # also keep snapshots/iteration_N.pt every N iterations (0: none; not committed)
   tensorboard: true

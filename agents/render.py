@@ -22,12 +22,16 @@ from graspsuite.tasks.scenarios import TESTS  # noqa: E402
 
 
 def render(task="static", policy="trained", checkpoint=None, test="none", seed=0, mount="arm",
-           prop="cube", camera="side", width=480, height=352, fps=25, output="outputs/video.mp4"):
-  """Runs one episode and writes its video; returns (path, frames, episode metrics)."""
+           prop="cube", camera="side", width=480, height=352, fps=25, output="outputs/video.mp4",
+           ycb_root=None):
+  """Runs one episode and writes its video; returns (path, frames, episode metrics).
+  With ``ycb_root`` the YCB props are the real meshes from that folder."""
   writable_folder(pathlib.Path(output).parent)
   actor = make_policy(policy, checkpoint, seed)
-  env = suite.load("grasp", task, seed=seed, task_kwargs={
-      "test": test, "mount": mount, "prop": prop, "privileged_observables": True})
+  task_kwargs = {"test": test, "mount": mount, "prop": prop, "privileged_observables": True}
+  if ycb_root:
+    task_kwargs["ycb_root"] = str(ycb_root)
+  env = suite.load("grasp", task, seed=seed, task_kwargs=task_kwargs)
   recorder = VideoRecorder(camera=camera, width=width, height=height, fps=fps)
   actor.reset()
   timestep = env.reset()
@@ -48,6 +52,7 @@ def main(argv=None):
   parser.add_argument("--seed", type=int, default=0)
   parser.add_argument("--mount", default="arm", choices=("arm", "floating"))
   parser.add_argument("--prop", default="cube")
+  parser.add_argument("--ycb-root", default=None, help="use the real YCB meshes from this folder")
   parser.add_argument("--camera", default="side", choices=("front", "side", "top"))
   parser.add_argument("--width", type=int, default=480)
   parser.add_argument("--height", type=int, default=352)
@@ -56,7 +61,7 @@ def main(argv=None):
   args = parser.parse_args(argv)
   path, frames, metrics = render(args.task, args.policy, args.checkpoint, args.test, args.seed,
                                  args.mount, args.prop, args.camera, args.width, args.height,
-                                 args.fps, args.output)
+                                 args.fps, args.output, args.ycb_root)
   print(f"wrote {path} ({frames} frames); episode: {metrics}")
   return 0
 

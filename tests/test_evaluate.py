@@ -107,3 +107,10 @@ def test_render_writes_the_expected_number_of_frames(tmp_path):
     pytest.skip(f"offscreen rendering unavailable: {error}")
   assert frames == (metrics["steps"] + 1 + 1) // 2  # the first frame plus every second step
   assert len(imageio.mimread(path, memtest=False)) == frames
+
+
+def test_render_takes_the_ycb_meshes_from_the_folder_it_is_given(tmp_path):
+  # The folder reaches the prop: a missing one is named before any frame.
+  with pytest.raises(FileNotFoundError, match="nowhere"):
+    render("static", "random", prop="can", ycb_root=tmp_path / "nowhere",
+           output=tmp_path / "can.mp4")

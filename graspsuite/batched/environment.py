@@ -18,7 +18,9 @@ step is
    every world's after-step half (:meth:`GraspEnvironment.end_step`: phases,
    safety, reward, episode end, reading those measurements) and every
    world's policy observation in one more call
-   (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`).
+   (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`); worlds
+   that hold different objects are read in one such call per object
+   (:class:`~graspsuite.tasks.batch_state.GroupedStateReader`).
 
 So the physics of all worlds spreads over the cores while the task code stays
 the one definition, shared with the composer tasks; the transitions equal

@@ -141,8 +141,9 @@ def training_props(config):
   props = config.env.get("props")
   if props is None:
     return None
-  props = [str(prop) for prop in (OmegaConf.to_container(props) if OmegaConf.is_config(props)
-                                  else props)]
+  if OmegaConf.is_config(props):
+    props = OmegaConf.to_container(props)
+  props = [str(prop) for prop in ([props] if isinstance(props, str) else props)]
   unknown = sorted(set(props) - set(PROP_NAMES))
   if not props or unknown:
     raise ValueError(f"env.props must list props of {', '.join(PROP_NAMES)}, got {props}")

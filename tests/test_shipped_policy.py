@@ -1,9 +1,14 @@
 """Regression: the shipped checkpoint grasps and lifts (deterministic, seeded)."""
 
+import pathlib
+
 import pytest
 
+from agents.checkpoint import load_checkpoint
 from agents.policies import SHIPPED_CHECKPOINT, TrainedPolicy
 from graspsuite import suite
+
+REPOSITORY = pathlib.Path(__file__).resolve().parents[1]
 
 
 def test_the_shipped_policy_lifts_the_cube_on_static_in_9_of_10_trials():
@@ -21,14 +26,24 @@ def test_the_shipped_policy_lifts_the_cube_on_static_in_9_of_10_trials():
 
 
 def test_the_shipped_checkpoint_is_a_trained_run():
-  policy = TrainedPolicy(SHIPPED_CHECKPOINT)
-  assert policy.frames >= 1_000_000
+  # A fine-tune counts its own frames; the runs it started from, each
+  # committed and named by its config's init_from, count theirs.
+  frames, path, links = 0, SHIPPED_CHECKPOINT, 0
+  while path is not None:
+    state = load_checkpoint(path)
+    frames += state["frames"]
+    start = state["config"].get("init_from")
+    path = REPOSITORY / start if start else None
+    links += 1
+  assert links >= 2 and frames >= 5_000_000, (links, frames)
   with pytest.raises(FileNotFoundError):
     TrainedPolicy(SHIPPED_CHECKPOINT.with_name("missing.pt"))
 
 
-def test_the_policy_shipped_before_is_kept_beside_it():
+def test_the_policies_shipped_before_are_kept_beside_it():
   earlier = SHIPPED_CHECKPOINT.with_name("ppo_grasp_arm_finetune_it310.pt")
   policy = TrainedPolicy(earlier)
   assert (policy.iteration, policy.frames) == (310, 1_240_000)
   assert TrainedPolicy(SHIPPED_CHECKPOINT).frames != policy.frames
+  previous = TrainedPolicy(REPOSITORY / "runs/ppo_worlds16_s4_arm/iteration_00555.pt")
+  assert (previous.iteration, previous.frames) == (555, 2_220_000)

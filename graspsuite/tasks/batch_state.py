@@ -84,10 +84,10 @@ def _same_layout(a, b):
           and all(np.array_equal(x, y) for x, y in zip(masks_a, masks_b)))
 
 
-def _readable_together(task_a, world_a, task_b, world_b, layout_a=None):
-  """True if one :class:`BatchStateReader` call can read both worlds: the same
-  step-state layout (ids, masks, the object's box) and task settings."""
-  layout_a = task_a.step_state_layout(world_a) if layout_a is None else layout_a
+def _readable_together(task_a, layout_a, task_b, world_b):
+  """True if one :class:`BatchStateReader` call can read both worlds (world
+  a's step-state layout ``layout_a``): the same step-state layout (ids,
+  masks, the object's box) and task settings."""
   return (_same_layout(task_b.step_state_layout(world_b), layout_a)
           and task_b.perception == task_a.perception
           and task_b.contact_count == task_a.contact_count
@@ -112,7 +112,7 @@ class BatchStateReader:
                        f"tasks and {len(physics)} physics")
     layout = tasks[0].step_state_layout(physics[0])
     for task, world in zip(tasks[1:], physics[1:]):
-      if not _readable_together(tasks[0], physics[0], task, world, layout):
+      if not _readable_together(tasks[0], layout, task, world):
         raise ValueError("the worlds differ in their model, mount, perception, contact "
                          "counting or stable-grasp frame: read each world's state through "
                          "its own task, or group them (GroupedStateReader)")
@@ -217,7 +217,7 @@ class GroupedStateReader:
     groups = []  # [(first world, layout, [worlds])]
     for i, (task, world) in enumerate(zip(tasks, physics)):
       for first, layout, members in groups:
-        if _readable_together(tasks[first], physics[first], task, world, layout):
+        if _readable_together(tasks[first], layout, task, world):
           members.append(i)
           break
       else:

@@ -119,6 +119,25 @@ class GraspEnvironment(composer.Environment):
       raise RuntimeError("the episode has ended: reset the environment before stepping it")
     self._hooks._episode_step_count += 1  # pylint: disable=protected-access
 
+  @property
+  def time_limit(self):
+    """Seconds after which an episode is truncated (composer's ``time_limit``)."""
+    return self._time_limit
+
+  @property
+  def after_step_is_the_tasks(self):
+    """True if no entity or extra hook acts after a step: the task's
+    ``after_step`` is all that the after-step hooks do."""
+    hooks = self._hooks._after_step  # pylint: disable=protected-access
+    return not (hooks.entity_hooks or hooks.extra_hooks)
+
+  def end_step_outside(self, last):
+    """:meth:`end_step` for a driver that did the task's after-step work and
+    scored the step itself (the batched backend advances many worlds'
+    episodes in one call): records whether the episode ended. Only while
+    :attr:`after_step_is_the_tasks`."""
+    self._reset_next_step = bool(last)
+
   def end_step(self, physics_is_divergent):
     """The second half: after-step hooks, reward, discount and episode end,
     exactly as :meth:`step`; returns ``(reward, discount, last)``."""

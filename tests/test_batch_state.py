@@ -111,11 +111,13 @@ def test_the_reader_gives_each_arms_own_safety_flags():
   for world in physics:
     world.forward()
   reader = BatchStateReader(tasks, physics)
-  reader.measure()
+  measured = reader.measure()
   want = [(False, False), (True, False), (False, True)]
+  assert measured.safety.tolist() == [list(flags) for flags in want]
   for task, world, flags in zip(tasks, physics, want):
     assert GraspWorld.robot_safety(task, world) == flags  # computed anew
     assert task._safety[1] == flags  # pylint: disable=protected-access
     assert task.robot_safety(world) == flags  # as stored
-  assert [task._safety_failure(world) for task, world in zip(tasks, physics)] == [  # pylint: disable=protected-access
+    task.after_step(world, None)
+  assert [task.episode_metrics["terminated_by"] for task in tasks] == [
       None, "joint_limit", "self_collision"]

@@ -33,6 +33,7 @@ def _drive(worlds_a, worlds_b, steps, seed=0, forward_from=None):
     if a.last.any():
       for i in np.flatnonzero(a.last):
         task = worlds_a.tasks[i]
+        assert task.episode_metrics == worlds_b.tasks[i].episode_metrics
         seen["initial_states"].add(str(task.episode_metrics["initial_state"]))
         seen["pushes"] += len(task.disturbance_log)
         seen["longest"] = max(seen["longest"], int(length[i]))

@@ -15,9 +15,13 @@ step is
    (:class:`~graspsuite.batched.physics.MultiWorldStepper`),
 3. every world's measurements in one compiled call
    (:meth:`BatchStateReader.measure <graspsuite.tasks.batch_state.BatchStateReader.measure>`),
-   every world's after-step half (:meth:`GraspEnvironment.end_step`: phases,
-   safety, reward, episode end, reading those measurements) and every
-   world's policy observation in one more call
+   every world's after-step half in one more (the episode bookkeeping of all
+   worlds, which their tasks keep as rows of one
+   :class:`~graspsuite.tasks.episode_state.EpisodeState`, advanced by the
+   kernel each task runs on its own row:
+   :func:`~graspsuite.tasks.episode_state.advance_episodes`: phases, safety,
+   reward, episode end, reading those measurements) and every world's policy
+   observation in one more
    (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`); worlds
    that hold different objects are read in one such call per object
    (:class:`~graspsuite.tasks.batch_state.GroupedStateReader`).
@@ -34,12 +38,16 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from numba import typed
 
 from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.batched.worlds import ComposerWorlds
 from graspsuite.control.motion_batch import MotionBatch
+from graspsuite.tasks import scenarios
 from graspsuite.tasks.batch_state import GroupedStateReader
-from graspsuite.tasks.grasp import GraspTask
+from graspsuite.tasks.episode_state import (FAILURE, PHYSICS, STABLE_SINCE, EpisodeState,
+                                            advance_episodes, apply_pushes_of_worlds)
+from graspsuite.tasks.grasp import HELD_HEIGHT, OBJECT_BOUNDS, GraspTask
 from graspsuite.tasks.grasp_world import clip_actions
 
 
@@ -83,6 +91,29 @@ class BatchedGraspEnvironment(ComposerWorlds):
     self._reader = None
     self._motion = None
     self._stepped_datas = None
+    self._episodes = self._gather_episode_states()
+
+  def _gather_episode_states(self):
+    """One :class:`EpisodeState` whose row ``i`` world ``i``'s task keeps, where
+    the tasks' after-step work is :meth:`GraspTask.after_step` alone (else
+    None: each world's own after-step half runs)."""
+    tasks, envs = self.tasks, self._envs
+    if not (all(type(task).after_step is GraspTask.after_step for task in tasks)
+            and all(env.after_step_is_the_tasks and env.time_limit == float("inf")
+                    for env in envs)
+            and len({task.control_timestep for task in tasks}) == 1
+            and len({task.mount_kind for task in tasks}) == 1):
+      return None
+    episodes = EpisodeState(len(tasks))
+    for i, task in enumerate(tasks):
+      task.use_episode_state(episodes, i)
+    self._weights = np.stack([task.reward_weights.as_array() for task in tasks])
+    self._control_timestep = tasks[0].control_timestep
+    self._check_robot = tasks[0].mount_kind == "arm"
+    self._controllers = [task.controller for task in tasks]
+    self._move_out_worlds = [i for i, task in enumerate(tasks)
+                             if task.scenario.disturbance == scenarios.MOVE_OUT]
+    return episodes
 
   def _after_reset(self, mask):
     # Composer keeps a world's physics across resets unless it recompiles
@@ -101,6 +132,10 @@ class BatchedGraspEnvironment(ComposerWorlds):
         self._motion = MotionBatch([task.controller for task in tasks], physics,
                                    tasks[0].hand.finger_actuator_ids(physics[0]))
       self._stepped_datas = datas
+      if self._episodes is not None:
+        self._xfrc_applied = typed.List([env.physics.data.xfrc_applied for env in self._envs])
+        self._prop_bodies = np.array([task.prop_body_id(env.physics)
+                                      for task, env in zip(tasks, self._envs)], dtype=np.int64)
 
   def step(self, actions, part_seconds=None):
     """One control step of every world (see the module docstring).
@@ -119,14 +154,17 @@ class BatchedGraspEnvironment(ComposerWorlds):
     clock.lap("before-step half")
     diverged = self._stepper.advance()
     clock.lap("physics")
-    self._reader.measure()
+    measured = self._reader.measure()
     clock.lap("measurements")
     out = self._new_step()
-    for i, env in enumerate(envs):
-      reward, discount, last = env.end_step(bool(diverged[i]))
-      self._record_world(out, i, reward, discount, last)
+    if self._episodes is None:
+      for i, env in enumerate(envs):
+        reward, discount, last = env.end_step(bool(diverged[i]))
+        self._record_world(out, i, reward, discount, last)
+    else:
+      self._end_steps_in_one_call(diverged, measured, out)
     clock.lap("after-step half")
-    out.observation[:] = self._reader.perceive()
+    out.observation[:] = self._reader.perceive(measured.key_points)
     self._last_observation[:] = out.observation
     clock.lap("policy observation")
     return out
@@ -145,5 +183,30 @@ class BatchedGraspEnvironment(ComposerWorlds):
     clipped = clip_actions(prepared, prepared.shape)
     commands[:, :3] = clipped[:, :3]
     self._motion.command(commands, clipped[:, 3:])
-    for env in self._envs:
-      env.task.apply_pushes(env.physics)
+    if self._episodes is None:
+      for env in self._envs:
+        env.task.apply_pushes(env.physics)
+    else:  # GraspTask.apply_pushes of every world
+      apply_pushes_of_worlds(self._episodes.counters, *self._episodes.pushes(),
+                             self._control_timestep, self._xfrc_applied, self._prop_bodies)
+
+  def _end_steps_in_one_call(self, diverged, measured, out):
+    """Every world's after-step half in one call: what ``GraspEnvironment.end_step``
+    does world by world (the task's after-step bookkeeping, then reward,
+    discount and episode end), on the tasks' rows of one :class:`EpisodeState`."""
+    envs = self._envs
+    for i in self._move_out_worlds:
+      envs[i].task.check_move_out(envs[i].physics)
+    safety = measured.safety
+    joint_limit = safety[:, 0].copy()
+    if self._check_robot:
+      joint_limit |= np.array([c.joint_limit_held for c in self._controllers])
+    advance_episodes(*self._episodes.fields(), self._control_timestep, measured.stable,
+                     joint_limit, safety[:, 1].copy(), self._check_robot, measured.centre,
+                     OBJECT_BOUNDS, HELD_HEIGHT, np.asarray(diverged, dtype=np.bool_),
+                     measured.terms, self._weights, out.reward, out.discount, out.last)
+    for env, last in zip(envs, out.last.tolist()):
+      env.end_step_outside(last)
+    out.reward_terms[:] = measured.terms
+    out.stable_grasp[:] = ~np.isnan(self._episodes.times[:, STABLE_SINCE])
+    out.physics_error[:] = out.last & (self._episodes.counters[:, FAILURE] == PHYSICS)

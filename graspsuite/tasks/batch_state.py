@@ -22,6 +22,8 @@ as it always does.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 from numba import typed
@@ -39,12 +41,14 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, g
                     velocity_adr, palm_site, palm_velocity_adr, speed_in_hand, prop_mask,
                     inner_mask, outer_mask, count_regions, bbox_offset, half_extents, facets,
                     tolerance, stable_speed, check_safety, qpos_adr, lower,
-                    upper, robot_mask, key_points, counts, terms, done, stable, safety):
+                    upper, robot_mask, key_points, counts, terms, done, stable, safety, centre):
   """:func:`measure_state` of every world ``i`` (its arrays at index ``i``, its
-  contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``)
-  and, where ``check_safety``, its :func:`safety_flags`."""
+  contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``),
+  where ``check_safety`` its :func:`safety_flags`, and its object's centre."""
   for i in range(len(site_xpos)):
     start, end = contact_start[i], contact_start[i + 1]
+    for axis in range(3):
+      centre[i, axis] = site_xpos[i][centre_site, axis]
     done[i], stable[i] = measure_state(
         site_xpos[i], site_xmat[i], xpos[i], xmat[i], sensordata[i], geom1[start:end],
         geom2[start:end], grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
@@ -93,6 +97,25 @@ def _readable_together(task_a, layout_a, task_b, world_b):
           and task_b.contact_count == task_a.contact_count
           and task_b.stable_speed_frame == task_a.stable_speed_frame
           and task_b.mount_kind == task_a.mount_kind)
+
+
+class WorldMeasurements(NamedTuple):
+  """What the episode bookkeeping reads of every world's step (row ``i``:
+  world ``i``).
+
+  Attributes:
+    terms: (N, 6) the unweighted reward terms.
+    stable: (N,) the stable-grasp test.
+    safety: (N, 2) an arm joint within its limit margin, two robot parts
+      touching (False on a floating mount).
+    centre: (N, 3) the object's centre.
+    key_points: (N, 27, 3) the object's key points.
+  """
+  terms: np.ndarray
+  stable: np.ndarray
+  safety: np.ndarray
+  centre: np.ndarray
+  key_points: np.ndarray
 
 
 class BatchStateReader:
@@ -147,7 +170,8 @@ class BatchStateReader:
     return len(self._tasks)
 
   def measure(self):
-    """Every world's measurements of its current physics state, stored in its task."""
+    """Every world's measurements of its current physics state, stored in its
+    task; returns them as a :class:`WorldMeasurements` of all worlds."""
     n = len(self._tasks)
     geom1, geom2 = [], []
     start = self._contact_start
@@ -164,26 +188,36 @@ class BatchStateReader:
     counts, terms = np.empty((n, 2)), np.empty((n, len(TERM_NAMES)))
     done, stable = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     safety = np.zeros((n, 2), dtype=np.bool_)
+    centre = np.empty((n, 3))
     _measure_worlds(self._site_xpos, self._site_xmat, self._xpos, self._xmat, self._sensordata,
                     self._qpos, np.concatenate(geom1), np.concatenate(geom2), start,
                     *self._shared, self._facets, self._tolerance, STABLE_SPEED,
                     self._check_safety, *self._safety_constants, key_points, counts, terms, done,
-                    stable, safety)
+                    stable, safety, centre)
     for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
       if done[i]:
         task.store_measurements(world, key_points[i], counts[i], terms[i], stable[i],
                                 safety[i] if self._check_safety else None)
-      # Else its hull's faces went stale: the task finds them anew on first use.
+      else:  # its hull's faces went stale: the task finds them anew
+        terms[i] = task.reward_term_values(world)
+        stable[i] = task.stable_grasp_measured(world)
+        if self._check_safety:
+          safety[i] = task.robot_safety(world)
+    return WorldMeasurements(terms, stable, safety, centre, key_points)
 
-  def perceive(self):
+  def perceive(self, key_points=None):
     """Every world's view of its current state, stored in its task; returns
-    the policy observations, (N, 17)."""
+    the policy observations, (N, 17). ``key_points``: the worlds' key points
+    of this state where the caller has them (:meth:`measure`'s), else each
+    task's."""
     n = len(self._tasks)
     noise = np.empty((n, self._visible, 3))
     noisy = False
-    key_points = np.empty((n, NUM_KEY_POINTS, 3))
-    for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
-      key_points[i] = task.key_points(world)
+    if key_points is None:
+      key_points = np.empty((n, NUM_KEY_POINTS, 3))
+      for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
+        key_points[i] = task.key_points(world)
+    for i, task in enumerate(self._tasks):
       draw, noisy = task.draw_perception_noise()
       if noisy:
         noise[i] = draw
@@ -237,16 +271,25 @@ class GroupedStateReader:
     return tuple(members.copy() for members in self._groups)
 
   def measure(self):
-    """:meth:`BatchStateReader.measure` of every group."""
-    for reader in self._readers:
-      reader.measure()
+    """:meth:`BatchStateReader.measure` of every group; the
+    :class:`WorldMeasurements` of all worlds in world order."""
+    if len(self._readers) == 1:
+      return self._readers[0].measure()
+    n = self._num_worlds
+    out = WorldMeasurements(np.empty((n, len(TERM_NAMES))), np.empty(n, dtype=np.bool_),
+                            np.zeros((n, 2), dtype=np.bool_), np.empty((n, 3)),
+                            np.empty((n, NUM_KEY_POINTS, 3)))
+    for members, reader in zip(self._groups, self._readers):
+      for mine, theirs in zip(out, reader.measure()):
+        mine[members] = theirs
+    return out
 
-  def perceive(self):
+  def perceive(self, key_points=None):
     """:meth:`BatchStateReader.perceive` of every group; the policy
     observations of all worlds in world order, (N, 17)."""
     if len(self._readers) == 1:
-      return self._readers[0].perceive()
+      return self._readers[0].perceive(key_points)
     state = np.empty((self._num_worlds, POLICY_OBSERVATION_SIZE))
     for members, reader in zip(self._groups, self._readers):
-      state[members] = reader.perceive()
+      state[members] = reader.perceive(None if key_points is None else key_points[members])
     return state

@@ -30,8 +30,13 @@ from dm_control.composer.observation import observable
 
 from graspsuite.geometry import NUM_KEY_POINTS
 from graspsuite.per_model import PerModel
-from graspsuite.tasks import initial_states, rewards, scenarios
+from graspsuite.tasks import episode_state, initial_states, rewards, scenarios
 from graspsuite.tasks.contacts import count_contacts, geom_mask
+from graspsuite.tasks.episode_state import (FAILURE, FAILURE_EVENT_TIME, FAILURE_NAMES,
+                                            PHASE_INDEX, PHYSICS, RECOVERY_TIME,
+                                            RESULT_NAMES, STABLE_GRASP_TIME, STABLE_SINCE, STEP,
+                                            EpisodeState, advance_episodes, push_force,
+                                            weighted_reward)
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM, GraspWorld
 from graspsuite.tasks.perception import PerceptionSettings, draw_noise
 from graspsuite.tasks.step_state import measure_state, perceive
@@ -75,6 +80,7 @@ STABLE_SPEED_FRAMES = ("hand", "world")
 # The object may not leave this box (beyond it the arm cannot follow).
 OBJECT_BOUNDS_X = (0.25, 0.90)
 OBJECT_BOUNDS_Y = (-0.45, 0.45)
+OBJECT_BOUNDS = np.array(OBJECT_BOUNDS_X + OBJECT_BOUNDS_Y)  # as advance_episodes reads them
 
 # The paper's state S = {X_r, theta, q, d, F}: the policy observables, in
 # order, with their sizes (17 values in all).
@@ -107,9 +113,6 @@ def _test_phases(test):
   return lift + [("hold", HOLD_STEPS, 0.0), ("shake_12", HOLD_STEPS, 12.0),
                  ("shake_15", HOLD_STEPS, 15.0)]
 
-
-# Which success flag each scored phase sets.
-_PHASE_RESULT = {"hold": "lift", "shake_12": "shake_12", "shake_15": "shake_15"}
 
 
 class GraspTask(GraspWorld):
@@ -180,13 +183,21 @@ class GraspTask(GraspWorld):
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
                                   ("hold", int(train_hold_steps), 0.0)]
     self._phases = self._grasp_only_phases
-    self._episode_steps = sum(steps for _, steps, _ in self._phases)
     self._perception = perception or PerceptionSettings()
     if isinstance(reward_weights, rewards.RewardWeights):
       self._weights = reward_weights
     else:
       self._weights = rewards.RewardWeights.from_mapping(reward_weights)
     self._weight_array = self._weights.as_array()
+    # One step of the episode's bookkeeping (advance_episodes), on this
+    # task's row of an EpisodeState: its own, or a batch driver's.
+    self._step_inputs = (np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_),
+                         np.zeros(1, dtype=np.bool_), np.zeros((1, 3)),
+                         np.zeros(1, dtype=np.bool_), np.zeros((1, len(rewards.TERM_NAMES))),
+                         np.zeros((1, len(rewards.TERM_NAMES))), np.zeros(1), np.zeros(1),
+                         np.zeros(1, dtype=np.bool_))
+    self._push_force = np.zeros(3)
+    self.use_episode_state(EpisodeState(1), 0)
     self._beta = float(beta)
     self._random = np.random.RandomState(0)
     self._episode = 0
@@ -283,15 +294,15 @@ class GraspTask(GraspWorld):
   @property
   def episode_steps(self):
     """Control steps of this episode (grasp phase plus test or training-lift phases)."""
-    return self._episode_steps
+    return sum(steps for _, steps, _ in self._phases)
 
   @property
   def phase(self):
-    return self._phases[self._phase_index][0]
+    return self._phases[self._counters[PHASE_INDEX]][0]
 
   @property
   def step_count(self):
-    return self._step
+    return int(self._counters[STEP])
 
   @property
   def reward_terms(self):
@@ -309,44 +320,67 @@ class GraspTask(GraspWorld):
   @property
   def stable_grasp_now(self):
     """True while the grasp phase's current stable grasp lasts (see STABLE_SPEED)."""
-    return self._stable_since is not None
+    return not np.isnan(self._times[STABLE_SINCE])
 
   @property
   def episode_metrics(self):
     """What an evaluator reads at the end of an episode (see module docstring)."""
-    return dict(self._metrics)
+    def time(column):
+      value = float(self._times[column])
+      return None if np.isnan(value) else value
+    metrics = dict(self._metrics)
+    metrics["terminated_by"] = FAILURE_NAMES[self._counters[FAILURE]]
+    for name, result in zip(RESULT_NAMES, self._results.tolist()):
+      metrics[name] = None if result == episode_state.UNTESTED else bool(result)
+    metrics["failure_event_time"] = time(FAILURE_EVENT_TIME)
+    metrics["stable_grasp_time"] = time(STABLE_GRASP_TIME)
+    metrics["recovery_time"] = time(RECOVERY_TIME)
+    metrics["steps"] = self.step_count
+    return metrics
+
+  def use_episode_state(self, state, row):
+    """Keeps this task's episode bookkeeping in row ``row`` of ``state``
+    (an :class:`~graspsuite.tasks.episode_state.EpisodeState`), carrying
+    over the current episode's: a batch driver advances many tasks' rows
+    in one call."""
+    current = getattr(self, "_episode_state", None)
+    if current is not None and current is not state:
+      state.copy_row(row, current, self._episode_row)
+    self._episode_state, self._episode_row = state, int(row)
+    self._counters = state.counters[row]
+    self._times = state.times[row]
+    self._results = state.results[row]
+    self._episode_rows = tuple(field[row:row + 1] for field in state.fields())
+
+  @property
+  def episode_state(self):
+    """(:class:`~graspsuite.tasks.episode_state.EpisodeState`, row) of this
+    task's episode bookkeeping."""
+    return self._episode_state, self._episode_row
 
   @property
   def disturbance_log(self):
     """[(start time s, duration s, force vector N)] of this episode's pushes."""
-    return list(self._pushes)
+    return self._episode_state.push_log(self._episode_row)
 
   # Episode.
 
   def _reset_episode_state(self):
-    self._step = 0
-    self._phase_index = 0
-    self._phase_step = 0
-    self._pushes = []
-    self._failure = None
+    """A fresh episode of :attr:`_phases` in this task's bookkeeping row."""
     self._moved_out = False
-    self._stable_since = None
-    self._failure_event_time = None
-    self._rest_height = 0.0
     self._metrics = {"scenario": self._scenario.name, "test": self._test,
-                     "initial_state": None, "terminated_by": None, "lift": None,
-                     "shake_12": None, "shake_15": None, "failure_event_time": None,
-                     "stable_grasp_time": None, "recovery_time": None, "steps": 0}
+                     "initial_state": None}
+    self._episode_state.start(self._episode_row,
+                              [(name, steps) for name, steps, _ in self._phases], 0.0)
 
   def initialize_episode(self, physics, random_state):
     self._random = random_state
     self._episode += 1
     self._perceived = self._measured = self._safety = None
-    self._reset_episode_state()
     self._phases = self._grasp_only_phases
     if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:
       self._phases = self._training_lift_phases
-    self._episode_steps = sum(steps for _, steps, _ in self._phases)
+    self._reset_episode_state()
     self.lift_velocity = 0.0
     self.hand.reset_coupling(physics)
     physics.data.xfrc_applied[:] = 0.0
@@ -356,12 +390,12 @@ class GraspTask(GraspWorld):
                else random_state.choice([scenarios.CLOSE_FINGER, scenarios.SHALLOW]))
     initial_states.PLACERS[state](self, physics, random_state)
     self._metrics["initial_state"] = state
-    self._rest_height = self.prop.resting_height
+    self._episode_state.resting_centre[self._episode_row] = (self.prop.resting_height
+                                                             + self.prop.bbox_offset[2])
     self._plan_disturbances(random_state)
     if self._scenario.recovery_from == "start" or (
         self._scenario.initial_state == scenarios.TRAINING_MIX and state != "random"):
-      self._failure_event_time = 0.0
-      self._metrics["failure_event_time"] = 0.0
+      self._times[FAILURE_EVENT_TIME] = 0.0
 
   def _plan_disturbances(self, random_state):
     kind = self._scenario.disturbance
@@ -370,14 +404,14 @@ class GraspTask(GraspWorld):
       start = random_state.uniform(*first_half)
       force = random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * _LATERAL_DIRECTIONS[
           random_state.randint(4)]
-      self._pushes.append((start, scenarios.PUSH_DURATION, force))
+      self._add_push(start, scenarios.PUSH_DURATION, force)
     elif kind == scenarios.INITIAL_PUSH:
       angle = random_state.uniform(-np.pi, np.pi)
       force = self._scenario.push_force * np.array([np.cos(angle), np.sin(angle), 0.0])
       start = 0.0
       if self._push_time == scenarios.PUSH_AS_TRAINING:
         start = random_state.uniform(*first_half)
-      self._pushes.append((start, scenarios.PUSH_DURATION, force))
+      self._add_push(start, scenarios.PUSH_DURATION, force)
     # Shake pushes of the test phases.
     start = GRASP_STEPS * self.control_timestep
     for name, steps, magnitude in self._phases[1:]:
@@ -386,8 +420,8 @@ class GraspTask(GraspWorld):
         for k in range(int(round(duration / scenarios.SHAKE_PERIOD))):
           direction = random_state.normal(size=3)
           direction /= np.linalg.norm(direction)
-          self._pushes.append((start + k * scenarios.SHAKE_PERIOD, scenarios.PUSH_DURATION,
-                               magnitude * direction))
+          self._add_push(start + k * scenarios.SHAKE_PERIOD, scenarios.PUSH_DURATION,
+                         magnitude * direction)
       start += duration
 
   def before_step(self, physics, action, random_state):
@@ -406,51 +440,50 @@ class GraspTask(GraspWorld):
       action[_PLANAR] = 0.0
     return action
 
+  def _add_push(self, start, duration, force):
+    self._episode_state.add_push(self._episode_row, start, duration, force)
+
   def apply_pushes(self, physics):
-    """The last part of :meth:`before_step`: this step's pushes on the object."""
-    # Forces act over whole control steps: a 0.3 s push spans 15 steps.
-    time = self._step * self.control_timestep + 1e-9
-    force = np.zeros(3)
-    for start, duration, vector in self._pushes:
-      if start <= time < start + duration:
-        force += vector
-    physics.data.xfrc_applied[self._prop_body_id(physics), :3] = force
+    """The last part of :meth:`before_step`: this step's pushes on the object
+    (:func:`~graspsuite.tasks.episode_state.push_force`)."""
+    state, row, force = self._episode_state, self._episode_row, self._push_force
+    push_force(self._counters[STEP], self.control_timestep, state.push_starts[row],
+               state.push_durations[row], state.push_forces[row],
+               self._counters[episode_state.NUM_PUSHES], force)
+    physics.data.xfrc_applied[self.prop_body_id(physics), :3] = force
 
   def after_step(self, physics, random_state):
+    """The step's bookkeeping (:func:`~graspsuite.tasks.episode_state.advance_episodes`
+    on this task's row): phases, stable grasp, held object, safety, recovery
+    time, and so the discount and episode end that :meth:`get_discount` and
+    :meth:`should_terminate_episode` then give."""
     del random_state  # Unused.
-    self._step += 1
-    self._phase_step += 1
-    time = self._step * self.control_timestep
-    phase = self.phase
-    if phase == "grasp":
-      self._track_grasp(physics, time)
-    elif phase in _PHASE_RESULT and not self._held(physics):
-      self._metrics[_PHASE_RESULT[phase]] = False
-      self._failure = "dropped"
-    if self._failure is None:
-      self._failure = self._safety_failure(physics)
-    if self._failure is not None:
-      self._metrics["terminated_by"] = self._failure
-    elif self._phase_step >= self._phases[self._phase_index][1]:
-      if phase in _PHASE_RESULT:
-        self._metrics[_PHASE_RESULT[phase]] = True
-      if phase == "grasp":
-        self._metrics["stable_grasp_time"] = self._stable_since
-      if self._phase_index + 1 < len(self._phases):
-        self._phase_index += 1
-        self._phase_step = 0
-      else:
-        self._finish_recovery()
-    self._metrics["steps"] = self._step
+    self.check_move_out(physics)
+    stable, joint_limit, collision, centre, diverged, terms, weights, reward, discount, last = (
+        self._step_inputs)  # terms and weights stay zero: the reward is get_reward's
+    if self.mount_kind == "arm":
+      joint_limit[0], collision[0] = self.robot_failures(physics)
+    centre[0] = physics.data.site_xpos[self._indices(physics)["centre_site"]]
+    # The state is measured where the grasp phase's stable-grasp test needs it;
+    # the reward composer asks for with get_reward (the kernel's is not used).
+    stable[0] = self.phase == "grasp" and self.stable_grasp_measured(physics)
+    advance_episodes(*self._episode_rows, self.control_timestep, stable, joint_limit, collision,
+                     self.mount_kind == "arm", centre, OBJECT_BOUNDS, HELD_HEIGHT, diverged,
+                     terms, weights, reward, discount, last)
 
-  def _track_grasp(self, physics, time):
-    if self._scenario.disturbance == scenarios.MOVE_OUT and not self._moved_out:
-      self._maybe_move_out(physics, time)
-    if self._stable_grasp(physics):
-      if self._stable_since is None:
-        self._stable_since = time
-    else:
-      self._stable_since = None
+  @property
+  def move_out_pending(self):
+    """True while this episode's move-out push (dynamic re-grasp) may still come."""
+    return self._scenario.disturbance == scenarios.MOVE_OUT and not self._moved_out
+
+  def check_move_out(self, physics):
+    """The part of a step's bookkeeping that stays in Python, run before
+    :func:`~graspsuite.tasks.episode_state.advance_episodes`: in the grasp
+    phase of a dynamic re-grasp, the first time the hand comes near the
+    object (after :data:`scenarios.MOVE_OUT_EARLIEST`), plans the push that
+    moves it out of the hand."""
+    if self.move_out_pending and self.phase == "grasp":
+      self._maybe_move_out(physics, (int(self._counters[STEP]) + 1) * self.control_timestep)
 
   def _maybe_move_out(self, physics, time):
     if time < scenarios.MOVE_OUT_EARLIEST:
@@ -464,65 +497,38 @@ class GraspTask(GraspWorld):
     heading = np.arctan2(normal[1], normal[0]) + self._random.uniform(
         -scenarios.MOVE_OUT_HALF_ANGLE, scenarios.MOVE_OUT_HALF_ANGLE)
     force = scenarios.MOVE_OUT_FORCE * np.array([np.cos(heading), np.sin(heading), 0.0])
-    self._pushes.append((time, scenarios.PUSH_DURATION, force))
+    self._add_push(time, scenarios.PUSH_DURATION, force)
     self._moved_out = True
-    self._failure_event_time = time
-    self._metrics["failure_event_time"] = time
-    self._stable_since = None
+    self._times[FAILURE_EVENT_TIME] = time
+    self._times[STABLE_SINCE] = np.nan
 
-  def _finish_recovery(self):
-    """Recovery time: failure event to the stable grasp that went on to pass."""
-    if self._failure_event_time is None or self._metrics["stable_grasp_time"] is None:
-      return
-    passed = [self._metrics[key] for key in ("lift", "shake_12", "shake_15")
-              if self._metrics[key] is not None]
-    if all(passed):
-      self._metrics["recovery_time"] = max(
-          0.0, self._metrics["stable_grasp_time"] - self._failure_event_time)
-
-  def _held(self, physics):
-    centre = physics.data.site_xpos[self._indices(physics)["centre_site"]]
-    resting_centre = self._rest_height + self.prop.bbox_offset[2]
-    return bool(centre[2] - resting_centre > HELD_HEIGHT or self.phase == "lift")
-
-  def _stable_grasp(self, physics):
+  def stable_grasp_measured(self, physics):
+    """The stable-grasp test of the current state (see :data:`STABLE_SPEED`)."""
     return self._measurements(physics)[4]
-
-  def _safety_failure(self, physics):
-    if self.mount_kind == "arm":
-      joint_limit, collision = self.robot_failures(physics)
-      if joint_limit:
-        return "joint_limit"
-      if collision:
-        return "self_collision"
-    x, y, _ = physics.data.site_xpos[self._indices(physics)["centre_site"]].tolist()
-    if not (OBJECT_BOUNDS_X[0] <= x <= OBJECT_BOUNDS_X[1]
-            and OBJECT_BOUNDS_Y[0] <= y <= OBJECT_BOUNDS_Y[1]):
-      return "object_left_workspace"
-    return None
 
   def physics_diverged(self):
     """The environment found the physics unstable this step: the episode ends here."""
-    self._failure = "physics"
-    self._metrics["terminated_by"] = "physics"
+    self._counters[FAILURE] = PHYSICS
 
   @property
   def physics_failed(self):
     """True once this episode ended on unstable physics."""
-    return self._failure == "physics"
+    return self._counters[FAILURE] == PHYSICS
 
   def should_terminate_episode(self, physics):
     del physics  # Unused.
-    return self._failure is not None or self._step >= self._episode_steps
+    return bool(self._counters[FAILURE] or self._counters[STEP] >= self._counters[
+        episode_state.EPISODE_STEPS])
 
   def get_discount(self, physics):
     del physics  # Unused.
-    return 0.0 if self._failure is not None else 1.0
+    return 0.0 if self._counters[FAILURE] else 1.0
 
   # Reward.
 
   def get_reward(self, physics):
-    return float(self.reward_term_values(physics) @ self._weight_array)
+    """The six terms weighted and summed (as :func:`advance_episodes` sums them)."""
+    return float(weighted_reward(self.reward_term_values(physics), self._weight_array))
 
   def reward_term_values(self, physics):
     """The six unweighted terms of the current state, computed once per step."""
@@ -666,5 +672,6 @@ class GraspTask(GraspWorld):
     prop, _, _, robot = self._geom_masks(physics)
     return count_contacts(physics, prop, robot)
 
-  def _prop_body_id(self, physics):
+  def prop_body_id(self, physics):
+    """The object's root body id in ``physics``' compiled model."""
     return self._indices(physics)["prop_body"]

@@ -114,7 +114,6 @@ def _test_phases(test):
                  ("shake_15", HOLD_STEPS, 15.0)]
 
 
-
 class GraspTask(GraspWorld):
   """Reach, grasp and re-grasp with the paper's six-term reward.
 

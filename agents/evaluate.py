@@ -335,15 +335,22 @@ def main(argv=None):
   parser.add_argument("--stable-speed-frame", default="hand", choices=STABLE_SPEED_FRAMES,
                       help="the recovery time's stable-grasp test measures the object's speed "
                            "against the hand's motion, or in the world")
+  parser.add_argument("--stable-break-steps", type=int, default=0,
+                      help="control steps in a row that the stable-grasp test may fail without "
+                           "ending the stable grasp (the recovery time; default 0)")
   parser.add_argument("--no-plot", action="store_true")
   parser.add_argument("--output", default="outputs/evaluation")
   args = parser.parse_args(argv)
   if args.trials < 1:
     parser.error("--trials must be at least 1")
+  if args.stable_break_steps < 0:
+    parser.error("--stable-break-steps must be at least 0")
   # The stable-grasp frame always, so that the results record what their recovery times measure.
   task_kwargs = {"mount": args.mount, "stable_speed_frame": args.stable_speed_frame}
   if args.push_time != "start":
     task_kwargs["push_time"] = args.push_time
+  if args.stable_break_steps:
+    task_kwargs["stable_break_steps"] = args.stable_break_steps
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root
   try:

@@ -11,7 +11,8 @@ points), ``lift_probability`` and ``train_hold_steps`` (train only),
 ``test_hand_motion`` (robot, policy), ``push_time`` (start, training: when
 the dynamic rows' push acts), ``stable_speed_frame`` (hand, world: against
 what the stable-grasp test of the recovery time measures the object's
-speed), ``breakaway`` (bool),
+speed), ``stable_break_steps`` (control steps in a row that test may fail
+without ending a stable grasp), ``breakaway`` (bool),
 ``privileged_observables`` (bool).
 """
 
@@ -31,8 +32,8 @@ ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task i
 
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
                "beta", "contact_count", "lift_probability", "train_hold_steps",
-               "test_hand_motion", "push_time", "stable_speed_frame", "breakaway",
-               "privileged_observables")
+               "test_hand_motion", "push_time", "stable_speed_frame", "stable_break_steps",
+               "breakaway", "privileged_observables")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

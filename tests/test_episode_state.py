@@ -19,14 +19,15 @@ def _state(n, phases, failure_event_time=None):
 
 
 def _step(state, stable=False, joint_limit=False, collision=False, check_robot=True,
-          centre=(0.5, 0.0, RESTING), diverged=False, terms=None, weights=None):
+          centre=(0.5, 0.0, RESTING), diverged=False, terms=None, weights=None, breaks=0):
   """One kernel call with the same inputs for every world; (reward, discount, last)."""
   n = state.num_worlds
   full = lambda value, dtype=np.bool_: np.full(n, value, dtype=dtype)  # noqa: E731
   terms = np.ones((n, 6)) if terms is None else np.tile(terms, (n, 1))
   weights = np.ones((n, 6)) if weights is None else np.tile(weights, (n, 1))
   reward, discount, last = np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.bool_)
-  es.advance_episodes(*state.fields(), DT, full(stable), full(joint_limit), full(collision),
+  es.advance_episodes(*state.fields(), DT, full(stable), full(breaks, np.int64),
+                      full(joint_limit), full(collision),
                       check_robot, np.tile(np.asarray(centre, float), (n, 1)), OBJECT_BOUNDS,
                       HELD_HEIGHT, full(diverged), terms, weights, reward, discount, last)
   return reward[0], discount[0], bool(last[0])
@@ -169,3 +170,26 @@ def test_the_batch_writes_each_worlds_push_on_its_own_body():
   assert xfrc[0][2].tolist() == [0.0, 0.0, 0.0, 7.0, 7.0, 7.0]  # torques left alone
   assert xfrc[1][4].tolist() == [0.0, 6.0, 0.0, 7.0, 7.0, 7.0]
   assert (xfrc[1][:4] == 7.0).all()
+
+
+def test_a_stable_grasp_may_outlast_short_breaks_of_its_test():
+  # Two steps of breaks allowed: a 2-step break keeps the grasp's start, a
+  # 3-step break ends it; a grasp phase that ends inside a break keeps it.
+  state = _state(1, [("grasp", 12)])
+  for stable in [False, True, True, False, False, True]:
+    _step(state, stable=stable, breaks=2)
+  assert state.times[0, es.STABLE_SINCE] == pytest.approx(2 * DT)
+  for stable in [False, False, False]:
+    _step(state, stable=stable, breaks=2)
+  assert np.isnan(state.times[0, es.STABLE_SINCE])
+  for stable in [True, False, False]:
+    _step(state, stable=stable, breaks=2)
+  assert state.times[0, es.STABLE_GRASP_TIME] == pytest.approx(10 * DT)
+
+
+def test_a_task_takes_the_break_steps_and_refuses_bad_ones():
+  env = suite.load("grasp", "static", seed=0, task_kwargs={"stable_break_steps": 2})
+  assert env.task.stable_break_steps == 2
+  for bad in (-1, 1.5):
+    with pytest.raises(ValueError, match="stable_break_steps"):
+      suite.load("grasp", "static", seed=0, task_kwargs={"stable_break_steps": bad})

@@ -108,6 +108,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
     for i, task in enumerate(tasks):
       task.use_episode_state(episodes, i)
     self._weights = np.stack([task.reward_weights.as_array() for task in tasks])
+    self._stable_breaks = np.array([task.stable_break_steps for task in tasks], dtype=np.int64)
     self._control_timestep = tasks[0].control_timestep
     self._check_robot = tasks[0].mount_kind == "arm"
     self._controllers = [task.controller for task in tasks]
@@ -202,7 +203,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
     if self._check_robot:
       joint_limit |= np.array([c.joint_limit_held for c in self._controllers])
     advance_episodes(*self._episodes.fields(), self._control_timestep, measured.stable,
-                     joint_limit, safety[:, 1].copy(), self._check_robot, measured.centre,
+                     self._stable_breaks, joint_limit, safety[:, 1].copy(), self._check_robot, measured.centre,
                      OBJECT_BOUNDS, HELD_HEIGHT, np.asarray(diverged, dtype=np.bool_),
                      measured.terms, self._weights, out.reward, out.discount, out.last)
     for env, last in zip(envs, out.last.tolist()):

@@ -44,7 +44,8 @@ NO_FAILURE, JOINT_LIMIT, SELF_COLLISION, LEFT_WORKSPACE, DROPPED, PHYSICS = rang
     len(FAILURE_NAMES))
 
 # Columns of EpisodeState.counters (int64) and .times (float64, NaN: none).
-STEP, PHASE_INDEX, PHASE_STEP, FAILURE, NUM_PHASES, EPISODE_STEPS, NUM_PUSHES = range(7)
+STEP, PHASE_INDEX, PHASE_STEP, FAILURE, NUM_PHASES, EPISODE_STEPS, NUM_PUSHES, BREAK_STEPS = (
+    range(8))
 STABLE_SINCE, FAILURE_EVENT_TIME, STABLE_GRASP_TIME, RECOVERY_TIME = range(4)
 # Results (int8): -1 not tested, 0 failed, 1 passed.
 UNTESTED = -1
@@ -57,9 +58,9 @@ class EpisodeState:
   """The bookkeeping of ``num_worlds`` episodes, one row each.
 
   Attributes (arrays, row ``i`` is world ``i``):
-    counters: (N, 7) int64: step, phase index, step within the phase, the
+    counters: (N, 8) int64: step, phase index, step within the phase, the
       failure (:data:`FAILURE_NAMES` index), number of phases, episode steps,
-      number of pushes.
+      number of pushes, steps the stable-grasp test has failed in a row.
     times: (N, 4) float64 in seconds, NaN for none: since when the current
       stable grasp lasts, the failure event, the grasp phase's last stable
       grasp (its start), the recovery time.
@@ -75,7 +76,7 @@ class EpisodeState:
     n = int(num_worlds)
     if n < 1:
       raise ValueError(f"num_worlds must be at least 1, got {num_worlds}")
-    self.counters = np.zeros((n, 7), dtype=np.int64)
+    self.counters = np.zeros((n, 8), dtype=np.int64)
     self.times = np.full((n, 4), np.nan)
     self.results = np.full((n, len(RESULT_NAMES)), UNTESTED, dtype=np.int8)
     self.phase_kinds = np.zeros((n, MAX_PHASES), dtype=np.int64)
@@ -189,12 +190,14 @@ def _safety_failure(joint_limit, collision, check_robot, x, y, bounds):
 
 @numba.njit(cache=True)
 def advance_episodes(counters, times, results, phase_kinds, phase_steps, resting_centre,
-                     control_timestep, stable, joint_limit, collision, check_robot, centre,
-                     bounds, held_height, diverged, terms, weights, reward, discount, last):
+                     control_timestep, stable, stable_breaks, joint_limit, collision, check_robot,
+                     centre, bounds, held_height, diverged, terms, weights, reward, discount,
+                     last):
   """One control step of every world's episode, after its physics.
 
   Per world ``i``: counts the step; in the grasp phase the stable grasp
-  (``stable[i]``) starts or ends; in a scored phase an object whose centre
+  (``stable[i]``) starts, or ends once the test has failed in more than
+  ``stable_breaks[i]`` steps in a row (0: at its first failure); in a scored phase an object whose centre
   (``centre[i]``) sank to ``held_height`` above its resting height fails the
   phase (dropped); an arm joint at its limit or a self-collision (where
   ``check_robot``), or the object's centre outside ``bounds`` (x min, x max,
@@ -213,10 +216,13 @@ def advance_episodes(counters, times, results, phase_kinds, phase_steps, resting
     scored = _RESULT_OF_PHASE[kind]
     if kind == GRASP:
       if stable[i]:
+        c[BREAK_STEPS] = 0
         if math.isnan(t[STABLE_SINCE]):
           t[STABLE_SINCE] = time
       else:
-        t[STABLE_SINCE] = np.nan
+        c[BREAK_STEPS] += 1
+        if c[BREAK_STEPS] > stable_breaks[i]:
+          t[STABLE_SINCE] = np.nan
     elif scored >= 0 and not centre[i, 2] - resting_centre[i] > held_height:
       results[i, scored] = 0
       c[FAILURE] = DROPPED

@@ -137,6 +137,9 @@ class GraspTask(GraspWorld):
       at t = 0 (default) or at a start drawn as the training pushes'.
     stable_speed_frame: against what the stable-grasp test (the recovery
       time) measures the object's speed (:data:`STABLE_SPEED_FRAMES`).
+    stable_break_steps: control steps in a row that the stable-grasp test
+      may fail without ending the stable grasp (default 0: its first
+      failure ends it).
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
@@ -144,7 +147,7 @@ class GraspTask(GraspWorld):
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
-               stable_speed_frame: str = "hand", **world_kwargs):
+               stable_speed_frame: str = "hand", stable_break_steps: int = 0, **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -166,6 +169,9 @@ class GraspTask(GraspWorld):
     if stable_speed_frame not in STABLE_SPEED_FRAMES:
       raise ValueError(f"unknown stable_speed_frame {stable_speed_frame!r}; valid: "
                        f"{', '.join(STABLE_SPEED_FRAMES)}")
+    if int(stable_break_steps) != stable_break_steps or stable_break_steps < 0:
+      raise ValueError(f"stable_break_steps must be a whole number of steps >= 0, got "
+                       f"{stable_break_steps}")
     if int(train_hold_steps) < 1:
       raise ValueError(f"train_hold_steps must be at least 1, got {train_hold_steps}")
     if lift_probability > 0 and test != scenarios.TEST_NONE:
@@ -178,6 +184,7 @@ class GraspTask(GraspWorld):
     self._test_hand_motion = test_hand_motion
     self._push_time = push_time
     self._stable_speed_frame = stable_speed_frame
+    self._stable_break_steps = int(stable_break_steps)
     self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
                                   ("hold", int(train_hold_steps), 0.0)]
@@ -190,6 +197,7 @@ class GraspTask(GraspWorld):
     self._weight_array = self._weights.as_array()
     # One step of the episode's bookkeeping (advance_episodes), on this
     # task's row of an EpisodeState: its own, or a batch driver's.
+    self._stable_breaks = np.full(1, self._stable_break_steps, dtype=np.int64)
     self._step_inputs = (np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_),
                          np.zeros(1, dtype=np.bool_), np.zeros((1, 3)),
                          np.zeros(1, dtype=np.bool_), np.zeros((1, len(rewards.TERM_NAMES))),
@@ -281,6 +289,12 @@ class GraspTask(GraspWorld):
     """Against what the stable-grasp test measures the object's speed
     (:data:`STABLE_SPEED_FRAMES`)."""
     return self._stable_speed_frame
+
+  @property
+  def stable_break_steps(self):
+    """Control steps in a row that the stable-grasp test may fail without
+    ending the stable grasp."""
+    return self._stable_break_steps
 
   @property
   def lift_probability(self):
@@ -466,8 +480,8 @@ class GraspTask(GraspWorld):
     # The state is measured where the grasp phase's stable-grasp test needs it;
     # the reward composer asks for with get_reward (the kernel's is not used).
     stable[0] = self.phase == "grasp" and self.stable_grasp_measured(physics)
-    advance_episodes(*self._episode_rows, self.control_timestep, stable, joint_limit, collision,
-                     self.mount_kind == "arm", centre, OBJECT_BOUNDS, HELD_HEIGHT, diverged,
+    advance_episodes(*self._episode_rows, self.control_timestep, stable, self._stable_breaks,
+                     joint_limit, collision, self.mount_kind == "arm", centre, OBJECT_BOUNDS, HELD_HEIGHT, diverged,
                      terms, weights, reward, discount, last)
 
   @property

@@ -203,9 +203,10 @@ class BatchedGraspEnvironment(ComposerWorlds):
     if self._check_robot:
       joint_limit |= np.array([c.joint_limit_held for c in self._controllers])
     advance_episodes(*self._episodes.fields(), self._control_timestep, measured.stable,
-                     self._stable_breaks, joint_limit, safety[:, 1].copy(), self._check_robot, measured.centre,
-                     OBJECT_BOUNDS, HELD_HEIGHT, np.asarray(diverged, dtype=np.bool_),
-                     measured.terms, self._weights, out.reward, out.discount, out.last)
+                     self._stable_breaks, joint_limit, safety[:, 1].copy(), self._check_robot,
+                     measured.centre, OBJECT_BOUNDS, HELD_HEIGHT,
+                     np.asarray(diverged, dtype=np.bool_), measured.terms, self._weights,
+                     out.reward, out.discount, out.last)
     for env, last in zip(envs, out.last.tolist()):
       env.end_step_outside(last)
     out.reward_terms[:] = measured.terms

@@ -197,9 +197,9 @@ def advance_episodes(counters, times, results, phase_kinds, phase_steps, resting
 
   Per world ``i``: counts the step; in the grasp phase the stable grasp
   (``stable[i]``) starts, or ends once the test has failed in more than
-  ``stable_breaks[i]`` steps in a row (0: at its first failure); in a scored phase an object whose centre
-  (``centre[i]``) sank to ``held_height`` above its resting height fails the
-  phase (dropped); an arm joint at its limit or a self-collision (where
+  ``stable_breaks[i]`` steps in a row (0: at its first failure); in a scored
+  phase an object whose centre (``centre[i]``) sank to ``held_height`` above
+  its resting height fails the phase (dropped); an arm joint at its limit or a self-collision (where
   ``check_robot``), or the object's centre outside ``bounds`` (x min, x max,
   y min, y max) ends the episode; a phase that has run its steps passes and
   the next begins, and after the last the recovery time is scored. Then

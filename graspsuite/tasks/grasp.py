@@ -307,7 +307,7 @@ class GraspTask(GraspWorld):
   @property
   def episode_steps(self):
     """Control steps of this episode (grasp phase plus test or training-lift phases)."""
-    return sum(steps for _, steps, _ in self._phases)
+    return int(self._counters[episode_state.EPISODE_STEPS])
 
   @property
   def phase(self):
@@ -481,8 +481,8 @@ class GraspTask(GraspWorld):
     # the reward composer asks for with get_reward (the kernel's is not used).
     stable[0] = self.phase == "grasp" and self.stable_grasp_measured(physics)
     advance_episodes(*self._episode_rows, self.control_timestep, stable, self._stable_breaks,
-                     joint_limit, collision, self.mount_kind == "arm", centre, OBJECT_BOUNDS, HELD_HEIGHT, diverged,
-                     terms, weights, reward, discount, last)
+                     joint_limit, collision, self.mount_kind == "arm", centre, OBJECT_BOUNDS,
+                     HELD_HEIGHT, diverged, terms, weights, reward, discount, last)
 
   @property
   def move_out_pending(self):

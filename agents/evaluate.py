@@ -29,7 +29,7 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
-from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_SPEED_FRAMES
+from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_BREAK_STEPS, STABLE_SPEED_FRAMES
 from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
 
 UNSEEN_PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
@@ -335,9 +335,10 @@ def main(argv=None):
   parser.add_argument("--stable-speed-frame", default="hand", choices=STABLE_SPEED_FRAMES,
                       help="the recovery time's stable-grasp test measures the object's speed "
                            "against the hand's motion, or in the world")
-  parser.add_argument("--stable-break-steps", type=int, default=0,
+  parser.add_argument("--stable-break-steps", type=int, default=STABLE_BREAK_STEPS,
                       help="control steps in a row that the stable-grasp test may fail without "
-                           "ending the stable grasp (the recovery time; default 0)")
+                           f"ending the stable grasp (the recovery time; default "
+                           f"{STABLE_BREAK_STEPS}; 0: the first failed step ends it)")
   parser.add_argument("--no-plot", action="store_true")
   parser.add_argument("--output", default="outputs/evaluation")
   args = parser.parse_args(argv)
@@ -346,11 +347,10 @@ def main(argv=None):
   if args.stable_break_steps < 0:
     parser.error("--stable-break-steps must be at least 0")
   # The stable-grasp frame always, so that the results record what their recovery times measure.
-  task_kwargs = {"mount": args.mount, "stable_speed_frame": args.stable_speed_frame}
+  task_kwargs = {"mount": args.mount, "stable_speed_frame": args.stable_speed_frame,
+                 "stable_break_steps": args.stable_break_steps}
   if args.push_time != "start":
     task_kwargs["push_time"] = args.push_time
-  if args.stable_break_steps:
-    task_kwargs["stable_break_steps"] = args.stable_break_steps
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root
   try:

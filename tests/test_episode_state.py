@@ -188,8 +188,11 @@ def test_a_stable_grasp_may_outlast_short_breaks_of_its_test():
 
 
 def test_a_task_takes_the_break_steps_and_refuses_bad_ones():
-  env = suite.load("grasp", "static", seed=0, task_kwargs={"stable_break_steps": 2})
-  assert env.task.stable_break_steps == 2
+  from graspsuite.tasks.grasp import STABLE_BREAK_STEPS
+  assert STABLE_BREAK_STEPS == 2  # the protocol's 40 ms (docs/tasks.md)
+  assert suite.load("grasp", "static", seed=0).task.stable_break_steps == 2
+  env = suite.load("grasp", "static", seed=0, task_kwargs={"stable_break_steps": 0})
+  assert env.task.stable_break_steps == 0
   for bad in (-1, 1.5):
     with pytest.raises(ValueError, match="stable_break_steps"):
       suite.load("grasp", "static", seed=0, task_kwargs={"stable_break_steps": bad})

@@ -92,6 +92,7 @@ def test_the_results_record_against_what_the_stable_grasp_test_measured(tmp_path
                "--output", str(tmp_path)]) == 0
   summary = json.loads((tmp_path / "evaluation.json").read_text())["summary"]
   assert summary["task_kwargs"]["stable_speed_frame"] == "world"
+  assert summary["task_kwargs"]["stable_break_steps"] == 2  # the protocol's default, recorded
   assert summary["rows"]["close_finger_regrasp"]["trials"] == 1
   capsys.readouterr()
   with pytest.raises(SystemExit):

@@ -77,6 +77,12 @@ STABLE_SPEED = 0.1  # m/s
 # carried in a firm grasp counts as held; "world", its speed in the world,
 # which counts carrying as slipping (docs/tasks.md measures the difference).
 STABLE_SPEED_FRAMES = ("hand", "world")
+# Control steps in a row that the stable-grasp test may fail without ending
+# the stable grasp: 2 (40 ms). The paper's recovery ends at "a robust grasp
+# which passes the lift-and-shake tests"; a pad that loses the object for a
+# step or two in a grasp that then passes them is that grasp, not a new one
+# (docs/tasks.md measures 0 against 2). 0: the first failed step ends it.
+STABLE_BREAK_STEPS = 2
 # The object may not leave this box (beyond it the arm cannot follow).
 OBJECT_BOUNDS_X = (0.25, 0.90)
 OBJECT_BOUNDS_Y = (-0.45, 0.45)
@@ -138,8 +144,8 @@ class GraspTask(GraspWorld):
     stable_speed_frame: against what the stable-grasp test (the recovery
       time) measures the object's speed (:data:`STABLE_SPEED_FRAMES`).
     stable_break_steps: control steps in a row that the stable-grasp test
-      may fail without ending the stable grasp (default 0: its first
-      failure ends it).
+      may fail without ending the stable grasp (default
+      :data:`STABLE_BREAK_STEPS`; 0: its first failure ends it).
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
@@ -147,7 +153,8 @@ class GraspTask(GraspWorld):
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
-               stable_speed_frame: str = "hand", stable_break_steps: int = 0, **world_kwargs):
+               stable_speed_frame: str = "hand", stable_break_steps: int = STABLE_BREAK_STEPS,
+               **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")

@@ -47,3 +47,8 @@ def test_the_policies_shipped_before_are_kept_beside_it():
   assert TrainedPolicy(SHIPPED_CHECKPOINT).frames != policy.frames
   previous = TrainedPolicy(REPOSITORY / "runs/ppo_worlds16_s4_arm/iteration_00555.pt")
   assert (previous.iteration, previous.frames) == (555, 2_220_000)
+  last = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30/checkpoint.pt")
+  assert (last.iteration, last.frames) == (200, 800_000)
+  shipped = TrainedPolicy(SHIPPED_CHECKPOINT)
+  same_run = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt")
+  assert (shipped.iteration, shipped.frames) == (same_run.iteration, same_run.frames) == (400, 1_600_000)

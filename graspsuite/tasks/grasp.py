@@ -79,9 +79,11 @@ STABLE_SPEED = 0.1  # m/s
 STABLE_SPEED_FRAMES = ("hand", "world")
 # Control steps in a row that the stable-grasp test may fail without ending
 # the stable grasp: 2 (40 ms). The paper's recovery ends at "a robust grasp
-# which passes the lift-and-shake tests"; a pad that loses the object for a
-# step or two in a grasp that then passes them is that grasp, not a new one
-# (docs/tasks.md measures 0 against 2). 0: the first failed step ends it.
+# which passes the lift-and-shake tests"; a grasp whose test fails for a step
+# or two (a pad losing contact, the object shifting a few mm against the
+# hand) and that then passes them is that grasp, not a new one; opening and
+# closing the fingers takes far longer (docs/tasks.md measures 0 against 2).
+# 0: the first failed step ends it.
 STABLE_BREAK_STEPS = 2
 # The object may not leave this box (beyond it the arm cannot follow).
 OBJECT_BOUNDS_X = (0.25, 0.90)

@@ -24,11 +24,12 @@ INITIAL_PUSH = "initial_push"  # a push in a random horizontal direction at t = 
 MOVE_OUT = "move_out"  # the object is pushed out of the hand as the fingers reach it
 DISTURBANCES = (NO_DISTURBANCE, TRAINING_PUSH, INITIAL_PUSH, MOVE_OUT)
 
-# When the dynamic rows' push (``initial_push``) acts. The paper times its
-# training pushes ("at any time in the first half" of the 8 s path) but not
-# its evaluation ones: "start" pushes at t = 0, while the hand is at home (the
-# suite's default, the harder reading); "training" draws the start as the
-# training pushes do, so a push may find the cube already in the hand.
+# When the dynamic rows' push (``initial_push``) acts. "start" pushes at
+# t = 0, while the hand is at home: the paper's dynamic grasp test ("the
+# object will start moving at the beginning of the trial"), the default;
+# "training" draws the start as the training pushes do ("at any time in the
+# first half" of the 8 s path), so a push may find the cube already in the
+# hand.
 PUSH_AT_START = "start"
 PUSH_AS_TRAINING = "training"
 PUSH_TIMES = (PUSH_AT_START, PUSH_AS_TRAINING)

@@ -12,13 +12,18 @@ was pushed at t = 0 from the home pose.
 ``--frictions`` repeats the count with the object-ground friction set to
 other values (both geoms: MuJoCo uses the larger of the two), to show what a
 different floor would do to the row; the suite's own value comes first.
+``--evaluation`` reads an ``evaluation.json`` of ``python -m agents.evaluate``
+on the same seeds and counts, at the suite's friction, how many of the cubes
+that stay in the box, and of those that would leave it, the policy lifted.
 
     python benchmarks/push_reach.py [--trials 100] [--seed 1000] [--frictions 0.6,0.7]
+                                    [--evaluation outputs/eval_shipped/evaluation.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 
 import numpy as np
 
@@ -66,7 +71,14 @@ def main():
   parser.add_argument("--trials", type=int, default=100)
   parser.add_argument("--seed", type=int, default=1000)
   parser.add_argument("--frictions", default="", help="further object-ground frictions, comma separated")
+  parser.add_argument("--evaluation", default=None,
+                      help="an evaluation.json on the same seeds: lifts among cubes in and out of the box")
   args = parser.parse_args()
+  lifted = {}
+  if args.evaluation:
+    with open(args.evaluation, encoding="utf-8") as file:
+      lifted = {(t["row"], t["seed"]): t["lift"] for t in json.load(file)["trials"]
+                if t["prop"] is None}
   frictions = [PROP_FRICTION[0]] + [float(f) for f in args.frictions.split(",") if f]
   seeds = range(args.seed, args.seed + args.trials)
   print(f"{args.trials} trials per row, seeds {args.seed}-{args.seed + args.trials - 1}, "
@@ -78,6 +90,14 @@ def main():
       in_box, reachable, slides = push_outcomes(row, seeds, friction)
       print(f"{row:12s} {friction:8.2f}  {in_box.mean():6.0%}  {reachable.mean():9.0%}  "
             f"{np.median(slides):.3f} / {slides.max():.3f}", flush=True)
+      if lifted and friction == PROP_FRICTION[0]:
+        if any((row, seed) not in lifted for seed in seeds):
+          raise SystemExit(f"{args.evaluation} lacks {row} trials on seeds {seeds.start}-"
+                           f"{seeds.stop - 1}")
+        stay = [lifted[row, seed] for seed, inside in zip(seeds, in_box) if inside]
+        leave = [lifted[row, seed] for seed, inside in zip(seeds, in_box) if not inside]
+        print(f"  the evaluated policy lifted {sum(stay)} of the {len(stay)} cubes that stay in "
+              f"the box and {sum(leave)} of the {len(leave)} that would leave it", flush=True)
 
 
 if __name__ == "__main__":

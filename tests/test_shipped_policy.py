@@ -51,4 +51,5 @@ def test_the_policies_shipped_before_are_kept_beside_it():
   assert (last.iteration, last.frames) == (200, 800_000)
   shipped = TrainedPolicy(SHIPPED_CHECKPOINT)
   same_run = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt")
-  assert (shipped.iteration, shipped.frames) == (same_run.iteration, same_run.frames) == (400, 1_600_000)
+  assert ((shipped.iteration, shipped.frames) == (same_run.iteration, same_run.frames)
+          == (400, 1_600_000))

@@ -193,7 +193,6 @@ class GraspTask(GraspWorld):
     self._test_hand_motion = test_hand_motion
     self._push_time = push_time
     self._stable_speed_frame = stable_speed_frame
-    self._stable_break_steps = int(stable_break_steps)
     self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
                                   ("hold", int(train_hold_steps), 0.0)]
@@ -206,7 +205,7 @@ class GraspTask(GraspWorld):
     self._weight_array = self._weights.as_array()
     # One step of the episode's bookkeeping (advance_episodes), on this
     # task's row of an EpisodeState: its own, or a batch driver's.
-    self._stable_breaks = np.full(1, self._stable_break_steps, dtype=np.int64)
+    self._stable_breaks = np.full(1, int(stable_break_steps), dtype=np.int64)
     self._step_inputs = (np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.bool_),
                          np.zeros(1, dtype=np.bool_), np.zeros((1, 3)),
                          np.zeros(1, dtype=np.bool_), np.zeros((1, len(rewards.TERM_NAMES))),
@@ -303,7 +302,7 @@ class GraspTask(GraspWorld):
   def stable_break_steps(self):
     """Control steps in a row that the stable-grasp test may fail without
     ending the stable grasp."""
-    return self._stable_break_steps
+    return int(self._stable_breaks[0])
 
   @property
   def lift_probability(self):

@@ -7,7 +7,10 @@ phase, lift and 10 s hold, 10 s of 12 N shaking, 10 s of 15 N shaking, one
 after the other): Lift, Shake12 and Shake15 are the shares of trials that
 pass up to that stage; Recover is the mean recovery time of the re-grasp rows'
 trials that pass all three (a second table adds their median and 90th
-percentile: a few slow trials can double the mean). Table III is the mean over trials of each trial's
+percentile: a few slow trials can double the mean; a third reads the same
+trials' recoveries had the stable-grasp test allowed 0, 1, 2 or 5 failed steps
+in a row, rescored from the grasp-phase tests each trial records as
+``stable_runs``). Table III is the mean over trials of each trial's
 peak |finger torque| and |hand velocity| commands of the grasp phase.
 Trial ``k`` of every row uses seed ``seed + k``, whatever the worker count.
 Writes ``evaluation.json`` and ``evaluation.md`` to ``--output``.
@@ -29,7 +32,9 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
+from graspsuite.tasks.episode_state import stable_grasp_start, stable_runs
 from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_BREAK_STEPS, STABLE_SPEED_FRAMES
+from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
 from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
 
 UNSEEN_PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
@@ -84,12 +89,15 @@ def run_trial(row, seed, prop=None, record_actions=False):
   env.random_state.seed(seed)
   policy.reset()
   timestep = env.reset()
-  actions = []
+  actions, stable_tests = [], []
   while not timestep.last():
     action = np.asarray(policy(timestep.observation), dtype=float)
     if len(actions) < GRASP_STEPS:
       actions.append(action)
+    in_grasp = env.task.phase == "grasp"
     timestep = env.step(action)
+    if in_grasp:  # the test this step's bookkeeping read (measured once per step)
+      stable_tests.append(env.task.stable_grasp_measured(env.physics))
   metrics = env.task.episode_metrics
   actions = np.array(actions)
   peaks = np.abs(actions).max(axis=0)
@@ -98,10 +106,33 @@ def run_trial(row, seed, prop=None, record_actions=False):
             "shake_15": bool(metrics["shake_15"]), "recovery_time": metrics["recovery_time"],
             "terminated_by": metrics["terminated_by"], "initial_state": metrics["initial_state"],
             "steps": metrics["steps"], "ended_in": env.task.phase,
+            "failure_event_time": metrics["failure_event_time"],
+            "stable_runs": stable_runs(stable_tests),
             "peak_torques": peaks[3:].tolist(), "peak_velocities": peaks[:3].tolist()}
   if record_actions:
     record["actions"] = actions.tolist()
   return record
+
+
+# The stable-grasp tolerances every summary also reads the recovery time
+# under (from each trial's recorded tests): 0, the strict test, to 5 steps.
+BREAK_TOLERANCES = (0, 1, 2, 5)
+
+
+def recovery_time_with_breaks(record, stable_breaks):
+  """A trial's recovery time had the stable-grasp test allowed
+  ``stable_breaks`` failed steps in a row: from its recorded grasp-phase tests
+  (``stable_runs``), as the task would have scored it (None: not recovered).
+  Lift and shake do not depend on the tolerance, so one run gives them all."""
+  event = record.get("failure_event_time")
+  runs = record.get("stable_runs")
+  if event is None or runs is None or not (record["lift"] and record["shake_12"]
+                                           and record["shake_15"]):
+    return None
+  if sum(steps for _, steps in runs) < GRASP_STEPS:
+    return None  # the episode ended in the grasp phase
+  start = stable_grasp_start(runs, stable_breaks, CONTROL_TIMESTEP, reset_time=event)
+  return None if start is None else max(0.0, start - event)
 
 
 def _run(job):
@@ -152,11 +183,19 @@ def summarize(records):
   """Rates and means of a list of trial records (one row)."""
   rates = {k: float(np.mean([r[k] for r in records])) for k in ("lift", "shake_12", "shake_15")}
   recovered = [r["recovery_time"] for r in records if r["recovery_time"] is not None]
+  by_breaks = {}
+  for breaks in BREAK_TOLERANCES:
+    times = [recovery_time_with_breaks(r, breaks) for r in records]
+    times = [t for t in times if t is not None]
+    by_breaks[str(breaks)] = {"mean": float(np.mean(times)) if times else None,
+                              "recovered_trials": len(times),
+                              "beyond_3s": sum(t > 3.0 for t in times)}
   return {"trials": len(records), **rates,
           "recovery_time": float(np.mean(recovered)) if recovered else None,
           "recovery_time_median": float(np.median(recovered)) if recovered else None,
           "recovery_time_p90": float(np.percentile(recovered, 90)) if recovered else None,
           "recovered_trials": len(recovered),
+          "recovery_time_by_breaks": by_breaks,
           "peak_torques": np.mean([r["peak_torques"] for r in records], axis=0).tolist(),
           "peak_velocities": np.mean([r["peak_velocities"] for r in records], axis=0).tolist(),
           "terminations": {k: sum(str(r["terminated_by"]) == k for r in records)
@@ -189,6 +228,18 @@ def markdown_tables(summary, label):
       lines.append(f"| {ROW_TITLES.get(row, row)} | {result['recovered_trials']} | "
                    f"{result['recovery_time']:.2f} | {result['recovery_time_median']:.2f} | "
                    f"{result['recovery_time_p90']:.2f} |")
+  tolerant = [(row, result) for row, result in spread if result.get("recovery_time_by_breaks")]
+  if tolerant:  # the same trials' recoveries had the stable-grasp test allowed k failed steps
+    lines += ["", "Mean recovery time [s] had the stable-grasp test allowed k failed steps in a "
+              "row (trials beyond 3 s in brackets; the same trials, rescored)", "",
+              "| | " + " | ".join(f"k = {k}" for k in BREAK_TOLERANCES) + " |",
+              "|---|" + "---|" * len(BREAK_TOLERANCES)]
+    for row, result in tolerant:
+      cells = []
+      for k in BREAK_TOLERANCES:
+        entry = result["recovery_time_by_breaks"][str(k)]
+        cells.append("∅" if entry["mean"] is None else f"{entry['mean']:.2f} ({entry['beyond_3s']})")
+      lines.append(f"| {ROW_TITLES.get(row, row)} | " + " | ".join(cells) + " |")
   lines += ["", f"### Table III: {label} (mean of per-trial peaks of the grasp phase)", "",
             "| | F1 base [N·m] | F2 base [N·m] | F3 base [N·m] | X [m/s] | Y [m/s] | Yaw [rad/s] |",
             "|---|---|---|---|---|---|---|", "| Limit | 2 | 2 | 2 | 1 | 1 | 1 |"]

@@ -196,3 +196,36 @@ def test_a_task_takes_the_break_steps_and_refuses_bad_ones():
   for bad in (-1, 1.5):
     with pytest.raises(ValueError, match="stable_break_steps"):
       suite.load("grasp", "static", seed=0, task_kwargs={"stable_break_steps": bad})
+
+
+@pytest.mark.parametrize("breaks", [0, 1, 2, 5])
+def test_the_stable_grasp_start_is_rescored_from_the_tests_as_the_kernel_times_it(breaks):
+  # Random per-step tests with runs of passes and failures, one reset (a
+  # move-out push at step 60): the rescoring gives the kernel's start.
+  rng = np.random.default_rng(7 + breaks)
+  for trial in range(20):
+    tests = np.repeat(rng.random(40) < 0.6, rng.integers(1, 8, 40))[:100]
+    reset_step = 60 if trial % 2 else None
+    state = _state(1, [("grasp", len(tests))])
+    for step, passed in enumerate(tests, start=1):
+      if step == reset_step:
+        state.times[0, es.STABLE_SINCE] = np.nan  # as GraspTask's move-out does
+      _step(state, stable=bool(passed), breaks=breaks)
+    kernel = state.times[0, es.STABLE_GRASP_TIME]
+    runs = es.stable_runs(tests)
+    assert sum(steps for _, steps in runs) == len(tests)
+    start = es.stable_grasp_start(runs, breaks, DT,
+                                  reset_time=None if reset_step is None else reset_step * DT)
+    assert (start is None) == bool(np.isnan(kernel))
+    if start is not None:
+      assert start == kernel
+
+
+def test_a_tolerance_bridges_only_breaks_up_to_its_length():
+  runs = [[0, 10], [1, 20], [0, 2], [1, 5]]  # a two-step break at steps 31-32
+  assert es.stable_grasp_start(runs, 0, DT) == pytest.approx(33 * DT)
+  assert es.stable_grasp_start(runs, 1, DT) == pytest.approx(33 * DT)
+  assert es.stable_grasp_start(runs, 2, DT) == pytest.approx(11 * DT)
+  assert es.stable_grasp_start([[1, 10], [0, 3]], 2, DT) is None  # ended in a longer break
+  assert es.stable_grasp_start([[1, 10], [0, 3]], 3, DT) == pytest.approx(DT)
+  assert es.stable_runs([True, True, False, True]) == [[1, 2], [0, 1], [1, 1]]

@@ -1,6 +1,7 @@
 """Evaluation of Table I and III, the action plot, and rendering to video."""
 
 import json
+import pathlib
 
 import imageio.v2 as imageio
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 
 from agents.config import load_config
 from agents.evaluate import (UNSEEN_PROPS, evaluate, main, markdown_tables, recovery_curves,
-                             summarize)
+                             recovery_time_with_breaks, summarize)
 from agents.ppo import train
 from agents.render import render
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
@@ -98,6 +99,41 @@ def test_the_results_record_against_what_the_stable_grasp_test_measured(tmp_path
   with pytest.raises(SystemExit):
     main(["--stable-speed-frame", "palm"])
   assert "invalid choice: 'palm'" in capsys.readouterr().err
+
+
+# A trial whose cube shifts in the hand for single steps after the re-grasp
+# (iteration 400 of runs/ppo_objvel30_long, close-finger seed 1002), and the
+# scripted baseline's dynamic re-grasp, whose grasp the move-out push ends.
+REPOSITORY = pathlib.Path(__file__).resolve().parents[1]
+RESCORED_TRIALS = [("trained", str(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt"),
+                    "close_finger_regrasp", 1002),
+                   ("scripted", None, "dynamic_regrasp", 3)]
+
+
+@pytest.mark.parametrize("policy, checkpoint, row, seed", RESCORED_TRIALS,
+                         ids=[f"{policy}-{row}" for policy, _, row, _ in RESCORED_TRIALS])
+def test_one_run_rescores_the_recovery_time_under_every_tolerance(policy, checkpoint, row, seed,
+                                                                  tmp_path):
+  # One trial scored by the task with k = 0 and with k = 2: either run's
+  # recorded tests give both runs' recovery times.
+  records = {}
+  for breaks in (0, 2):
+    evaluate(policy, checkpoint, trials=1, seed=seed, workers=1, rows=(row,), plot=False,
+             progress=False, task_kwargs={"stable_break_steps": breaks},
+             output=tmp_path / str(breaks))
+    data = json.loads((tmp_path / str(breaks) / "evaluation.json").read_text())
+    records[breaks] = data["trials"][0]
+  assert records[0]["recovery_time"] is not None and records[0]["lift"]
+  if policy == "trained":  # its one-step breaks cost the strict test seconds
+    assert records[0]["recovery_time"] > records[2]["recovery_time"] + 1.0
+  for record in records.values():
+    assert record["stable_runs"] == records[0]["stable_runs"]  # the tolerance changes no physics
+    for breaks in (0, 2):
+      assert recovery_time_with_breaks(record, breaks) == pytest.approx(
+          records[breaks]["recovery_time"], abs=1e-9)
+  summary = data["summary"]["rows"][row]["recovery_time_by_breaks"]
+  assert summary["2"]["mean"] == pytest.approx(records[2]["recovery_time"])
+  assert summary["0"]["recovered_trials"] == 1
 
 
 def test_render_writes_the_expected_number_of_frames(tmp_path):

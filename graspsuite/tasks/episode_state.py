@@ -252,3 +252,42 @@ def advance_episodes(counters, times, results, phase_kinds, phase_steps, resting
       failed = c[FAILURE] != NO_FAILURE
       discount[i] = 0.0 if failed else 1.0
       last[i] = failed or c[STEP] >= c[EPISODE_STEPS]
+
+
+def stable_runs(tests):
+  """Run lengths of a grasp phase's per-step stable-grasp tests: a list of
+  ``[passed, steps]`` pairs (``passed`` 0 or 1), in order."""
+  runs = []
+  for passed in tests:
+    passed = int(bool(passed))
+    if runs and runs[-1][0] == passed:
+      runs[-1][1] += 1
+    else:
+      runs.append([passed, 1])
+  return runs
+
+
+def stable_grasp_start(runs, stable_breaks, control_timestep, reset_time=None):
+  """When the stable grasp in force at the end of a grasp phase began, as
+  :func:`advance_episodes` times it with ``stable_breaks`` allowed failed
+  steps in a row, from the phase's per-step tests (``runs``, as
+  :func:`stable_runs` gives them); None where none was in force.
+  ``reset_time``: the time of the step at which a failure event (the dynamic
+  re-grasp's move-out push) ended any stable grasp before that step's test.
+  One grasp phase's tests then give the recovery time under every tolerance."""
+  since, breaks, step = None, 0, 0
+  for passed, steps in runs:
+    for _ in range(steps):
+      step += 1
+      time = step * control_timestep
+      if reset_time is not None and abs(time - reset_time) < 0.5 * control_timestep:
+        since = None
+      if passed:
+        breaks = 0
+        if since is None:
+          since = time
+      else:
+        breaks += 1
+        if breaks > stable_breaks:
+          since = None
+  return since

@@ -49,7 +49,12 @@ def test_the_policies_shipped_before_are_kept_beside_it():
   assert (previous.iteration, previous.frames) == (555, 2_220_000)
   last = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30/checkpoint.pt")
   assert (last.iteration, last.frames) == (200, 800_000)
-  shipped = TrainedPolicy(SHIPPED_CHECKPOINT)
-  same_run = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt")
-  assert ((shipped.iteration, shipped.frames) == (same_run.iteration, same_run.frames)
-          == (400, 1_600_000))
+  before = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt")
+  assert (before.iteration, before.frames) == (400, 1_600_000)
+  # The shipped file is iteration 400 of runs/ppo_objvel60, committed there.
+  same_run = REPOSITORY / "runs/ppo_objvel60/iteration_00400.pt"
+  assert SHIPPED_CHECKPOINT.read_bytes() == same_run.read_bytes()
+  shipped = load_checkpoint(SHIPPED_CHECKPOINT)
+  assert (shipped["iteration"], shipped["frames"]) == (400, 1_600_000)
+  assert shipped["config"]["init_from"] == "runs/ppo_objvel30_long/iteration_00400.pt"
+  assert shipped["config"]["env"]["task_kwargs"]["reward_weights"]["obj_vel"] == -60.0

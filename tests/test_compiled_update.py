@@ -83,10 +83,13 @@ def test_no_gradient_reaches_a_scale_held_at_its_floor():
   assert log_std_gradient[1] == 0.0 == want[2][id(scale.state_independent_scale)][1]
   # The other actions' scales get the analytic update's gradient. (The rest
   # is ill-conditioned here: offsets of 1e-4 from a mean of order 1, so
-  # float32 round-off in the mean moves them by parts in a thousand.)
+  # float32 round-off in the mean moves them by parts in a thousand, and by
+  # how much depends on the CPU's kernels: up to 2.2e-3 measured on an AMD
+  # EPYC, under 1e-3 on the machine before. A wrong gradient is off by
+  # order 1.)
   others = [0, 2, 3, 4, 5]
   torch.testing.assert_close(log_std_gradient[others],
-                             want[2][id(scale.state_independent_scale)][others], rtol=1e-3,
+                             want[2][id(scale.state_independent_scale)][others], rtol=1e-2,
                              atol=1e-6)
   assert log_std_gradient[others].abs().min() > 0.0
 

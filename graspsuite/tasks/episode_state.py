@@ -189,6 +189,32 @@ def _safety_failure(joint_limit, collision, check_robot, x, y, bounds):
 
 
 @numba.njit(cache=True)
+def advance_stable_grasp(counters, times, stable, stable_breaks, time):
+  """One grasp-phase step of a world's stable grasp (its ``counters`` and
+  ``times`` rows): it starts at ``time`` with a passed test, and ends once the
+  test has failed in more than ``stable_breaks`` steps in a row."""
+  if stable:
+    counters[BREAK_STEPS] = 0
+    if math.isnan(times[STABLE_SINCE]):
+      times[STABLE_SINCE] = time
+  else:
+    counters[BREAK_STEPS] += 1
+    if counters[BREAK_STEPS] > stable_breaks:
+      times[STABLE_SINCE] = np.nan
+
+
+@numba.njit(cache=True)
+def _stable_since(tests, stable_breaks, control_timestep, reset_step):
+  counters = np.zeros(BREAK_STEPS + 1, dtype=np.int64)
+  times = np.full(RECOVERY_TIME + 1, np.nan)
+  for step in range(1, tests.shape[0] + 1):
+    if step == reset_step:
+      times[STABLE_SINCE] = np.nan  # as GraspTask's move-out push does
+    advance_stable_grasp(counters, times, tests[step - 1], stable_breaks, step * control_timestep)
+  return times[STABLE_SINCE]
+
+
+@numba.njit(cache=True)
 def advance_episodes(counters, times, results, phase_kinds, phase_steps, resting_centre,
                      control_timestep, stable, stable_breaks, joint_limit, collision, check_robot,
                      centre, bounds, held_height, diverged, terms, weights, reward, discount,
@@ -215,14 +241,7 @@ def advance_episodes(counters, times, results, phase_kinds, phase_steps, resting
     kind = phase_kinds[i, c[PHASE_INDEX]]
     scored = _RESULT_OF_PHASE[kind]
     if kind == GRASP:
-      if stable[i]:
-        c[BREAK_STEPS] = 0
-        if math.isnan(t[STABLE_SINCE]):
-          t[STABLE_SINCE] = time
-      else:
-        c[BREAK_STEPS] += 1
-        if c[BREAK_STEPS] > stable_breaks[i]:
-          t[STABLE_SINCE] = np.nan
+      advance_stable_grasp(c, t, stable[i], stable_breaks[i], time)
     elif scored >= 0 and not centre[i, 2] - resting_centre[i] > held_height:
       results[i, scored] = 0
       c[FAILURE] = DROPPED
@@ -270,24 +289,14 @@ def stable_runs(tests):
 def stable_grasp_start(runs, stable_breaks, control_timestep, reset_time=None):
   """When the stable grasp in force at the end of a grasp phase began, as
   :func:`advance_episodes` times it with ``stable_breaks`` allowed failed
-  steps in a row, from the phase's per-step tests (``runs``, as
-  :func:`stable_runs` gives them); None where none was in force.
-  ``reset_time``: the time of the step at which a failure event (the dynamic
-  re-grasp's move-out push) ended any stable grasp before that step's test.
-  One grasp phase's tests then give the recovery time under every tolerance."""
-  since, breaks, step = None, 0, 0
-  for passed, steps in runs:
-    for _ in range(steps):
-      step += 1
-      time = step * control_timestep
-      if reset_time is not None and abs(time - reset_time) < 0.5 * control_timestep:
-        since = None
-      if passed:
-        breaks = 0
-        if since is None:
-          since = time
-      else:
-        breaks += 1
-        if breaks > stable_breaks:
-          since = None
-  return since
+  steps in a row (both step :func:`advance_stable_grasp`), from the phase's
+  per-step tests (``runs``, as :func:`stable_runs` gives them); None where
+  none was in force. ``reset_time``: the time of the step at which a failure
+  event (the dynamic re-grasp's move-out push) ended any stable grasp before
+  that step's test. One grasp phase's tests then give the recovery time under
+  every tolerance."""
+  tests = np.repeat([bool(passed) for passed, _ in runs],
+                    [int(steps) for _, steps in runs]).astype(np.bool_)
+  reset_step = -1 if reset_time is None else int(round(reset_time / control_timestep))
+  since = _stable_since(tests, int(stable_breaks), float(control_timestep), reset_step)
+  return None if math.isnan(since) else float(since)

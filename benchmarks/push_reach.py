@@ -12,23 +12,27 @@ was pushed at t = 0 from the home pose.
 ``--frictions`` repeats the count with the object-ground friction set to
 other values (both geoms: MuJoCo uses the larger of the two), to show what a
 different floor would do to the row; the suite's own value comes first.
+``--masses`` does the same for the cube's mass (at the suite's friction), the
+constant the two dynamic rows pinned down (docs/physics.md).
 ``--evaluation`` reads an ``evaluation.json`` of ``python -m agents.evaluate``
 on the same seeds and counts, at the suite's friction, how many of the cubes
 that stay in the box, and of those that would leave it, the policy lifted.
 
     python benchmarks/push_reach.py [--trials 100] [--seed 1000] [--frictions 0.6,0.7]
+                                    [--masses 0.8,1.0]
                                     [--evaluation outputs/eval_shipped/evaluation.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 
 import numpy as np
 
 from graspsuite import suite
-from graspsuite.entities.props import PROP_FRICTION
+from graspsuite.entities.props import CUBE, PROP_FRICTION, PrimitiveProp
 from graspsuite.tasks.grasp import OBJECT_BOUNDS_X, OBJECT_BOUNDS_Y
 from graspsuite.tasks.grasp_world import PALM_WORKSPACE_X, PALM_WORKSPACE_Y
 
@@ -38,9 +42,10 @@ SETTLE_STEPS = 75  # 1.5 s: the push lasts 0.3 s; an 8 N slide stops within abou
 GRASP_REACH = 0.041  # m
 
 
-def push_outcomes(row, seeds, friction):
+def push_outcomes(row, seeds, friction, mass=CUBE.mass):
   """(in_box, reachable) booleans per seed, and the slide distances [m]."""
-  env = suite.load("grasp", row, seed=0, task_kwargs={"mount": "arm"})
+  cube = PrimitiveProp(spec=dataclasses.replace(CUBE, mass=mass), name="cube")
+  env = suite.load("grasp", row, seed=0, task_kwargs={"mount": "arm", "prop": cube})
   in_box, reachable, slides = [], [], []
   relaxed = np.zeros(env.action_spec().shape)
   for seed in seeds:
@@ -71,6 +76,7 @@ def main():
   parser.add_argument("--trials", type=int, default=100)
   parser.add_argument("--seed", type=int, default=1000)
   parser.add_argument("--frictions", default="", help="further object-ground frictions, comma separated")
+  parser.add_argument("--masses", default="", help="further cube masses [kg], comma separated")
   parser.add_argument("--evaluation", default=None,
                       help="an evaluation.json on the same seeds: lifts among cubes in and out of the box")
   args = parser.parse_args()
@@ -79,18 +85,19 @@ def main():
     with open(args.evaluation, encoding="utf-8") as file:
       lifted = {(t["row"], t["seed"]): t["lift"] for t in json.load(file)["trials"]
                 if t["prop"] is None}
-  frictions = [PROP_FRICTION[0]] + [float(f) for f in args.frictions.split(",") if f]
+  floors = [(PROP_FRICTION[0], CUBE.mass)] + [(float(f), CUBE.mass) for f in args.frictions.split(",") if f] \
+      + [(PROP_FRICTION[0], float(m)) for m in args.masses.split(",") if m]
   seeds = range(args.seed, args.seed + args.trials)
   print(f"{args.trials} trials per row, seeds {args.seed}-{args.seed + args.trials - 1}, "
         "hand held at home")
   # A cube that left the box ends its trial: its slide is counted until then.
-  print("row          friction  in box  reachable  slide median / max [m]")
-  for friction in frictions:
+  print("row          friction  mass [kg]  in box  reachable  slide median / max [m]")
+  for k, (friction, mass) in enumerate(floors):
     for row in ("dynamic_5n", "dynamic_8n"):
-      in_box, reachable, slides = push_outcomes(row, seeds, friction)
-      print(f"{row:12s} {friction:8.2f}  {in_box.mean():6.0%}  {reachable.mean():9.0%}  "
+      in_box, reachable, slides = push_outcomes(row, seeds, friction, mass)
+      print(f"{row:12s} {friction:8.2f}  {mass:9.3f}  {in_box.mean():6.0%}  {reachable.mean():9.0%}  "
             f"{np.median(slides):.3f} / {slides.max():.3f}", flush=True)
-      if lifted and friction == PROP_FRICTION[0]:
+      if lifted and k == 0:
         if any((row, seed) not in lifted for seed in seeds):
           raise SystemExit(f"{args.evaluation} lacks {row} trials on seeds {seeds.start}-"
                            f"{seeds.stop - 1}")
@@ -98,7 +105,6 @@ def main():
         leave = [lifted[row, seed] for seed, inside in zip(seeds, in_box) if not inside]
         print(f"  the evaluated policy lifted {sum(stay)} of the {len(stay)} cubes that stay in "
               f"the box and {sum(leave)} of the {len(leave)} that would leave it", flush=True)
-
 
 if __name__ == "__main__":
   main()

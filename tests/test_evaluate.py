@@ -102,11 +102,12 @@ def test_the_results_record_against_what_the_stable_grasp_test_measured(tmp_path
 
 
 # A trial whose cube shifts in the hand for single steps after the re-grasp
-# (iteration 400 of runs/ppo_objvel30_long, close-finger seed 1002), and the
-# scripted baseline's dynamic re-grasp, whose grasp the move-out push ends.
+# (iteration 400 of runs/ppo_objvel60, shallow seed 6: 7.92 s strict, 0.24 s
+# by default), and the scripted baseline's dynamic re-grasp, whose grasp the
+# move-out push ends.
 REPOSITORY = pathlib.Path(__file__).resolve().parents[1]
-RESCORED_TRIALS = [("trained", str(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt"),
-                    "close_finger_regrasp", 1002),
+RESCORED_TRIALS = [("trained", str(REPOSITORY / "runs/ppo_objvel60/iteration_00400.pt"),
+                    "shallow_regrasp", 6),
                    ("scripted", None, "dynamic_regrasp", 3)]
 
 

@@ -40,7 +40,7 @@ def test_prop_key_points_follow_its_pose():
   np.testing.assert_allclose(half, [0.0445, 0.045, 0.103])
 
 
-@pytest.mark.parametrize("force, documented", [(5.0, 0.078), (8.0, 0.47)])
+@pytest.mark.parametrize("force, documented", [(5.0, 0.025), (8.0, 0.296)])
 def test_push_for_0_3_s_slides_cube_as_documented(force, documented):
   env, task = make_world("floating")
   result = physics_probes.push_cube(env, task, force)

@@ -14,7 +14,7 @@ from graspsuite.entities.mount import ServoMount
 # Carriage masses: 2 kg in all, about the Panda's effective end-point mass
 # near the ground in the workspace (the hand then moves with similar inertia).
 _CARRIAGE_MASS = 0.5
-# Slide servos: kp 2e4 N/m keeps the 1 kg hand plus a 0.8 kg object within
+# Slide servos: kp 2e4 N/m keeps the 1 kg hand plus a 0.93 kg object within
 # 1 mm of its height set-point; kv 600 N s/m is about critical damping for the
 # 3-4 kg carried. Yaw servo: 300 N m/rad, 6 N m s/rad for the hand's ~0.02
 # kg m^2 about the yaw axis.

@@ -44,12 +44,17 @@ class PropSpec:
     return (radius, radius, half_height)
 
 
-# The training cube: 7 cm, 0.8 kg. With floor friction 0.5 a 5 N push for
-# 0.3 s slides it about 8 cm at a peak of 0.4 m/s, an 8 N push about 0.47 m at
-# 1.5 m/s (see docs/physics.md): within, and just past, the hand's 1 m/s, as
-# the paper's dynamic rows need. 7 cm fits between the closed proximal links
-# (80 mm apart at 90 deg) with room to spare.
-CUBE = PropSpec("box", (0.035, 0.035, 0.035), 0.8)
+# The training cube: 7 cm of solid aluminium (2700 kg/m^3 x 0.07^3 m^3 =
+# 0.926 kg). With floor friction 0.5 a 5 N push for 0.3 s slides it about
+# 2.4 cm at a peak of 0.15 m/s, an 8 N push about 0.30 m at 1.12 m/s (see
+# docs/physics.md): the 5 N push moves the cube and the 8 N one sends it just
+# past the hand's 1 m/s, as the paper's dynamic rows describe. (The paper
+# gives no mass; a 0.8 kg cube slid 0.47 m under 8 N and left the task's box
+# in 61 of 100 trials with the hand held still: docs/tasks.md.) 7 cm fits
+# between the closed proximal links (80 mm apart at 90 deg) with room to spare.
+CUBE_SIDE = 0.07  # m
+ALUMINIUM_DENSITY = 2700.0  # kg/m^3
+CUBE = PropSpec("box", (CUBE_SIDE / 2,) * 3, round(ALUMINIUM_DENSITY * CUBE_SIDE ** 3, 3))
 
 # YCB stand-ins, masses and sizes of Calli et al. 2015 (FACTS.md).
 PRIMITIVE_PROPS = {

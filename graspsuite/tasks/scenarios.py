@@ -46,15 +46,16 @@ TESTS = (TEST_NONE, TEST_LIFT, TEST_SHAKE_12, TEST_SHAKE_15, TEST_LIFT_AND_SHAKE
 PUSH_DURATION = 0.3  # s (paper)
 # Training pushes: uniform in [2, 8] N along one of the four lateral world
 # directions. The range brackets the two evaluated magnitudes (5 N and 8 N);
-# below 2 N a push does not overcome the cube's 3.9 N of floor friction.
+# a push below the cube's 4.5 N of floor friction leaves it standing (about a
+# third of the episodes: the hand meets a cube at rest).
 TRAINING_PUSH_RANGE = (2.0, 8.0)  # N
 # Dynamic re-grasp: when a hand key point (a fingertip or the palm centre)
 # first comes within 4 cm of the object's key points (the hand is about to
-# close on it), a 6 N push for 0.3 s in a random horizontal direction within
-# 60 deg of the palm normal moves the 0.8 kg cube about 0.18 m, out of the
-# hand (docs/tasks.md).
+# close on it), a 7 N push for 0.3 s in a random horizontal direction within
+# 60 deg of the palm normal slides the 0.926 kg cube about 0.18 m at up to
+# 0.8 m/s, out of the hand (docs/tasks.md; the paper gives no force).
 MOVE_OUT_TRIGGER_DISTANCE = 0.04  # m
-MOVE_OUT_FORCE = 6.0  # N
+MOVE_OUT_FORCE = 7.0  # N
 MOVE_OUT_HALF_ANGLE = 1.047  # rad (60 deg)
 MOVE_OUT_EARLIEST = 0.2  # s: not before the policy has had time to move
 # Shake tests: after the lift, ten pushes of 12 N (or 15 N), one at the start

@@ -22,11 +22,13 @@ from tests.test_ppo import TINY  # pylint: disable=wrong-import-position
 WORKERS, WORLDS, STEPS, BATCHES = 2, 2, 30, 4
 
 
-def _worker_kwargs(task):
-  # dynamic_8n: the push at t = 0 carries some cubes out of the workspace within
-  # 20 steps, so the batches hold terminations; the 400-step limit is not reached.
+def _worker_kwargs(task, seed=11):
+  # dynamic_8n, seed 3: the pushes at t = 0 carry cubes out of the workspace
+  # in three episodes within the first 90 steps, so the batches hold
+  # terminations (seed 11 has none since the cube is 0.926 kg); the 400-step
+  # limit is not reached.
   return [dict(task=task, task_kwargs={"mount": "floating"}, num_envs=WORLDS, backend="batched",
-               physics_threads=1, seed=11 + WORLDS * i, torch_seed=11 + i)
+               physics_threads=1, seed=seed + WORLDS * i, torch_seed=seed + i)
           for i in range(WORKERS)]
 
 
@@ -47,7 +49,7 @@ def test_the_batches_are_multisync_collectors_bit_for_bit():
   torch.manual_seed(0)
   actor = make_agent(load_config())[0]
   initial = copy.deepcopy(actor.state_dict())
-  kwargs, frames = _worker_kwargs("dynamic_8n"), WORKERS * WORLDS * STEPS
+  kwargs, frames = _worker_kwargs("dynamic_8n", seed=3), WORKERS * WORLDS * STEPS
   reference = _batches(MultiSyncCollector(
       [make_grasp_env] * WORKERS, SamplingPolicy(actor), num_workers=WORKERS,
       create_env_kwargs=kwargs, cat_results="stack", frames_per_batch=frames,
@@ -86,7 +88,7 @@ def test_overlapped_batches_are_the_synchronous_ones_with_updates_a_batch_late()
   with torch.no_grad():
     sequence = [{key: value * (1.0 + 0.05 * k) for key, value in actor.state_dict().items()}
                 for k in range(BATCHES + 1)]
-  kwargs, frames = _worker_kwargs("dynamic_8n"), WORKERS * WORLDS * STEPS
+  kwargs, frames = _worker_kwargs("dynamic_8n", seed=3), WORKERS * WORLDS * STEPS
 
   def collect(lag, overlap):
     actor.load_state_dict(sequence[0])  # the collector starts from the actor's weights

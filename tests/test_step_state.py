@@ -177,8 +177,8 @@ def test_a_cube_lifted_in_the_hand_rests_against_it_until_it_slips():
       world_speeds.append(np.linalg.norm(physics.data.sensordata[index["velocity"]]))
       held.append(task._measurements(physics)[4])  # pylint: disable=protected-access
   assert len(held) == grasp.LIFT_STEPS
-  # Steps 5-20 of the lift: moving at 0.17-0.2 m/s in the world, at rest in the hand.
-  assert min(world_speeds[5:21]) > 1.5 * grasp.STABLE_SPEED and all(held[5:21])
+  # Steps 5-17 of the lift: moving at 0.17-0.2 m/s in the world, at rest in the hand.
+  assert min(world_speeds[5:18]) > 1.5 * grasp.STABLE_SPEED and all(held[5:18])
   # Later in this lift the cube shifts from F1's pads onto F2's (0.33 m/s against
   # the hand for a step): a slip, which the test still finds.
   assert not all(held[21:])

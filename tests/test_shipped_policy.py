@@ -51,13 +51,14 @@ def test_the_policies_shipped_before_are_kept_beside_it():
   assert (last.iteration, last.frames) == (200, 800_000)
   before = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt")
   assert (before.iteration, before.frames) == (400, 1_600_000)
-  previous_shipped = TrainedPolicy(REPOSITORY / "runs/ppo_objvel60/iteration_00400.pt")
-  assert (previous_shipped.iteration, previous_shipped.frames) == (400, 1_600_000)
-  # The shipped file is iteration 100 of runs/ppo_aluminium_cube, committed
-  # there: the policy before, fine-tuned on the suite's aluminium cube.
-  same_run = REPOSITORY / "runs/ppo_aluminium_cube/iteration_00100.pt"
+  # Its fine-tune on the aluminium cube, tried and not shipped (it lifts the
+  # unseen objects less often), is kept for comparison.
+  tuned = TrainedPolicy(REPOSITORY / "runs/ppo_aluminium_cube/iteration_00100.pt")
+  assert (tuned.iteration, tuned.frames) == (100, 400_000)
+  # The shipped file is iteration 400 of runs/ppo_objvel60, committed there.
+  same_run = REPOSITORY / "runs/ppo_objvel60/iteration_00400.pt"
   assert SHIPPED_CHECKPOINT.read_bytes() == same_run.read_bytes()
   shipped = load_checkpoint(SHIPPED_CHECKPOINT)
-  assert (shipped["iteration"], shipped["frames"]) == (100, 400_000)
-  assert shipped["config"]["init_from"] == "runs/ppo_objvel60/iteration_00400.pt"
+  assert (shipped["iteration"], shipped["frames"]) == (400, 1_600_000)
+  assert shipped["config"]["init_from"] == "runs/ppo_objvel30_long/iteration_00400.pt"
   assert shipped["config"]["env"]["task_kwargs"]["reward_weights"]["obj_vel"] == -60.0

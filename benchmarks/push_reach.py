@@ -106,5 +106,6 @@ def main():
         print(f"  the evaluated policy lifted {sum(stay)} of the {len(stay)} cubes that stay in "
               f"the box and {sum(leave)} of the {len(leave)} that would leave it", flush=True)
 
+
 if __name__ == "__main__":
   main()

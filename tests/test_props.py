@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from graspsuite.entities import props
-from graspsuite.tasks import physics_probes
+from graspsuite.tasks import physics_probes, scenarios
 from tests.conftest import make_world
 
 
@@ -40,7 +40,10 @@ def test_prop_key_points_follow_its_pose():
   np.testing.assert_allclose(half, [0.0445, 0.045, 0.103])
 
 
-@pytest.mark.parametrize("force, documented", [(5.0, 0.025), (8.0, 0.296)])
+# The dynamic rows' pushes, and the dynamic re-grasp's move-out push (7 N:
+# about 0.18 m, out of the open hand).
+@pytest.mark.parametrize("force, documented", [(5.0, 0.025), (8.0, 0.296),
+                                               (scenarios.MOVE_OUT_FORCE, 0.18)])
 def test_push_for_0_3_s_slides_cube_as_documented(force, documented):
   env, task = make_world("floating")
   result = physics_probes.push_cube(env, task, force)
@@ -49,3 +52,13 @@ def test_push_for_0_3_s_slides_cube_as_documented(force, documented):
   assert result.slid == pytest.approx(documented, rel=0.1)
   assert result.peak_speed == pytest.approx(speed, rel=0.1)
   assert result.final_speed < 1e-3
+
+
+def test_the_cube_is_seven_centimetres_of_aluminium():
+  cube = props.make_prop("cube")
+  assert cube.mass == pytest.approx(2700.0 * 0.07 ** 3, abs=1e-3)  # 0.926 kg
+  np.testing.assert_allclose(cube.half_extents, [0.035] * 3)
+  # Its floor friction (4.5 N) holds it against a 4 N push and gives way to 5 N.
+  assert props.PROP_FRICTION[0] * props.CUBE.mass * props.GRAVITY == pytest.approx(4.54, abs=0.01)
+  env, task = make_world("floating")
+  assert physics_probes.push_cube(env, task, 4.0).slid < 1e-3

@@ -46,7 +46,7 @@ class PropSpec:
 
 # The training cube: 7 cm of solid aluminium (2700 kg/m^3 x 0.07^3 m^3 =
 # 0.926 kg). With floor friction 0.5 a 5 N push for 0.3 s slides it about
-# 2.4 cm at a peak of 0.15 m/s, an 8 N push about 0.30 m at 1.12 m/s (see
+# 2.5 cm at a peak of 0.15 m/s, an 8 N push about 0.30 m at 1.12 m/s (see
 # docs/physics.md): the 5 N push moves the cube and the 8 N one sends it just
 # past the hand's 1 m/s, as the paper's dynamic rows describe. (The paper
 # gives no mass; a 0.8 kg cube slid 0.47 m under 8 N and left the task's box

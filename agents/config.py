@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pathlib
 
+import yaml
 from omegaconf import OmegaConf
 
 CONFIG_DIR = pathlib.Path(__file__).resolve().parent / "configs"
@@ -21,11 +22,25 @@ def _load_tree(path):
   path = pathlib.Path(path)
   if not path.is_file():
     raise FileNotFoundError(f"no config at {str(path)!r}")
-  config = OmegaConf.load(path)
+  try:
+    config = OmegaConf.load(path)
+  except yaml.YAMLError as error:
+    raise ValueError(f"{path}: not valid YAML, {_yaml_problem(error)}") from None
+  if not OmegaConf.is_dict(config):
+    raise ValueError(f"{path}: a config is a YAML mapping of sections (ppo:, env:, ...), "
+                     f"this file holds a {type(config).__name__}")
   base = config.pop("defaults_from", None)
   if base is not None:
     config = OmegaConf.merge(_load_tree(path.parent / base), config)
   return config
+
+
+def _yaml_problem(error):
+  """The YAML parser's complaint in one line: what it found and at which line (1-based)."""
+  mark = getattr(error, "problem_mark", None)
+  problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+  where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+  return f"{where}{problem}"
 
 
 def load_config(path=DEFAULT_CONFIG, overrides=()):

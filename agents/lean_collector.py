@@ -48,8 +48,8 @@ import traceback
 import numpy as np
 import torch
 from tensordict import TensorDict
-from torch import multiprocessing
 
+from agents.worker_processes import worker_context
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM
 from graspsuite.tasks.rewards import TERM_NAMES
@@ -225,7 +225,7 @@ class LeanCollector:
     self._source = policy
     self._shared = copy.deepcopy(policy).share_memory()
     self._shared.requires_grad_(False)
-    context = multiprocessing.get_context("spawn")
+    context = worker_context()
     self._processes, self._connections, self._batches = [], [], []
     try:
       for kwargs in env_kwargs:

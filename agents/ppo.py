@@ -14,6 +14,7 @@ normaliser statistics.
 
 from __future__ import annotations
 
+import datetime
 import pathlib
 import time
 
@@ -160,6 +161,33 @@ def worker_props(props, worker, worlds_per_worker):
   return [props[(first + i) % len(props)] for i in range(worlds_per_worker)]
 
 
+# TorchRL's Ray weight sync joins the learner and every remote collector in one
+# torch.distributed group and waits 60 s (its module's _DIST_TIMEOUT) for all of
+# them; remote collectors that import torch and build their worlds on a loaded
+# machine can take longer. Ten minutes, on the learner and (through Ray's
+# worker setup hook) on every Ray worker.
+RAY_WEIGHT_SYNC_TIMEOUT = datetime.timedelta(minutes=10)
+
+
+def patient_ray_weight_sync():
+  """Gives TorchRL's Ray weight-sync rendezvous :data:`RAY_WEIGHT_SYNC_TIMEOUT`."""
+  from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
+  _ray._DIST_TIMEOUT = RAY_WEIGHT_SYNC_TIMEOUT  # pylint: disable=protected-access
+
+
+def ray_init_config(config, workers):
+  """``ray.init``'s keyword arguments for ``workers`` remote collectors: the
+  cluster at ``collector.ray_address``, or a local instance of ``workers``
+  CPUs; every Ray worker runs :func:`patient_ray_weight_sync` as it starts.
+  (Ray already initialised by the caller is used as it is.)"""
+  address = config.collector.get("ray_address") or None
+  init = {"address": address, "ignore_reinit_error": True,
+          "runtime_env": {"worker_process_setup_hook": "agents.ppo.patient_ray_weight_sync"}}
+  if address is None:
+    init.update(num_cpus=workers, include_dashboard=False)
+  return init
+
+
 def _ray_collector(config, policy, worker_kwargs, common):
   """TorchRL's RayCollector: ``workers`` remote collectors on a Ray cluster
   (``collector.ray_address``; empty: a local Ray instance), synchronous, so
@@ -170,17 +198,14 @@ def _ray_collector(config, policy, worker_kwargs, common):
   except ImportError as error:
     raise ValueError("collector.kind=ray needs Ray: pip install 'graspsuite[ray]'") from error
   workers = len(worker_kwargs)
-  address = config.collector.get("ray_address") or None
-  init = {"address": address, "ignore_reinit_error": True}
-  if address is None:
-    init.update(num_cpus=workers, include_dashboard=False)
+  patient_ray_weight_sync()
   common = dict(common)
   common.pop("auto_register_policy_transforms", None)
   return RayCollector(
       [make_grasp_env] * workers, policy, num_collectors=workers, sync=True,
       collector_class=Collector,
       collector_kwargs=[{"create_env_kwargs": kwargs} for kwargs in worker_kwargs],
-      ray_init_config=init, remote_configs={"num_cpus": 1, "memory": 2**30}, **common)
+      ray_init_config=ray_init_config(config, workers), remote_configs={"num_cpus": 1, "memory": 2**30}, **common)
 
 
 def build_agent(config, env):

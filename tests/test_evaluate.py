@@ -12,6 +12,7 @@ from agents.evaluate import (UNSEEN_PROPS, evaluate, main, markdown_tables, reco
                              recovery_time_with_breaks, summarize)
 from agents.ppo import train
 from agents.render import render
+from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
 from tests.test_ppo import TINY
 
@@ -101,40 +102,38 @@ def test_the_results_record_against_what_the_stable_grasp_test_measured(tmp_path
   assert "invalid choice: 'palm'" in capsys.readouterr().err
 
 
-# A trial whose cube shifts in the hand for single steps after the re-grasp
-# (iteration 400 of runs/ppo_objvel60, shallow seed 6: 7.92 s strict, 0.24 s
-# by default), and the scripted baseline's dynamic re-grasp, whose grasp the
-# move-out push ends.
 REPOSITORY = pathlib.Path(__file__).resolve().parents[1]
-RESCORED_TRIALS = [("trained", str(REPOSITORY / "runs/ppo_objvel60/iteration_00400.pt"),
-                    "shallow_regrasp", 6),
-                   ("scripted", None, "dynamic_regrasp", 3)]
 
 
-@pytest.mark.parametrize("policy, checkpoint, row, seed", RESCORED_TRIALS,
-                         ids=[f"{policy}-{row}" for policy, _, row, _ in RESCORED_TRIALS])
-def test_one_run_rescores_the_recovery_time_under_every_tolerance(policy, checkpoint, row, seed,
-                                                                  tmp_path):
-  # One trial scored by the task with k = 0 and with k = 2: either run's
-  # recorded tests give both runs' recovery times.
+def test_one_run_rescores_the_recovery_time_under_every_tolerance(tmp_path):
+  # One trial (the scripted baseline's dynamic re-grasp, whose grasp the
+  # move-out push ends) scored by the task with k = 0 and with k = 2: either
+  # run's recorded tests give both runs' recovery times.
   records = {}
   for breaks in (0, 2):
-    evaluate(policy, checkpoint, trials=1, seed=seed, workers=1, rows=(row,), plot=False,
+    evaluate("scripted", None, trials=1, seed=3, workers=1, rows=("dynamic_regrasp",), plot=False,
              progress=False, task_kwargs={"stable_break_steps": breaks},
              output=tmp_path / str(breaks))
     data = json.loads((tmp_path / str(breaks) / "evaluation.json").read_text())
     records[breaks] = data["trials"][0]
   assert records[0]["recovery_time"] is not None and records[0]["lift"]
-  if policy == "trained":  # its one-step breaks cost the strict test seconds
-    assert records[0]["recovery_time"] > records[2]["recovery_time"] + 1.0
   for record in records.values():
     assert record["stable_runs"] == records[0]["stable_runs"]  # the tolerance changes no physics
     for breaks in (0, 2):
       assert recovery_time_with_breaks(record, breaks) == pytest.approx(
           records[breaks]["recovery_time"], abs=1e-9)
-  summary = data["summary"]["rows"][row]["recovery_time_by_breaks"]
+  summary = data["summary"]["rows"]["dynamic_regrasp"]["recovery_time_by_breaks"]
   assert summary["2"]["mean"] == pytest.approx(records[2]["recovery_time"])
   assert summary["0"]["recovered_trials"] == 1
+  # The same trial with its held grasp's test failing for one step 50 steps
+  # in: a tolerance of 2 bridges the break, the strict reading restarts after it.
+  runs = records[0]["stable_runs"]
+  passed, held = runs[-1]
+  assert passed and held > 100, runs  # the trial ends holding the cube
+  broken = dict(records[0], stable_runs=runs[:-1] + [[1, 50], [0, 1], [1, held - 51]])
+  assert recovery_time_with_breaks(broken, 2) == pytest.approx(records[2]["recovery_time"])
+  assert recovery_time_with_breaks(broken, 0) == pytest.approx(
+      records[0]["recovery_time"] + 51 * CONTROL_TIMESTEP)
 
 
 def test_render_writes_the_expected_number_of_frames(tmp_path):

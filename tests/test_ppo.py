@@ -178,10 +178,21 @@ def test_two_ray_iterations_on_a_local_instance_with_two_workers(tmp_path, monke
   config = load_config(overrides=TINY + [
       "collector.kind=ray", "collector.workers=2", "collector.total_frames=400",
       f"logging.output_dir={tmp_path}"])
+  import ray  # pylint: disable=import-outside-toplevel
+  from agents.ppo import RAY_WEIGHT_SYNC_TIMEOUT, ray_init_config  # pylint: disable=import-outside-toplevel
+  ray.init(**ray_init_config(config, workers=2))  # the instance training would start
   try:
+    # The weight-sync rendezvous waits ten minutes, not TorchRL's 60 s, on the
+    # Ray workers (a loaded machine starts them slowly) and on the learner.
+    @ray.remote(num_cpus=0)
+    def rendezvous_timeout():
+      from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
+      return _ray._DIST_TIMEOUT  # pylint: disable=protected-access
+    assert ray.get(rendezvous_timeout.remote()) == RAY_WEIGHT_SYNC_TIMEOUT
     summary = train(config, progress=False)
+    from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
+    assert _ray._DIST_TIMEOUT == RAY_WEIGHT_SYNC_TIMEOUT  # pylint: disable=protected-access
   finally:
-    import ray  # pylint: disable=import-outside-toplevel
     ray.shutdown()
   assert summary["iterations"] == 2 and summary["frames"] == 400
   assert [int(r["frames"]) for r in _rows(tmp_path)] == [200, 400]

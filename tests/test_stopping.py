@@ -34,9 +34,10 @@ def _alive(pid):
     return False
 
 
-def _children(pid):
-  """Live child processes of ``pid``."""
-  return [child.pid for child in psutil.Process(pid).children() if _alive(child.pid)]
+def _children(pid, recursive=False):
+  """Live child processes of ``pid`` (with theirs, ``recursive``)."""
+  return [child.pid for child in psutil.Process(pid).children(recursive=recursive)
+          if _alive(child.pid)]
 
 
 def _wait_for(condition, timeout, what):
@@ -56,14 +57,18 @@ def _checkpointed_iteration(path):
 
 
 def _workers(pid):
-  """Live multiprocessing workers (spawned children) of ``pid``."""
+  """Live multiprocessing workers of ``pid``: its spawned children (TorchRL's
+  collectors) and the children of its fork server (the suite's own workers)."""
   found = []
   for child in _children(pid):
     try:
-      if any("spawn_main" in part for part in psutil.Process(child).cmdline()):
-        found.append(child)
+      cmdline = " ".join(psutil.Process(child).cmdline())
     except psutil.NoSuchProcess:
-      pass
+      continue
+    if "spawn_main" in cmdline:
+      found.append(child)
+    elif "forkserver" in cmdline:
+      found.extend(_children(child))
   return found
 
 
@@ -82,8 +87,8 @@ def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_p
   try:
     _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
               "a first checkpoint")
-    workers = _children(process.pid)
-    assert workers
+    workers = _children(process.pid, recursive=True)  # the fork server's workers too
+    assert len(_workers(process.pid)) == 2, workers
     sent = time.monotonic()
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=30)
@@ -170,7 +175,8 @@ def test_a_signal_stops_an_evaluation_and_its_workers(tmp_path, signum):
   process = _start("agents.evaluate", "--policy", "scripted", "--trials", "20", "--rows",
                    "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
   try:
-    workers = _wait_for_workers(process, 2)
+    _wait_for_workers(process, 2)
+    workers = _children(process.pid, recursive=True)
     time.sleep(1.0)
     sent = time.monotonic()
     process.send_signal(signum)

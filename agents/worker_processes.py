@@ -1,0 +1,31 @@
+"""Where the lean collector's worker processes come from: a fork server that
+imported their modules once.
+
+A spawned worker is a fresh interpreter that imports torch, TensorDict,
+TorchRL, dm_control and the suite again, about 5 s of one core before it
+builds its worlds (a collector of two workers took 11-13 s to its first
+batch of 30 steps on a 2-core AMD EPYC). The fork server does those imports
+once per parent process and forks every later worker from that state: the
+next collector of the same process (a curriculum stage, the tests' many
+small collectors) reaches its first batch in 4-5 s. The first collector
+waits for the server's imports, which run on one core where two spawned
+workers import side by side. A forked worker shares nothing with the learner
+but what it is sent, as a spawned one: the server was started before the
+parent did any work, and the batches are bit for bit the spawned workers'
+(tests/test_lean_collector.py compares them with TorchRL's collector).
+Evaluation workers are still spawned: an evaluation starts its pool once.
+"""
+
+from __future__ import annotations
+
+from torch import multiprocessing
+
+# What every worker imports: the lean collector's worker loop and the worlds it builds.
+WORKER_MODULES = ("agents.lean_collector", "agents.torchrl_env")
+
+
+def worker_context():
+  """The multiprocessing context the lean collector's workers start from."""
+  context = multiprocessing.get_context("forkserver")
+  context.set_forkserver_preload(list(WORKER_MODULES))
+  return context

@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test venv videos clean
+.PHONY: demo test test-long venv videos clean
 
 venv: $(VENV)/.installed
 
@@ -29,8 +29,13 @@ videos: venv
 	    --fps 25 --output docs/videos/$$s.mp4 || exit 1; \
 	done
 
+# The test suite on both cores (pytest-xdist), without the tests marked long.
 test: venv
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n 2 --dist worksteal tests
+
+# The tests that need minutes of simulation (rates over many trials of the shipped policy).
+test-long: venv
+	$(PY) -m pytest -q -n 2 --dist worksteal -m long tests
 
 clean:
 	rm -rf $(VENV) outputs

@@ -16,12 +16,14 @@ def test_scripted_demo_lifts_and_holds_the_cube_in_three_trials(tmp_path):
   assert json.loads((tmp_path / "results.json").read_text()) == results
 
 
-def test_demo_writes_an_mp4_with_one_frame_per_two_control_steps(tmp_path):
+def test_demo_writes_an_mp4_with_one_frame_per_ten_control_steps_at_5_fps(tmp_path):
+  # 5 fps, not the demo's 25: a frame costs about 30 ms of software rendering
+  # whatever its size, and the count checks the same sampling.
   try:
-    results = run_demo(tmp_path, task="static", video=True, width=160, height=128, fps=25,
+    results = run_demo(tmp_path, task="static", video=True, width=160, height=128, fps=5,
                        policy="scripted")
   except Exception as error:  # pylint: disable=broad-except
     pytest.skip(f"offscreen rendering unavailable: {error}")
   frames = imageio.mimread(results["video"], memtest=False)
-  assert len(frames) == results["video_frames"] == (950 + 1 + 1) // 2
+  assert len(frames) == results["video_frames"] == (950 + 1 + 9) // 10  # the first frame, then every 10th step
   assert frames[0].shape == (128, 160, 3)

@@ -138,11 +138,11 @@ def test_one_run_rescores_the_recovery_time_under_every_tolerance(tmp_path):
 
 def test_render_writes_the_expected_number_of_frames(tmp_path):
   try:
-    path, frames, metrics = render("static", "random", seed=0, width=96, height=80, fps=25,
+    path, frames, metrics = render("static", "random", seed=0, width=96, height=80, fps=10,
                                    output=tmp_path / "random.mp4")
   except Exception as error:  # pylint: disable=broad-except
     pytest.skip(f"offscreen rendering unavailable: {error}")
-  assert frames == (metrics["steps"] + 1 + 1) // 2  # the first frame plus every second step
+  assert frames == (metrics["steps"] + 1 + 4) // 5  # the first frame plus every fifth step
   assert len(imageio.mimread(path, memtest=False)) == frames
 
 

@@ -94,10 +94,12 @@ def test_unknown_overrides_and_collectors_are_rejected(tmp_path):
 
 
 def test_seeded_two_worker_runs_repeat_exactly(tmp_path):
+  # The default collector (lean, compiled draw); TorchRL's multisync gives the
+  # lean collector's batches bit for bit (tests/test_lean_collector.py).
   losses = []
   for run in ("a", "b"):
     config = load_config(overrides=TINY + [
-        "collector.kind=multisync", "collector.workers=2", "collector.total_frames=800",
+        "collector.kind=lean", "collector.workers=2", "collector.total_frames=800",
         "collector.frames_per_batch=400", f"logging.output_dir={tmp_path / run}"])
     train(config, progress=False)
     losses.append([(r["loss_objective"], r["loss_critic"]) for r in _rows(tmp_path / run)])
@@ -266,7 +268,7 @@ def test_compiled_lean_loss_trains(tmp_path):
 
 def test_backends_train_to_the_same_weights_with_worker_processes(tmp_path):
   # The default collector: worker processes, each with its own worlds.
-  workers = ["collector.kind=multisync", "collector.workers=2"]
+  workers = ["collector.kind=lean", "collector.workers=2"]
   composer = _weights_after(tmp_path, "composer_ms", workers + ["env.backend=composer"])
   batched = _weights_after(tmp_path, "batched_ms", workers + ["env.backend=batched"])
   for key in composer:

@@ -62,3 +62,22 @@ def test_the_policies_shipped_before_are_kept_beside_it():
   assert (shipped["iteration"], shipped["frames"]) == (400, 1_600_000)
   assert shipped["config"]["init_from"] == "runs/ppo_objvel30_long/iteration_00400.pt"
   assert shipped["config"]["env"]["task_kwargs"]["reward_weights"]["obj_vel"] == -60.0
+
+
+# Lift rates the shipped policy keeps on 20 fresh trials a row, far enough
+# under what it achieves on seeds 1000-1099 (100, 100, 75, 100, 99, 94 %,
+# README) that neither a CPU's round-off nor the draw of seeds crosses them.
+LONG_TRIALS = 20
+LIFT_FLOORS = {"static": 0.85, "dynamic_5n": 0.85, "dynamic_8n": 0.45,
+               "close_finger_regrasp": 0.85, "shallow_regrasp": 0.85, "dynamic_regrasp": 0.7}
+
+
+@pytest.mark.long
+def test_the_shipped_policy_keeps_its_table_i_rates_and_recovers_within_2_s(tmp_path):
+  from agents.evaluate import evaluate  # pylint: disable=import-outside-toplevel
+  summary = evaluate("trained", str(SHIPPED_CHECKPOINT), trials=LONG_TRIALS, seed=20_000,
+                     workers=2, output=tmp_path, plot=False, progress=False)
+  lifts = {row: result["lift"] for row, result in summary["rows"].items()}
+  assert all(lifts[row] >= floor for row, floor in LIFT_FLOORS.items()), lifts
+  for row in ("close_finger_regrasp", "shallow_regrasp", "dynamic_regrasp"):
+    assert summary["rows"][row]["recovery_time"] < 2.0, (row, summary["rows"][row])

@@ -14,7 +14,7 @@ import pytest
 from agents.checkpoint import load_checkpoint
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-TINY_TRAIN = ["--no-progress", "collector.kind=multisync", "collector.workers=2",
+TINY_TRAIN = ["--no-progress", "collector.kind=lean", "collector.workers=2",
               "collector.envs_per_worker=1", "collector.frames_per_batch=200",
               "ppo.minibatch_size=100", "ppo.epochs=1", "logging.tensorboard=false",
               "logging.checkpoint_every=1", "env.task_kwargs.mount=floating", "ppo.compile=false"]

@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test test-long venv videos clean
+.PHONY: demo test test-long test-other-cpu venv videos clean
 
 venv: $(VENV)/.installed
 
@@ -32,6 +32,15 @@ videos: venv
 # The test suite on both cores (pytest-xdist), without the tests marked long.
 test: venv
 	$(PY) -m pytest -q -n 2 --dist worksteal tests
+
+# The test suite as a CPU without AVX2 or FMA would compute it: torch's, MKL's,
+# oneDNN's, OpenBLAS's and numba's SIMD paths held to baseline x86-64. Each
+# changes the last bits of some results (a policy's forward pass, a matrix
+# product), so a test that holds only on one CPU's round-off fails here.
+OTHER_CPU := ATEN_CPU_CAPABILITY=default MKL_ENABLE_INSTRUCTIONS=SSE4_2 ONEDNN_MAX_CPU_ISA=SSE41 \
+  OPENBLAS_CORETYPE=Nehalem NUMBA_CPU_NAME=generic
+test-other-cpu: venv
+	env $(OTHER_CPU) $(PY) -m pytest -q -n 2 --dist worksteal tests
 
 # The tests that need minutes of simulation (rates over many trials of the shipped policy).
 test-long: venv

@@ -117,7 +117,7 @@ def test_overlap_needs_the_lean_collector(tmp_path):
 def test_the_compiled_draw_collects_the_torch_draws_batch_within_round_off():
   torch.manual_seed(0)
   actor = make_agent(load_config())[0]
-  kwargs, frames = _worker_kwargs("static"), WORKERS * WORLDS * STEPS
+  kwargs, frames = _worker_kwargs("static")[:1], WORLDS * STEPS  # a draw is a worker's own
   batches = {}
   for draw in ("torch", "compiled"):
     collector = LeanCollector(kwargs, SamplingPolicy(actor), frames, frames, draw=draw)

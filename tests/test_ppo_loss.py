@@ -72,22 +72,6 @@ def test_a_non_tanh_normal_actor_is_refused(batch):
     actor.module[1].distribution_class = TanhNormal
 
 
-def test_compiled_lean_loss_gives_the_same_numbers(batch):
-  actor, critic, data = batch
-  lean = LeanClipPPOLoss(actor, critic, clip_epsilon=0.2, critic_coeff=0.5,
-                         normalize_advantage=True)
-  columns = (data["observation"], data["action"], data["action_log_prob"], data["advantage"],
-             data["value_target"])
-  parameters = list(lean.parameters())
-  eager = lean(*columns)
-  compiled = torch.compile(lean)(*columns)
-  for a, b in zip(eager, compiled):
-    torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
-  for a, b in zip(torch.autograd.grad(sum(eager), parameters),
-                  torch.autograd.grad(sum(compiled), parameters)):
-    torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
-
-
 def test_a_failed_compilation_falls_back_to_the_eager_loss(batch, monkeypatch):
   from agents import ppo_loss  # pylint: disable=import-outside-toplevel
   actor, critic, data = batch

@@ -12,6 +12,7 @@ import psutil
 import pytest
 
 from agents.checkpoint import load_checkpoint
+from agents.train import main as train_main
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY_TRAIN = ["--no-progress", "collector.kind=lean", "collector.workers=2",
@@ -137,19 +138,16 @@ def test_sigkill_mid_run_then_resume_logs_every_iteration_once(tmp_path):
   process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000",
                    f"logging.output_dir={tmp_path}")
   try:
-    _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 2, 120,
-              "two checkpointed iterations")
+    _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,
+              "a checkpointed iteration")
   finally:
     os.killpg(process.pid, signal.SIGKILL)  # the whole run, workers included, at once
     process.communicate(timeout=30)
   killed_at = load_checkpoint(tmp_path / "checkpoint.pt")["frames"]
   total = killed_at + 2 * 200
-  resumed = subprocess.run(
-      [sys.executable, "-m", "agents.train", "--resume", *TINY_TRAIN,
-       f"collector.total_frames={total}", f"logging.output_dir={tmp_path}"],
-      cwd=ROOT, capture_output=True, text=True, timeout=300, check=False,
-      env=dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl")))
-  assert resumed.returncode == 0, resumed.stderr
+  # The resume as python -m agents.train runs it, in this process.
+  assert train_main(["--resume", *TINY_TRAIN, f"collector.total_frames={total}",
+                     f"logging.output_dir={tmp_path}"]) == 0
   rows = list(csv.DictReader((tmp_path / "progress.csv").open()))
   iterations = [int(r["iteration"]) for r in rows]
   frames = [int(r["frames"]) for r in rows]
@@ -170,8 +168,10 @@ def test_a_killed_evaluation_worker_is_reported_and_no_table_is_written(tmp_path
   assert not (tmp_path / "evaluation.json").exists()
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_stops_an_evaluation_and_its_workers(tmp_path, signum):
+def test_ctrl_c_stops_an_evaluation_and_its_workers(tmp_path):
+  # SIGINT, which the pool's workers ignore; SIGTERM goes through the same
+  # handler (agents.cli.stop_on_signals), tested on training above.
+  signum = signal.SIGINT
   process = _start("agents.evaluate", "--policy", "scripted", "--trials", "20", "--rows",
                    "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
   try:

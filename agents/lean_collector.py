@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 import traceback
 
 import numpy as np
@@ -284,16 +285,25 @@ class LeanCollector:
     they start on (with ``overlap``, the one after the batch in flight)."""
     _copy_weights(self._shared, self._source)
 
-  def shutdown(self):
+  def shutdown(self, timeout=5.0):
+    """Ends the workers: each is asked to close (one collecting a batch ends it
+    first); those still running after ``timeout`` seconds in all are
+    terminated, and killed if that does not end them within 2 s."""
     for connection in self._connections:
       try:
         connection.send(_CLOSE)
       except (BrokenPipeError, OSError):
         pass
+    deadline = time.monotonic() + timeout
     for process in self._processes:
-      process.join(timeout=10)
+      process.join(timeout=max(0.0, deadline - time.monotonic()))
+    for process in self._processes:
       if process.is_alive():
         process.terminate()
+    for process in self._processes:
+      process.join(timeout=2.0)
+      if process.is_alive():
+        process.kill()
         process.join()
     for connection in self._connections:
       connection.close()

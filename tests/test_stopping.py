@@ -50,6 +50,17 @@ def _wait_for(condition, timeout, what):
   raise AssertionError(f"timed out waiting for {what}")
 
 
+def _tree(pid):
+  """``pid`` and its descendants as (pid, status, command) for a failure message."""
+  found = []
+  for process in [psutil.Process(pid)] + psutil.Process(pid).children(recursive=True):
+    try:
+      found.append((process.pid, process.status(), " ".join(process.cmdline())[-60:]))
+    except psutil.NoSuchProcess:
+      pass
+  return found
+
+
 def _checkpointed_iteration(path):
   try:
     return load_checkpoint(path)["iteration"]
@@ -92,7 +103,10 @@ def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_p
     assert len(_workers(process.pid)) == 2, workers
     sent = time.monotonic()
     process.send_signal(signal.SIGTERM)
-    _, stderr = process.communicate(timeout=30)
+    try:
+      _, stderr = process.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+      raise AssertionError(f"still running 30 s after SIGTERM: {_tree(process.pid)}") from None
     assert time.monotonic() - sent < 15
   finally:
     if process.poll() is None:

@@ -51,8 +51,14 @@ def test_its_losses_and_gradients_are_the_analytic_updates(normalize, hidden, ac
     torch.testing.assert_close(got[0], want[0], rtol=1e-5, atol=1e-6)
     torch.testing.assert_close(got[1], want[1], rtol=1e-5, atol=1e-6)
     for parameter in loss.parameters():
-      torch.testing.assert_close(got[2][id(parameter)], want[2][id(parameter)], rtol=1e-4,
-                                 atol=1e-6)
+      # float32 sums over the batch in another order (numba's loops against
+      # torch's SIMD kernels): an entry near zero moves by about 1e-6 between
+      # CPUs (1.2e-6, 7.6e-4 of that entry, with torch and numba held to
+      # baseline x86-64, make test-other-cpu); a wrong gradient is off by the
+      # gradient's own size, so the bound is 1e-4 of the largest entry.
+      want_gradient = want[2][id(parameter)]
+      torch.testing.assert_close(got[2][id(parameter)], want_gradient, rtol=1e-4,
+                                 atol=max(1e-6, 1e-4 * want_gradient.abs().max().item()))
 
 
 def test_no_gradient_reaches_a_scale_held_at_its_floor():

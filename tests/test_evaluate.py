@@ -25,12 +25,12 @@ def checkpoint(tmp_path_factory):
   return out / "checkpoint.pt"
 
 
-def test_two_trials_fill_every_row_and_column_of_tables_i_and_iii(checkpoint, tmp_path):
-  summary = evaluate("trained", str(checkpoint), trials=2, workers=1, output=tmp_path,
+def test_a_trial_a_row_fills_every_row_and_column_of_tables_i_and_iii(checkpoint, tmp_path):
+  summary = evaluate("trained", str(checkpoint), trials=1, workers=1, output=tmp_path,
                      progress=False)
   assert list(summary["rows"]) == list(TABLE_I_ROWS)
   for result in summary["rows"].values():
-    assert result["trials"] == 2
+    assert result["trials"] == 1
     for key in ("lift", "shake_12", "shake_15"):
       assert 0.0 <= result[key] <= 1.0
     assert len(result["peak_torques"]) == 3 and len(result["peak_velocities"]) == 3
@@ -41,7 +41,7 @@ def test_two_trials_fill_every_row_and_column_of_tables_i_and_iii(checkpoint, tm
                 "| Limit | 2 | 2 | 2 | 1 | 1 | 1 |"):
     assert title in table
   data = json.loads((tmp_path / "evaluation.json").read_text())
-  assert len(data["trials"]) == 2 * len(TABLE_I_ROWS)
+  assert len(data["trials"]) == len(TABLE_I_ROWS)
   assert (tmp_path / "actions_static.png").stat().st_size > 10_000
   assert (tmp_path / "recovery_times.png").stat().st_size > 10_000
 

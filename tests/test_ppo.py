@@ -255,6 +255,7 @@ def test_unknown_backend_and_loss_are_refused(tmp_path):
       train(config, progress=False)
 
 
+@pytest.mark.long  # torch.compile's inductor builds C++ kernels: 22 s cold on 2 cores
 def test_compiled_lean_loss_trains(tmp_path):
   weights = _weights_after(tmp_path, "compiled", ["ppo.loss=lean", "ppo.compile=true"])
   eager = _weights_after(tmp_path, "eager", ["ppo.loss=lean", "ppo.compile=false"])

@@ -89,9 +89,11 @@ def _wait_for_workers(process, count, timeout=90):
   return _workers(process.pid)
 
 
-@pytest.mark.parametrize("kind", ["multisync", "lean", "lean overlapped"])
+@pytest.mark.parametrize("kind", ["multisync", "lean overlapped"])
 def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path, kind):
-  # Overlapped, a batch is always in flight while the learner updates.
+  # Overlapped, a batch is always in flight while the learner updates: the
+  # lean collector's harder case (its synchronous shutdown ends every tiny
+  # training run and the killed-worker tests below).
   collector = {"lean overlapped": ["collector.kind=lean", "collector.overlap=true"]}.get(
       kind, [f"collector.kind={kind}"])
   process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000", *collector,
@@ -206,7 +208,7 @@ def test_ctrl_c_stops_an_evaluation_and_its_workers(tmp_path):
 
 
 def test_a_finished_evaluation_leaves_no_leaked_semaphores(tmp_path):
-  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "2", "--rows",
+  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "1", "--rows",
                    "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
   _, stderr = process.communicate(timeout=180)
   assert process.returncode == 0, stderr

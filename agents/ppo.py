@@ -205,7 +205,8 @@ def _ray_collector(config, policy, worker_kwargs, common):
       [make_grasp_env] * workers, policy, num_collectors=workers, sync=True,
       collector_class=Collector,
       collector_kwargs=[{"create_env_kwargs": kwargs} for kwargs in worker_kwargs],
-      ray_init_config=ray_init_config(config, workers), remote_configs={"num_cpus": 1, "memory": 2**30}, **common)
+      ray_init_config=ray_init_config(config, workers),
+      remote_configs={"num_cpus": 1, "memory": 2**30}, **common)
 
 
 def build_agent(config, env):

@@ -96,14 +96,19 @@ def test_overlapped_batches_are_the_synchronous_ones_with_updates_a_batch_late()
                               overlap=overlap, draw="torch")
     return _collect_with_weights(collector, actor, sequence, lag)
 
-  overlapped, late, on_time = collect(0, True), collect(1, False), collect(0, False)
+  overlapped, late = collect(0, True), collect(1, False)
   assert len(overlapped) == len(late) == BATCHES
   for k, (expected, got) in enumerate(zip(late, overlapped)):
     for key in expected.keys(True, True):
       assert torch.equal(got[key], expected[key]), (k, key)
-  # The lag is real: from the second batch on, the synchronous collector acts otherwise.
-  assert torch.equal(on_time[0]["loc"], overlapped[0]["loc"])
-  assert not torch.equal(on_time[1]["loc"], overlapped[1]["loc"])
+  # The lag is real: the second batch was drawn with the first weights, which
+  # act otherwise than the second on the same observations.
+  def locs(weights, batch):
+    actor.load_state_dict(weights)
+    with torch.no_grad():
+      return actor.module[0](batch.select("observation").clone())["loc"]
+  torch.testing.assert_close(locs(sequence[0], overlapped[1]), overlapped[1]["loc"])
+  assert not torch.allclose(locs(sequence[1], overlapped[1]), overlapped[1]["loc"], atol=1e-3)
 
 
 def test_overlap_needs_the_lean_collector(tmp_path):

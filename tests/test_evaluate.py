@@ -1,7 +1,6 @@
 """Evaluation of Table I and III, the action plot, and rendering to video."""
 
 import json
-import pathlib
 
 import imageio.v2 as imageio
 import numpy as np
@@ -100,9 +99,6 @@ def test_the_results_record_against_what_the_stable_grasp_test_measured(tmp_path
   with pytest.raises(SystemExit):
     main(["--stable-speed-frame", "palm"])
   assert "invalid choice: 'palm'" in capsys.readouterr().err
-
-
-REPOSITORY = pathlib.Path(__file__).resolve().parents[1]
 
 
 def test_one_run_rescores_the_recovery_time_under_every_tolerance(tmp_path):

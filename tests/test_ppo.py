@@ -270,8 +270,8 @@ def test_compiled_lean_loss_trains(tmp_path):
 def test_backends_train_to_the_same_weights_with_worker_processes(tmp_path):
   # The default collector: worker processes, each with its own worlds.
   workers = ["collector.kind=lean", "collector.workers=2"]
-  composer = _weights_after(tmp_path, "composer_ms", workers + ["env.backend=composer"])
-  batched = _weights_after(tmp_path, "batched_ms", workers + ["env.backend=batched"])
+  composer = _weights_after(tmp_path, "composer_workers", workers + ["env.backend=composer"])
+  batched = _weights_after(tmp_path, "batched_workers", workers + ["env.backend=batched"])
   for key in composer:
     torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
 

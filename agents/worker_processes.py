@@ -3,11 +3,11 @@ imported their modules once.
 
 A spawned worker is a fresh interpreter that imports torch, TensorDict,
 TorchRL, dm_control and the suite again, about 5 s of one core before it
-builds its worlds (a collector of two workers took 11-13 s to its first
-batch of 30 steps on a 2-core AMD EPYC). The fork server does those imports
-once per parent process and forks every later worker from that state: the
-next collector of the same process (a curriculum stage, the tests' many
-small collectors) reaches its first batch in 4-5 s. The first collector
+builds its worlds (a collector of two workers took 10-12 s to its first
+batch of 30 steps on a 2-core AMD EPYC, benchmarks/worker_startup.py). The
+fork server does those imports once per parent process and forks every later
+worker from that state: the next collector of the same process (a curriculum
+stage, the tests' many small collectors) reaches its first batch in about 3 s. The first collector
 waits for the server's imports, which run on one core where two spawned
 workers import side by side. A forked worker shares nothing with the learner
 but what it is sent, as a spawned one: the server was started before the

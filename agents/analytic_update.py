@@ -1,10 +1,11 @@
 """The PPO update with its gradients written out: no autograd graph per minibatch.
 
-With this suite's 64x64 networks a minibatch step of the lean update
-(:mod:`agents.ppo_loss`) is about a hundred small torch operations forward
-and as many for autograd's backward pass, each costing more in dispatch than
-in arithmetic (``python benchmarks/ppo_update.py``). The losses are simple
-enough to differentiate by hand:
+With this suite's 64x64 networks a minibatch step of ClipPPOLoss with
+autograd is about a hundred small torch operations forward and as many
+backward, each costing more in dispatch than in arithmetic
+(``python benchmarks/ppo_update.py``). The losses
+(:class:`agents.ppo_loss.LeanClipPPOLoss`, ClipPPOLoss's on plain tensors)
+are simple enough to differentiate by hand:
 
 * the clipped surrogate ``-mean(min(r A, clip(r, 1-eps, 1+eps) A))`` with
   ``r = exp(log pi(a|s) - log pi_old(a|s))``. Only the Gaussian part of the
@@ -18,22 +19,25 @@ enough to differentiate by hand:
 * back through each MLP (linear layers and tanh, ReLU or ELU) by the chain
   rule, as matrix products of the layer inputs.
 
-:class:`AnalyticUpdate` runs the lean update's epochs this way: the same
-minibatches (one ``randperm`` per epoch from torch's generator, as
-:func:`agents.ppo._lean_update` draws them, so a run draws its minibatches
-as the lean update's does), the gradients set on the same parameters,
-``clip_grad_norm_`` and the same optimiser (its state is the lean update's,
-so checkpoints and ``--resume`` carry over). The fixed normaliser is applied
-to the batch once per update instead of in every minibatch. Ties of the
-``min`` split the gradient in half between its two sides, as autograd does.
-``tests/test_analytic_update.py`` checks the losses and gradients against
-``LeanClipPPOLoss`` with autograd and against ``ClipPPOLoss`` on fixed batches
-(float32 round-off: the sums run in another order), and a whole update's
-weights against the lean update's.
+:class:`AnalyticUpdate` runs the epochs of ``ppo.loss=torchrl``'s update
+this way. The minibatches are the ones TorchRL's ``SamplerWithoutReplacement``
+draws when the minibatch size divides the batch: one ``randperm`` per epoch
+from torch's generator, plus the one the sampler draws as its last pass runs
+out (so the draw order, a second seed of a run, is the reference's). The
+gradients are set on the same parameters, then ``clip_grad_norm_`` and the
+same optimiser (so checkpoints and ``--resume`` carry over). The fixed
+normaliser is applied to the batch once per update instead of in every
+minibatch. Ties of the ``min`` split the gradient in half between its two
+sides, as autograd does. ``tests/test_analytic_update.py`` checks the losses
+and gradients against ``LeanClipPPOLoss`` with autograd and against
+``ClipPPOLoss`` on fixed batches (float32 round-off: the sums run in another
+order), and a whole update's weights against autograd's.
+:class:`agents.compiled_update.CompiledUpdate`, the default
+(``ppo.loss=compiled``), runs the same epochs in one numba call.
 
-There is no entropy bonus (``ppo.entropy_coeff`` must be 0, the default: the
-tanh-squashed Gaussian's entropy has no closed form, and TorchRL estimates
-it from a draw).
+There is no entropy bonus: the tanh-squashed Gaussian's entropy has no
+closed form, and TorchRL estimates it from a draw (``ppo.entropy_coeff``
+above 0 needs ``ppo.loss=torchrl``).
 """
 
 from __future__ import annotations
@@ -88,7 +92,7 @@ class _Network:
 
 
 class AnalyticUpdate:
-  """The lean update's epochs for ``loss_module`` with closed-form gradients.
+  """The PPO update's epochs for ``loss_module`` with closed-form gradients.
 
   Args:
     loss_module: a :class:`~agents.ppo_loss.LeanClipPPOLoss` (its actor,
@@ -98,8 +102,8 @@ class AnalyticUpdate:
 
   def __init__(self, loss_module):
     if loss_module.entropy_coeff > 0:
-      raise ValueError("ppo.loss=analytic has no entropy bonus (the squashed Gaussian's entropy "
-                       "has no closed form): set ppo.entropy_coeff=0 or ppo.loss=lean")
+      raise ValueError("ppo.loss=compiled has no entropy bonus (the squashed Gaussian's entropy "
+                       "has no closed form): set ppo.entropy_coeff=0 or ppo.loss=torchrl")
     policy = loss_module.policy_network
     if len(policy) != 3 or not hasattr(policy[2], "state_independent_scale"):
       raise TypeError("the analytic update needs a normaliser, MLP and state-independent scale")
@@ -148,19 +152,16 @@ class AnalyticUpdate:
     return jacobian + normal.sum(-1)
 
   def losses_and_gradients(self, x, x_critic, preimage, jacobian, old_log_prob, advantage,
-                           value_target, sample_weight=None):
+                           value_target):
     """(objective, critic loss, {id(parameter): gradient}) of one minibatch of
     normalised observations ``x``, ``x_critic`` (B, n) from :meth:`normalized`;
     ``preimage``, ``jacobian`` from :meth:`preimage`; the rest as
-    ``LeanClipPPOLoss.forward`` takes them. ``sample_weight`` (B, 1): factors
-    of the (normalised) advantages, for the decoupled objective (:meth:`run`)."""
+    ``LeanClipPPOLoss.forward`` takes them."""
     module = self._module
     rows = x.shape[0]
     if module.normalize_advantage and advantage.numel() > 1:
       advantage = (advantage - advantage.mean()) / advantage.std().clamp_min(
           torch.finfo(torch.float).resolution)
-    if sample_weight is not None:
-      advantage = advantage * sample_weight
     loc, inputs, pre = self._actor.forward(x)
     raw_scale = self._log_std.exp()
     scale = raw_scale.clamp_min(self._scale_floor)
@@ -192,37 +193,21 @@ class AnalyticUpdate:
       gradients[id(layer.weight)], gradients[id(layer.bias)] = weight, bias
     return objective, critic, gradients
 
-  def columns(self, data, decoupled=False):
+  def columns(self, data):
     """The arguments of :meth:`losses_and_gradients` for all of ``data`` (see
-    :meth:`run`): with ``decoupled``, the old log-probabilities are the
-    current policy's and the samples' weights (B, 1) follow."""
+    :meth:`run`)."""
     x, x_critic = self.normalized(data["observation"])
     preimage, jacobian = self.preimage(data["action"])
-    old_log_prob = data["action_log_prob"]
-    extra = ()
-    if decoupled:
-      proximal = self.log_prob(x, preimage, jacobian)
-      extra = ((proximal - old_log_prob).exp().unsqueeze(-1),)
-      old_log_prob = proximal
-    return (x, x_critic, preimage, jacobian, old_log_prob, data["advantage"],
-            data["value_target"]) + extra
+    return (x, x_critic, preimage, jacobian, data["action_log_prob"], data["advantage"],
+            data["value_target"])
 
-  def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm, decoupled=False):
+  def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm):
     """The epochs of one update on ``data`` (a flat batch with observation,
     action, action_log_prob, advantage, value_target); returns
-    [[objective, critic, entropy (0)]] per minibatch, as the lean update.
-
-    ``decoupled``: clip the ratio around the policy at the update's start
-    rather than around the one that collected the batch, and weight each
-    sample's advantage by the ratio of the two (the decoupled objective of
-    Hilton et al., 2021, "Batch size-invariance for policy optimization").
-    For batches collected with weights one update behind
-    (``collector.overlap``); with the collecting weights current it is the
-    usual objective up to the float32 round-off between the draw's
-    log-density and this one's.
+    [[objective, critic, entropy (0)]] per minibatch, as ClipPPOLoss's update.
     """
     with torch.no_grad():
-      columns = self.columns(data, decoupled)
+      columns = self.columns(data)
       size = columns[0].shape[0]
       minibatch_size = min(minibatch_size, size)
       history = []
@@ -238,7 +223,7 @@ class AnalyticUpdate:
           torch.nn.utils.clip_grad_norm_(self._parameters, max_grad_norm)
           optimizer.step()
           history.append(torch.stack([objective, critic, torch.zeros(())]))
-      torch.randperm(size)  # as the lean update: the sampler's next pass
+      torch.randperm(size)  # the sampler's next pass, drawn as its last one runs out
     for parameter in self._parameters:
       parameter.grad = None
     return torch.stack(history).tolist()

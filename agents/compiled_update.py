@@ -175,7 +175,7 @@ Loss = collections.namedtuple(
     "Loss", "scale_floor clip_low clip_high critic_coeff normalize_advantage")
 Adam = collections.namedtuple("Adam", "lr beta1 beta2 eps")
 Batch = collections.namedtuple(
-    "Batch", "x x_critic preimage jacobian old_log_prob advantage value_target sample_weight")
+    "Batch", "x x_critic preimage jacobian old_log_prob advantage value_target")
 
 
 @numba.njit(**_KERNEL)
@@ -192,7 +192,7 @@ def minibatch_gradient(theta, gradient, rows, batch, layout, loss):
     mean = batch.advantage[rows].astype(np.float64).mean()
     spread = max(np.sqrt(((batch.advantage[rows] - mean) ** 2).sum() / (count - 1)), _STD_FLOOR)
   for i in range(count):
-    adv[i] = f32((batch.advantage[rows[i]] - mean) / spread) * batch.sample_weight[rows[i]]
+    adv[i] = f32((batch.advantage[rows[i]] - mean) / spread)
   # the actor: the clipped surrogate and its gradient on loc and log sigma
   loc, inputs, pre = _forward(np.ascontiguousarray(batch.x[rows]), theta, layout.actor_sizes,
                               layout.actor_offsets, layout.activation[0])
@@ -304,39 +304,35 @@ class CompiledUpdate(AnalyticUpdate):
                       np.float32(loss_module.clip_high), np.float32(loss_module.critic_coeff),
                       bool(loss_module.normalize_advantage))  # (the kernel skips it for one row)
 
-  def _batch(self, x, x_critic, preimage, jacobian, old_log_prob, advantage, value_target,
-             sample_weight=None):
-    if sample_weight is None:
-      sample_weight = torch.ones_like(old_log_prob)
+  def _batch(self, x, x_critic, preimage, jacobian, old_log_prob, advantage, value_target):
     return Batch(*(np.ascontiguousarray(t.numpy(), dtype=np.float32)
                    for t in (x, x_critic, preimage, jacobian.reshape(-1),
                              old_log_prob.reshape(-1), advantage.reshape(-1),
-                             value_target.reshape(-1), sample_weight.reshape(-1))))
+                             value_target.reshape(-1))))
 
   def losses_and_gradients(self, x, x_critic, preimage, jacobian, old_log_prob, advantage,
-                           value_target, sample_weight=None):
+                           value_target):
     """As :meth:`AnalyticUpdate.losses_and_gradients`, computed by the kernel
     that :meth:`run` calls for every minibatch."""
     theta = _flatten(self._flat)
     gradient = np.zeros_like(theta)
-    batch = self._batch(x, x_critic, preimage, jacobian, old_log_prob, advantage, value_target,
-                        sample_weight)
+    batch = self._batch(x, x_critic, preimage, jacobian, old_log_prob, advantage, value_target)
     objective, critic = minibatch_gradient(theta, gradient, np.arange(x.shape[0]), batch,
                                            self._layout, self._loss)
     gradients = {id(p): piece.clone()
                  for p, piece in zip(self._flat, _pieces(gradient, self._flat))}
     return torch.tensor(objective), torch.tensor(critic), gradients
 
-  def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm, decoupled=False):
+  def run(self, optimizer, data, epochs, minibatch_size, max_grad_norm):
     """As :meth:`AnalyticUpdate.run`: the epochs of one update on ``data``
     with Adam (the optimiser's state and weights are updated as its own
     steps would); returns [[objective, critic, entropy (0)]] per minibatch."""
     group = _adam_group(optimizer)
     with torch.no_grad():
-      batch = self._batch(*self.columns(data, decoupled))
+      batch = self._batch(*self.columns(data))
       size = batch.x.shape[0]
       minibatch_size = min(minibatch_size, size)
-      # the lean update's draws: one permutation per epoch, then the sampler's next pass
+      # the sampler's draws: one permutation per epoch, then its next pass
       orders = np.array([torch.randperm(size).numpy() for _ in range(epochs)],
                         dtype=np.int64).reshape(epochs, size)
       torch.randperm(size)

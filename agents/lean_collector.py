@@ -27,16 +27,6 @@ seed; docs/training.md compares their learning).
 The policy's parameters live in shared memory: :meth:`update_policy_weights_`
 copies the learner's weights there, and each worker copies them into its own
 policy as it starts a batch.
-
-``overlap=True`` starts the next batch as soon as a batch is in, so the
-workers collect while the learner updates: batch ``k + 1`` is then collected
-with the weights batch ``k`` was (one update behind; the first two batches
-with the initial weights), which are the batches of the synchronous
-collector with every weight update applied one batch later
-(``tests/test_lean_collector.py``). PPO's ratio uses the log-probabilities
-recorded at collection, so the update stays correct, one batch more off
-policy. A new collector (a resumed run, a curriculum stage) starts without
-the lag.
 """
 
 from __future__ import annotations
@@ -199,15 +189,13 @@ class LeanCollector:
     frames_per_batch: frames of every batch, a multiple of workers x worlds.
     total_frames: frames to collect over all batches.
     torch_threads: torch threads of each worker.
-    overlap: collect the next batch while the learner updates (see the module
-      docstring); False: every batch with the weights of the last update.
     draw: how the workers draw their actions (:data:`DRAWS`): "compiled" (one
       numba call per step, float32 round-off from the actor's numbers) or
       "torch" (the actor's own operations, bit for bit).
   """
 
   def __init__(self, env_kwargs, policy, frames_per_batch, total_frames, torch_threads=1,
-               overlap=False, draw="compiled"):
+               draw="compiled"):
     make_draw(policy, draw)  # refuses an unknown kind or an unsupported network here
     env_kwargs = [dict(kwargs) for kwargs in env_kwargs]
     if not env_kwargs:
@@ -222,7 +210,6 @@ class LeanCollector:
                        f"worlds ({len(env_kwargs)} x {num_worlds} = {rows})")
     steps = frames_per_batch // rows
     self._batches_left = math.ceil(int(total_frames) / int(frames_per_batch))
-    self._overlap = bool(overlap)
     self._source = policy
     self._shared = copy.deepcopy(policy).share_memory()
     self._shared.requires_grad_(False)
@@ -267,22 +254,16 @@ class LeanCollector:
       self._receive(connection, "started")
 
   def __iter__(self):
-    in_flight = False
     while self._batches_left > 0:
-      if not in_flight:
-        self._start_batch()
+      self._start_batch()
       for connection in self._connections:
         self._receive(connection, "batch")
       self._batches_left -= 1
-      batch = torch.stack(self._batches)  # a copy: the workers may refill their batches now
-      in_flight = self._overlap and self._batches_left > 0
-      if in_flight:
-        self._start_batch()
-      yield batch
+      yield torch.stack(self._batches)  # a copy: the next batch refills the shared ones
 
   def update_policy_weights_(self):
     """The workers act with the policy's current weights from the next batch
-    they start on (with ``overlap``, the one after the batch in flight)."""
+    they start on."""
     _copy_weights(self._shared, self._source)
 
   def shutdown(self, timeout=5.0):

@@ -29,14 +29,13 @@ from torchrl.objectives.value import GAE
 from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
-from agents.analytic_update import AnalyticUpdate
 from agents.checkpoint import load_checkpoint, save_checkpoint
 from agents.compiled_update import CompiledUpdate
 from agents.curriculum import stages
 from agents.lean_collector import DRAWS, CollectorError, LeanCollector
 from agents.networks import build_networks, collect_normalizer_statistics
 from agents.observation_scales import physical_statistics
-from agents.ppo_loss import LeanClipPPOLoss, compiled_losses
+from agents.ppo_loss import LeanClipPPOLoss
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import BACKENDS, make_grasp_env
 from agents.training_log import TrainingLog, plot_learning_curve, weight_stages
@@ -45,14 +44,12 @@ from graspsuite.tasks.rewards import TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
 COLLECTOR_KINDS = ("single", "multisync", "lean", "ray")
-# ppo.loss: "compiled" (agents.compiled_update: the analytic update's epochs
-# in one numba call), "analytic" (agents.analytic_update, gradients in closed
-# form, in torch), "lean" (agents.ppo_loss, plain tensors, autograd) or
-# "torchrl" (ClipPPOLoss on tensordicts); the same losses and gradients
-# (tests/test_ppo_loss.py, tests/test_analytic_update.py,
-# tests/test_compiled_update.py).
-LOSS_KINDS = ("lean", "analytic", "compiled", "torchrl")
-ANALYTIC_KINDS = {"analytic": AnalyticUpdate, "compiled": CompiledUpdate}
+# ppo.loss: "compiled" (agents.compiled_update: the update's epochs with
+# closed-form gradients in one numba call, the default) or "torchrl"
+# (ClipPPOLoss on tensordicts through a replay buffer, the reference): the
+# same losses, gradients and minibatches (tests/test_analytic_update.py,
+# tests/test_compiled_update.py, tests/test_ppo.py).
+LOSS_KINDS = ("compiled", "torchrl")
 NORMALIZATION_KINDS = ("physical", "random_steps")
 
 
@@ -96,9 +93,6 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
     raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
   common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left,
                 auto_register_policy_transforms=False)
-  overlap = bool(config.collector.get("overlap", False))
-  if overlap and kind != "lean":
-    raise ValueError(f"collector.overlap=true needs collector.kind=lean, got {kind!r}")
   draw = str(config.collector.get("draw", "compiled"))
   if draw not in DRAWS:
     raise ValueError(f"unknown collector.draw {draw!r}; valid: {', '.join(DRAWS)}")
@@ -114,7 +108,7 @@ def _collector(config, actor, frames_left, seed, task_kwargs):
     return _ray_collector(config, policy, worker_kwargs, common)
   if kind == "lean":  # MultiSyncCollector's batches (bit for bit with draw=torch), leaner
     return LeanCollector(worker_kwargs, policy, common["frames_per_batch"], frames_left,
-                         torch_threads=int(config.torch_threads), overlap=overlap, draw=draw)
+                         torch_threads=int(config.torch_threads), draw=draw)
   return MultiSyncCollector(
       [make_grasp_env] * workers, policy, num_workers=workers,
       create_env_kwargs=worker_kwargs,
@@ -261,42 +255,6 @@ def _torchrl_update(loss_module, optimizer, buffer, data, epochs, updates_per_ep
   return losses
 
 
-def _lean_update(loss_module, optimizer, data, epochs, minibatch_size, max_grad_norm,
-                 losses_of=None):
-  """The same epochs with :class:`LeanClipPPOLoss` on plain tensors: each
-  epoch a fresh permutation of the batch cut into minibatches (a short last
-  one is dropped). ``losses_of``: the callable that computes the losses (the
-  loss module, or its compiled form).
-
-  The minibatches are drawn from torch's generator exactly as
-  :func:`_torchrl_update`'s ``SamplerWithoutReplacement`` draws them when the
-  minibatch size divides the batch: one ``randperm`` per epoch, plus the one
-  the sampler draws as its last pass runs out. So, seed for seed, a run of
-  either update sees the same minibatches and trains to the same weights
-  (``tests/test_ppo.py``); the draw order is a second seed of a run, and a
-  different one changes its learning curve as much as another seed does.
-  """
-  losses_of = loss_module if losses_of is None else losses_of
-  columns = (data["observation"], data["action"], data["action_log_prob"], data["advantage"],
-             data["value_target"])
-  size = columns[0].shape[0]
-  minibatch_size = min(minibatch_size, size)
-  parameters = list(loss_module.parameters())
-  history = []
-  for _ in range(epochs):
-    order = torch.randperm(size)
-    for start in range(0, size - minibatch_size + 1, minibatch_size):
-      index = order[start:start + minibatch_size]
-      objective, critic, entropy = losses_of(*(column[index] for column in columns))
-      optimizer.zero_grad()
-      (objective + critic + entropy).backward()
-      torch.nn.utils.clip_grad_norm_(parameters, max_grad_norm)
-      optimizer.step()
-      history.append(torch.stack([objective.detach(), critic.detach(), entropy.detach()]))
-  torch.randperm(size)  # the sampler's next pass, drawn as its last one runs out
-  return torch.stack(history).tolist()
-
-
 def _progress_row(iteration, frames, batch_frames, collect_seconds, update_seconds, losses,
                   finished):
   """One row of progress.csv: counters, timing, mean losses and, when
@@ -338,23 +296,13 @@ def train(config, resume=False, progress=True):
   loss_kind = ppo.get("loss", "compiled")
   if loss_kind not in LOSS_KINDS:
     raise ValueError(f"unknown ppo.loss {loss_kind!r}; valid: {', '.join(LOSS_KINDS)}")
-  if ppo.get("compile", False) and loss_kind != "lean":
-    raise ValueError(f"ppo.compile=true compiles the lean loss: it needs ppo.loss=lean, got "
-                     f"{loss_kind!r}")
-  if ppo.get("decoupled", False) and loss_kind not in ANALYTIC_KINDS:
-    raise ValueError(f"ppo.decoupled=true is an objective of the analytic update: it needs "
-                     f"ppo.loss=compiled or analytic, got {loss_kind!r}")
-  analytic = None
-  if loss_kind in ("lean", *ANALYTIC_KINDS):
+  compiled = None
+  if loss_kind == "compiled":  # ClipPPOLoss's losses, gradients in closed form
     loss_module = LeanClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                                   entropy_coeff=float(ppo.entropy_coeff),
                                   critic_coeff=float(ppo.critic_coeff),
                                   normalize_advantage=bool(ppo.normalize_advantage))
-    # torch.compile fuses the loss's small operations into a few kernels
-    # (compiled once, in the first update: about 20 s here).
-    compiled_loss = compiled_losses(loss_module) if ppo.get("compile", False) else loss_module
-    if loss_kind in ANALYTIC_KINDS:  # the same losses, gradients in closed form
-      analytic = ANALYTIC_KINDS[loss_kind](loss_module)
+    compiled = CompiledUpdate(loss_module)
   else:
     loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
                               entropy_bonus=float(ppo.entropy_coeff) > 0,
@@ -400,7 +348,7 @@ def train(config, resume=False, progress=True):
     return summary
   batch = int(config.collector.frames_per_batch)
   buffer = None
-  if loss_kind == "torchrl":  # the lean update slices the batch itself
+  if loss_kind == "torchrl":  # the compiled update slices the batch itself
     buffer = ReplayBuffer(storage=LazyTensorStorage(batch), sampler=SamplerWithoutReplacement(),
                           batch_size=int(ppo.minibatch_size))
   log = TrainingLog(out, tensorboard=bool(config.logging.tensorboard),
@@ -438,14 +386,9 @@ def train(config, resume=False, progress=True):
         data["next", "reward"] = data["next", "reward"] * reward_scale
         with torch.no_grad():
           advantage(data)
-        if analytic is not None:
-          losses = analytic.run(optimizer, data.reshape(-1), int(ppo.epochs),
-                                int(ppo.minibatch_size), float(ppo.max_grad_norm),
-                                decoupled=bool(ppo.get("decoupled", False)))
-        elif loss_kind == "lean":
-          losses = _lean_update(loss_module, optimizer, data.reshape(-1), int(ppo.epochs),
-                                int(ppo.minibatch_size), float(ppo.max_grad_norm),
-                                losses_of=compiled_loss)
+        if compiled is not None:
+          losses = compiled.run(optimizer, data.reshape(-1), int(ppo.epochs),
+                                int(ppo.minibatch_size), float(ppo.max_grad_norm))
         else:
           losses = _torchrl_update(loss_module, optimizer, buffer, data.reshape(-1),
                                    int(ppo.epochs), updates_per_epoch, float(ppo.max_grad_norm))

@@ -22,8 +22,6 @@ on fixed batches.
 
 from __future__ import annotations
 
-import warnings
-
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -118,23 +116,3 @@ class LeanClipPPOLoss(nn.Module):
     else:
       loss_entropy = torch.zeros(())
     return loss_objective, loss_critic, loss_entropy
-
-
-def compiled_losses(loss_module):
-  """``torch.compile(loss_module)`` as a callable that falls back to the eager
-  module, with a warning, where compiling fails (no C++ compiler, say); an
-  error of the loss itself then surfaces from the eager call."""
-  state = {"losses": torch.compile(loss_module)}
-
-  def losses(*columns):
-    try:
-      return state["losses"](*columns)
-    except Exception as error:  # pylint: disable=broad-except  (torch's compiler errors vary)
-      if state["losses"] is loss_module:
-        raise
-      warnings.warn(f"torch.compile failed ({type(error).__name__}: {str(error)[:200]}); "
-                    "the PPO loss runs eagerly")
-      state["losses"] = loss_module
-      return loss_module(*columns)
-
-  return losses

@@ -1,21 +1,18 @@
-"""PPO update cost: ClipPPOLoss on tensordicts, the lean loss on tensors, the analytic and compiled updates.
+"""PPO update cost: ClipPPOLoss on tensordicts against the analytic and compiled updates.
 
 One real batch of the default config (grasp/train, 4000 frames collected by
 the initial policy, advantages from GAE), then the same update (10 epochs x
 8 minibatches of 500, Adam, gradient clipping) from the same weights, in
 turn over rounds, each with fused Adam as training runs it: TorchRL's
-ClipPPOLoss through a replay buffer (``ppo.loss=torchrl``), the lean loss on
-tensors (``ppo.loss=lean``, the default), and the same compiled with
-``torch.compile`` (``ppo.compile=true``, column "torch.compile"; its
-one-time compilation is timed apart), the analytic update
-(``ppo.loss=analytic``: the same losses, the gradients in closed form, no
-autograd) and the compiled update (``ppo.loss=compiled``, the default: the
-analytic update's epochs in one numba call; compiled before the rounds, or
-loaded from numba's cache); prints seconds per update,
-microseconds per frame, and the ratios to ClipPPOLoss's measured in each
-round. Then the lean update alone at each of
-``--minibatch-sizes`` (the same 10 epochs: fewer, larger minibatch steps),
-with its cost relative to the first size, in each round.
+ClipPPOLoss through a replay buffer (``ppo.loss=torchrl``, the reference),
+the analytic update (:class:`agents.analytic_update.AnalyticUpdate`: the
+same losses, the gradients in closed form in torch, no autograd) and the
+compiled update (``ppo.loss=compiled``, the default: the analytic update's
+epochs in one numba call; compiled before the rounds, or loaded from
+numba's cache); prints seconds per update, microseconds per frame, and the
+ratios to ClipPPOLoss's measured in each round. Then the compiled update
+alone at each of ``--minibatch-sizes`` (the same 10 epochs: fewer, larger
+minibatch steps), with its cost relative to the first size, in each round.
 
     python benchmarks/ppo_update.py [--rounds 3] [--minibatch-sizes 500 1000]
 """
@@ -37,7 +34,7 @@ from torchrl.objectives.value import GAE
 from agents.analytic_update import AnalyticUpdate
 from agents.compiled_update import CompiledUpdate
 from agents.config import load_config
-from agents.ppo import _lean_update, _torchrl_update, make_agent
+from agents.ppo import _torchrl_update, make_agent
 from agents.ppo_loss import LeanClipPPOLoss
 from agents.sampling_policy import SamplingPolicy
 from agents.torchrl_env import make_grasp_env
@@ -60,34 +57,23 @@ def _batch(config):
   return actor, critic, data.reshape(-1)
 
 
-def _time_update(kind, actor, critic, data, config, compiled=None):
+def _time_update(kind, actor, critic, data, config):
   actor, critic = copy.deepcopy(actor), copy.deepcopy(critic)
   ppo = config.ppo
   common = dict(clip_epsilon=float(ppo.clip_epsilon), entropy_coeff=float(ppo.entropy_coeff),
                 critic_coeff=float(ppo.critic_coeff),
                 normalize_advantage=bool(ppo.normalize_advantage))
   minibatch, epochs = int(ppo.minibatch_size), int(ppo.epochs)
-  if kind in ("lean", "torch.compile", "analytic", "compiled"):
+  if kind in ("analytic", "compiled"):
     loss = LeanClipPPOLoss(actor, critic, **common)
   else:
     loss = ClipPPOLoss(actor, critic, entropy_bonus=common.pop("entropy_coeff") > 0,
                        loss_critic_type="l2", **common)
   optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
-  losses_of = None
-  if kind == "torch.compile":  # compile in a one-epoch warm-up (timed apart), then start over
-    losses_of = torch.compile(loss)
-    initial = copy.deepcopy(loss.state_dict())
-    start = time.perf_counter()
-    _lean_update(loss, optimizer, data, 1, minibatch, float(ppo.max_grad_norm), losses_of)
-    compiled["seconds"] = time.perf_counter() - start
-    loss.load_state_dict(initial)
-    optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
   start = time.perf_counter()
   if kind in ("analytic", "compiled"):
     update = AnalyticUpdate if kind == "analytic" else CompiledUpdate
     update(loss).run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
-  elif kind in ("lean", "torch.compile"):
-    _lean_update(loss, optimizer, data, epochs, minibatch, float(ppo.max_grad_norm), losses_of)
   else:
     buffer = ReplayBuffer(storage=LazyTensorStorage(data.numel()),
                           sampler=SamplerWithoutReplacement(), batch_size=minibatch)
@@ -111,26 +97,24 @@ def main():
   print(f"PPO update of one {frames}-frame batch ({config.ppo.epochs} epochs x "
         f"{frames // int(config.ppo.minibatch_size)} minibatches of {config.ppo.minibatch_size}), "
         "one torch thread")
-  kinds = ("torchrl", "lean", "torch.compile", "analytic", "compiled")
+  kinds = ("torchrl", "analytic", "compiled")
   _time_update("compiled", actor, critic, data, config)  # numba: compile or load its cache
   print("round  " + "".join(f"{kind + ' s':>16s}  us/frame" for kind in kinds)
-        + "".join(f"  torchrl / {kind}" for kind in kinds[1:]) + "   (compiling s)")
+        + "".join(f"  torchrl / {kind}" for kind in kinds[1:]))
   for k in range(args.rounds):
-    compiled = {}
-    seconds = [_time_update(kind, actor, critic, data, config, compiled) for kind in kinds]
+    seconds = [_time_update(kind, actor, critic, data, config) for kind in kinds]
     print(f"{k + 1:5d}  " + "".join(f"{t:16.3f}  {t / frames * 1e6:8.1f}" for t in seconds)
           + "".join(f"  {seconds[0] / t:{10 + len(kind)}.2f}"
-                    for kind, t in zip(kinds[1:], seconds[1:]))
-          + f"   ({compiled['seconds']:.1f})")
+                    for kind, t in zip(kinds[1:], seconds[1:])))
   sizes = args.minibatch_sizes
-  print(f"lean update by minibatch size ({config.ppo.epochs} epochs); seconds, and / the first size")
+  print(f"compiled update by minibatch size ({config.ppo.epochs} epochs); seconds, and / the first size")
   print("round  " + "  ".join(f"{size:>6d} s  ratio" for size in sizes))
   for k in range(args.rounds):
     seconds = []
     for size in sizes:
       sized = config.copy()
       sized.ppo.minibatch_size = size
-      seconds.append(_time_update("lean", actor, critic, data, sized))
+      seconds.append(_time_update("compiled", actor, critic, data, sized))
     print(f"{k + 1:5d}  " + "  ".join(f"{t:8.3f}  {t / seconds[0]:5.2f}" for t in seconds))
 
 

@@ -17,17 +17,14 @@
 4. Training: ``agents.train`` with the default config, starting from the
    shipped weights (``init_from``) so that it visits the states of step 1,
    for ``--iterations`` iterations; frames/s over the iterations after the
-   first (startup excluded), collection and update included, for ten
-   set-ups: the lean collector with the lean loss, the same with the
-   actor's torch draw (``collector.draw=torch``), with the analytic update
-   (``ppo.loss=analytic``), with the compiled update (``ppo.loss=compiled``),
-   and with the next batch collected during the update
-   (``collector.overlap=true``: another run, its weights one update behind)
-   with the lean loss or the compiled update; TorchRL's collector with
-   the batched backend and the lean loss, the same compiled, and with
-   TorchRL's ClipPPOLoss (all four the same run, seed for seed, bar the
-   compiled loss's rounding); and the composer backend with ClipPPOLoss (the
-   set-up the shipped policy was trained with). The default config's is marked.
+   first (startup excluded), collection and update included, for five
+   set-ups: the lean collector with the compiled update (the default), the
+   same with the actor's torch draw (``collector.draw=torch``), the lean
+   collector with TorchRL's ClipPPOLoss (``ppo.loss=torchrl``), TorchRL's
+   MultiSyncCollector with the batched backend and ClipPPOLoss (the same run
+   as the one before it, seed for seed), and the composer backend with
+   ClipPPOLoss (the set-up of the first trained policies). The default
+   config's is marked.
 
     python benchmarks/training_backend.py [--weights shipped|initial] [--rounds 2] [--iterations 12]
 """
@@ -163,39 +160,21 @@ def main():
           collection_rate(load_config(overrides=overrides), actor, args.batches))
     raws.append(raw_rate(model, states))
   shipped = args.weights == "shipped"
-  serial, compiled = "collector.overlap=false", "collector.draw=compiled"
+  compiled = "collector.draw=compiled"
   setups = {
-      "training, lean collector + lean loss": ["collector.kind=lean", "env.backend=batched",
-                                               "ppo.loss=lean", "ppo.compile=false", serial,
-                                               compiled],
-      "training, lean collector, torch draw + lean loss": [
-          "collector.kind=lean", "env.backend=batched", "ppo.loss=lean", "ppo.compile=false",
-          serial, "collector.draw=torch"],
-      "training, lean collector + analytic update": [
-          "collector.kind=lean", "env.backend=batched", "ppo.loss=analytic", "ppo.compile=false",
-          serial, compiled],
       "training, lean collector + compiled update": [
-          "collector.kind=lean", "env.backend=batched", "ppo.loss=compiled", "ppo.compile=false",
-          serial, compiled],
-      "training, lean collector overlapped + lean loss": [
-          "collector.kind=lean", "env.backend=batched", "ppo.loss=lean", "ppo.compile=false",
-          "collector.overlap=true", compiled],
-      "training, lean collector overlapped + compiled update": [
-          "collector.kind=lean", "env.backend=batched", "ppo.loss=compiled", "ppo.compile=false",
-          "collector.overlap=true", compiled],
-      "training, batched + lean loss": ["collector.kind=multisync", "env.backend=batched",
-                                        "ppo.loss=lean", "ppo.compile=false", serial],
-      "training, batched + lean compiled loss": ["collector.kind=multisync",
-                                                 "env.backend=batched", "ppo.loss=lean",
-                                                 "ppo.compile=true", serial],
+          "collector.kind=lean", "env.backend=batched", "ppo.loss=compiled", compiled],
+      "training, lean collector, torch draw + compiled update": [
+          "collector.kind=lean", "env.backend=batched", "ppo.loss=compiled",
+          "collector.draw=torch"],
+      "training, lean collector + ClipPPOLoss": [
+          "collector.kind=lean", "env.backend=batched", "ppo.loss=torchrl", compiled],
       "training, batched + ClipPPOLoss": ["collector.kind=multisync", "env.backend=batched",
-                                          "ppo.loss=torchrl", "ppo.compile=false", serial],
+                                          "ppo.loss=torchrl"],
       "training, composer + ClipPPOLoss": ["collector.kind=multisync", "env.backend=composer",
-                                           "ppo.loss=torchrl", "ppo.compile=false", serial]}
+                                           "ppo.loss=torchrl"]}
   default = {f"collector.kind={config.collector.kind}", f"env.backend={config.env.backend}",
-             f"ppo.loss={config.ppo.loss}", f"ppo.compile={str(config.ppo.compile).lower()}",
-             f"collector.overlap={str(config.collector.overlap).lower()}",
-             f"collector.draw={config.collector.draw}"}
+             f"ppo.loss={config.ppo.loss}", f"collector.draw={config.collector.draw}"}
   trainings = {}
   for name, overrides in setups.items():
     named = set(overrides)

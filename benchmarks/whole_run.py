@@ -21,7 +21,7 @@ target is a ratio over the whole run. Here:
     python benchmarks/whole_run.py [--frames 960000] [--seed 4] [--snapshot-every 30] [--output DIR] [key=value ...]
 
 Config overrides after the options train a variant instead of the default
-config (for example ``ppo.loss=analytic``).
+config (for example ``ppo.loss=torchrl``).
 """
 
 from __future__ import annotations

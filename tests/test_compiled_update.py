@@ -1,4 +1,4 @@
-"""The compiled update: the analytic update's epochs in one numba call."""
+"""The compiled update (ppo.loss=compiled): the analytic update's epochs in one numba call."""
 
 import copy
 import math
@@ -42,23 +42,22 @@ def test_its_losses_and_gradients_are_the_analytic_updates(normalize, hidden, ac
   data = _batch(actor)
   loss = _loss(actor, critic, normalize)
   analytic, compiled = AnalyticUpdate(loss), CompiledUpdate(loss)
-  for lagged in (False, True):
-    columns = _inputs(analytic, data, lagged)
-    with torch.no_grad():
-      want = analytic.losses_and_gradients(*columns)
-    got = compiled.losses_and_gradients(*columns)
-    assert want[0].item() != 0.0 and want[1].item() > 0.0
-    torch.testing.assert_close(got[0], want[0], rtol=1e-5, atol=1e-6)
-    torch.testing.assert_close(got[1], want[1], rtol=1e-5, atol=1e-6)
-    for parameter in loss.parameters():
-      # float32 sums over the batch in another order (numba's loops against
-      # torch's SIMD kernels): an entry near zero moves by about 1e-6 between
-      # CPUs (1.2e-6, 7.6e-4 of that entry, with torch and numba held to
-      # baseline x86-64, make test-other-cpu); a wrong gradient is off by the
-      # gradient's own size, so the bound is 1e-4 of the largest entry.
-      want_gradient = want[2][id(parameter)]
-      torch.testing.assert_close(got[2][id(parameter)], want_gradient, rtol=1e-4,
-                                 atol=max(1e-6, 1e-4 * want_gradient.abs().max().item()))
+  columns = _inputs(analytic, data)
+  with torch.no_grad():
+    want = analytic.losses_and_gradients(*columns)
+  got = compiled.losses_and_gradients(*columns)
+  assert want[0].item() != 0.0 and want[1].item() > 0.0
+  torch.testing.assert_close(got[0], want[0], rtol=1e-5, atol=1e-6)
+  torch.testing.assert_close(got[1], want[1], rtol=1e-5, atol=1e-6)
+  for parameter in loss.parameters():
+    # float32 sums over the batch in another order (numba's loops against
+    # torch's SIMD kernels): an entry near zero moves by about 1e-6 between
+    # CPUs (1.2e-6, 7.6e-4 of that entry, with torch and numba held to
+    # baseline x86-64, make test-other-cpu); a wrong gradient is off by the
+    # gradient's own size, so the bound is 1e-4 of the largest entry.
+    want_gradient = want[2][id(parameter)]
+    torch.testing.assert_close(got[2][id(parameter)], want_gradient, rtol=1e-4,
+                               atol=max(1e-6, 1e-4 * want_gradient.abs().max().item()))
 
 
 def test_no_gradient_reaches_a_scale_held_at_its_floor():
@@ -100,7 +99,7 @@ def test_no_gradient_reaches_a_scale_held_at_its_floor():
   assert log_std_gradient[others].abs().min() > 0.0
 
 
-def _update(kind, actor, critic, data, updates=1, decoupled=False):
+def _update(kind, actor, critic, data, updates=1):
   actor, critic = copy.deepcopy(actor), copy.deepcopy(critic)
   loss = _loss(actor, critic)
   optimizer = torch.optim.Adam(loss.parameters(), lr=3e-4, fused=True)
@@ -108,15 +107,14 @@ def _update(kind, actor, critic, data, updates=1, decoupled=False):
   histories = []
   for kind_k in ([kind] * updates if isinstance(kind, str) else kind):
     update = {"analytic": AnalyticUpdate, "compiled": CompiledUpdate}[kind_k](loss)
-    histories.append(update.run(optimizer, data.clone(), 2, 100, 0.5, decoupled=decoupled))
+    histories.append(update.run(optimizer, data.clone(), 2, 100, 0.5))
   return loss, optimizer, histories, torch.get_rng_state()
 
 
-@pytest.mark.parametrize("decoupled", [False, True])
-def test_a_whole_update_leaves_the_analytic_updates_weights_and_adam_state(decoupled):
+def test_a_whole_update_leaves_the_analytic_updates_weights_and_adam_state():
   actor, critic = _networks()
   data = _batch(actor)
-  want, got = (_update(kind, actor, critic, data, decoupled=decoupled)
+  want, got = (_update(kind, actor, critic, data)
                for kind in ("analytic", "compiled"))
   assert torch.equal(want[3], got[3])  # the same minibatch draws
   assert len(got[2][0]) == 10
@@ -177,15 +175,17 @@ def test_another_optimiser_is_refused():
     CompiledUpdate(LeanClipPPOLoss(actor, critic, entropy_coeff=0.01))
 
 
-def test_a_run_trains_with_it_as_with_the_analytic_update(tmp_path):
+def test_a_run_trains_with_it_as_with_clip_ppo_loss(tmp_path):
+  # ppo.loss=compiled (the default) against ppo.loss=torchrl (ClipPPOLoss
+  # itself): the same run, within float32 round-off over a few updates.
   weights = {}
-  for kind in ("analytic", "compiled"):
+  for kind in ("torchrl", "compiled"):
     out = tmp_path / kind
     train(load_config(overrides=TINY + [f"ppo.loss={kind}", "collector.total_frames=400",
                                         f"logging.output_dir={out}"]),
           progress=False)
     weights[kind] = load_checkpoint(out / "checkpoint.pt")
-  for key, want in weights["analytic"]["actor"].items():
+  for key, want in weights["torchrl"]["actor"].items():
     torch.testing.assert_close(weights["compiled"]["actor"][key], want, rtol=1e-3, atol=1e-4,
                                msg=key)
-  assert weights["compiled"]["iteration"] == weights["analytic"]["iteration"] > 1
+  assert weights["compiled"]["iteration"] == weights["torchrl"]["iteration"] > 1

@@ -70,55 +70,6 @@ def test_the_batches_are_multisync_collectors_bit_for_bit():
       assert torch.equal(got[key], expected[key]), (k, key)
 
 
-def _collect_with_weights(collector, actor, sequence, lag):
-  """Every batch, the actor's weights set after batch ``k`` to ``sequence[k + 1 - lag]``
-  (``lag`` 1: each update one batch late)."""
-  batches = []
-  for k, batch in enumerate(collector):
-    batches.append(batch.clone())
-    actor.load_state_dict(sequence[k + 1 - lag])
-    collector.update_policy_weights_()
-  collector.shutdown()
-  return batches
-
-
-def test_overlapped_batches_are_the_synchronous_ones_with_updates_a_batch_late():
-  torch.manual_seed(0)
-  actor = make_agent(load_config())[0]
-  with torch.no_grad():
-    sequence = [{key: value * (1.0 + 0.05 * k) for key, value in actor.state_dict().items()}
-                for k in range(BATCHES + 1)]
-  kwargs, frames = _worker_kwargs("dynamic_8n", seed=3), WORKERS * WORLDS * STEPS
-
-  def collect(lag, overlap):
-    actor.load_state_dict(sequence[0])  # the collector starts from the actor's weights
-    collector = LeanCollector(kwargs, SamplingPolicy(actor), frames, frames * BATCHES,
-                              overlap=overlap, draw="torch")
-    return _collect_with_weights(collector, actor, sequence, lag)
-
-  overlapped, late = collect(0, True), collect(1, False)
-  assert len(overlapped) == len(late) == BATCHES
-  for k, (expected, got) in enumerate(zip(late, overlapped)):
-    for key in expected.keys(True, True):
-      assert torch.equal(got[key], expected[key]), (k, key)
-  # The lag is real: the second batch was drawn with the first weights, which
-  # act otherwise than the second on the same observations.
-  def locs(weights, batch):
-    actor.load_state_dict(weights)
-    with torch.no_grad():
-      return actor.module[0](batch.select("observation").clone())["loc"]
-  torch.testing.assert_close(locs(sequence[0], overlapped[1]), overlapped[1]["loc"])
-  assert not torch.allclose(locs(sequence[1], overlapped[1]), overlapped[1]["loc"], atol=1e-3)
-
-
-def test_overlap_needs_the_lean_collector(tmp_path):
-  overrides = [o for o in TINY if not o.startswith("collector.kind")]
-  with pytest.raises(ValueError, match="collector.overlap=true needs collector.kind=lean"):
-    train(load_config(overrides=overrides + [
-        "collector.kind=multisync", "collector.overlap=true",
-        f"logging.output_dir={tmp_path}"]), progress=False)
-
-
 def test_the_compiled_draw_collects_the_torch_draws_batch_within_round_off():
   torch.manual_seed(0)
   actor = make_agent(load_config())[0]
@@ -170,14 +121,6 @@ def test_training_with_it_gives_multisyncs_weights(tmp_path):
   assert multisync.keys() == lean.keys()
   for key in multisync:
     torch.testing.assert_close(lean[key], multisync[key], rtol=0, atol=0, msg=key)
-
-
-def test_an_overlapped_run_trains_and_differs(tmp_path):
-  lean = _trained_actor(tmp_path, "lean")
-  overlapped = _trained_actor(tmp_path, "lean", "collector.overlap=true")
-  assert lean.keys() == overlapped.keys()
-  assert all(torch.isfinite(value).all() for value in overlapped.values())
-  assert any(not torch.equal(lean[key], overlapped[key]) for key in lean)
 
 
 def test_a_worker_killed_between_batches_stops_the_collector_with_the_reason():

@@ -16,7 +16,7 @@ from graspsuite import suite
 TINY = ["collector.kind=single", "collector.envs_per_worker=1", "collector.frames_per_batch=200",
         "ppo.minibatch_size=100", "ppo.epochs=2", "normalization.init_steps=100",
         "logging.tensorboard=false", "logging.checkpoint_every=1",
-        "env.task_kwargs.mount=floating", "ppo.compile=false"]
+        "env.task_kwargs.mount=floating"]
 
 
 @pytest.fixture(scope="module")
@@ -219,17 +219,6 @@ def test_batched_and_composer_backends_train_to_the_same_weights(tmp_path):
     torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
 
 
-def test_lean_and_torchrl_losses_train_to_the_same_weights(tmp_path):
-  # The same gradients on the same minibatches, drawn from the same generator
-  # stream: seed for seed the same run. Two iterations, so that the second
-  # update's minibatches depend on how many permutations the first one drew.
-  lean = _weights_after(tmp_path, "lean", ["ppo.loss=lean"])
-  torchrl = _weights_after(tmp_path, "torchrl", ["ppo.loss=torchrl"])
-  assert all(torch.isfinite(value).all() for value in lean.values())
-  for key in lean:
-    torch.testing.assert_close(lean[key], torchrl[key], rtol=0, atol=0, msg=key)
-
-
 def test_a_mixed_training_distribution_cycles_props_over_all_workers_worlds(tmp_path):
   assert worker_props(["cube", "cube", "can"], 0, 4) == ["cube", "cube", "can", "cube"]
   assert worker_props(["cube", "cube", "can"], 1, 4) == ["cube", "can", "cube", "cube"]
@@ -253,18 +242,6 @@ def test_unknown_backend_and_loss_are_refused(tmp_path):
     config = load_config(overrides=TINY + [override, f"logging.output_dir={tmp_path}"])
     with pytest.raises(ValueError, match=match):
       train(config, progress=False)
-
-
-@pytest.mark.long  # torch.compile's inductor builds C++ kernels: 22 s cold on 2 cores
-def test_compiled_lean_loss_trains(tmp_path):
-  weights = _weights_after(tmp_path, "compiled", ["ppo.loss=lean", "ppo.compile=true"])
-  eager = _weights_after(tmp_path, "eager", ["ppo.loss=lean", "ppo.compile=false"])
-  assert all(torch.isfinite(value).all() for value in weights.values())
-  # The same update up to float rounding of the fused kernels. Adam divides
-  # each step by the gradient's running scale, so where a gradient entry is
-  # near zero rounding can move that weight by up to about one step (lr 3e-4).
-  for key in weights:
-    torch.testing.assert_close(weights[key], eager[key], rtol=1e-4, atol=2e-4, msg=key)
 
 
 def test_backends_train_to_the_same_weights_with_worker_processes(tmp_path):

@@ -70,21 +70,3 @@ def test_a_non_tanh_normal_actor_is_refused(batch):
   finally:
     from torchrl.modules import TanhNormal  # pylint: disable=import-outside-toplevel
     actor.module[1].distribution_class = TanhNormal
-
-
-def test_a_failed_compilation_falls_back_to_the_eager_loss(batch, monkeypatch):
-  from agents import ppo_loss  # pylint: disable=import-outside-toplevel
-  actor, critic, data = batch
-  lean = LeanClipPPOLoss(actor, critic, clip_epsilon=0.2, critic_coeff=0.5)
-
-  def broken(*args):
-    raise RuntimeError("no C++ compiler")
-
-  monkeypatch.setattr(ppo_loss.torch, "compile", lambda module: broken)
-  losses = ppo_loss.compiled_losses(lean)
-  columns = (data["observation"], data["action"], data["action_log_prob"], data["advantage"],
-             data["value_target"])
-  with pytest.warns(UserWarning, match="runs eagerly"):
-    got = losses(*columns)
-  for a, b in zip(got, lean(*columns)):
-    assert torch.equal(a, b)

@@ -18,7 +18,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY_TRAIN = ["--no-progress", "collector.kind=lean", "collector.workers=2",
               "collector.envs_per_worker=1", "collector.frames_per_batch=200",
               "ppo.minibatch_size=100", "ppo.epochs=1", "logging.tensorboard=false",
-              "logging.checkpoint_every=1", "env.task_kwargs.mount=floating", "ppo.compile=false"]
+              "logging.checkpoint_every=1", "env.task_kwargs.mount=floating"]
 
 
 def _start(*args):
@@ -89,14 +89,10 @@ def _wait_for_workers(process, count, timeout=90):
   return _workers(process.pid)
 
 
-@pytest.mark.parametrize("kind", ["multisync", "lean overlapped"])
+@pytest.mark.parametrize("kind", ["multisync", "lean"])
 def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path, kind):
-  # Overlapped, a batch is always in flight while the learner updates: the
-  # lean collector's harder case (its synchronous shutdown ends every tiny
-  # training run and the killed-worker tests below).
-  collector = {"lean overlapped": ["collector.kind=lean", "collector.overlap=true"]}.get(
-      kind, [f"collector.kind={kind}"])
-  process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000", *collector,
+  process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000",
+                   f"collector.kind={kind}",
                    f"logging.output_dir={tmp_path}")
   try:
     _wait_for(lambda: _checkpointed_iteration(tmp_path / "checkpoint.pt") >= 1, 120,

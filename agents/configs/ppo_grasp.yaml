@@ -37,11 +37,10 @@ curriculum:
         obj_vel: -2.0
 
 collector:
-  kind: lean                # lean (agents/lean_collector.py: multisync's batches bit for bit, faster) | multisync | single | ray (docs/performance.md, docs/training.md)
+  kind: lean                # lean (agents/lean_collector.py: multisync's batches bit for bit with draw=torch, faster) | multisync (TorchRL's, the reference) | single (one process: debugging) | ray (a cluster)
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
   envs_per_worker: 16       # environments stepped together in each process (8 before: 16 collects faster and learned as well or better, docs/training.md)
-  overlap: false            # lean only: collect the next batch during the update (weights one update behind; 1.2-1.4x faster, learned less floating: docs/training.md)
   draw: compiled            # lean only: the workers' action draw: compiled (agents/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   total_frames: 20000000
@@ -67,16 +66,10 @@ ppo:
   max_grad_norm: 0.5
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
-  # compiled (agents/compiled_update.py: the analytic update's epochs in one numba call, 2.5-2.6x
-  # cheaper than in torch; float32 round-off from it) | analytic (agents/analytic_update.py: the
-  # lean update's losses with the gradients in closed form, no autograd; float32 round-off from
-  # lean's; no entropy bonus: docs/training.md, "The compiled draw and the analytic update") |
-  # lean (agents/ppo_loss.py: ClipPPOLoss's gradients on plain tensors, minibatches drawn as its
-  # replay buffer draws them: seed for seed the same run, 1.3-1.8x cheaper updates; needed for an
-  # entropy bonus) | torchrl
+  # compiled (agents/compiled_update.py: ClipPPOLoss's losses with the gradients in closed form,
+  # all epochs in one numba call; float32 round-off from it) | torchrl (ClipPPOLoss itself, the
+  # reference; also the only update with an entropy bonus)
   loss: compiled
-  decoupled: false          # compiled or analytic only: clip around the weights at the update's start, samples weighted by their ratio to the collecting ones (for collector.overlap: docs/training.md)
-  compile: false            # lean only: torch.compile the loss (4-20 s once; a further 1.1-1.5x; rounds differently)
 
 logging:
   output_dir: outputs/ppo_grasp

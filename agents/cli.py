@@ -18,7 +18,7 @@ import pathlib
 import signal
 import sys
 
-from agents.checkpoint import CheckpointError
+from agents.training.checkpoint import CheckpointError
 
 # Raised by the project for bad input (ValueError covers unknown names and
 # values, CheckpointError is one); OSError covers missing and unwritable paths.

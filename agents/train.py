@@ -15,9 +15,9 @@ import json
 import sys
 
 from agents.cli import reports_bad_input, stop_on_signals
-from agents.config import DEFAULT_CONFIG, load_config
-from agents.lean_collector import CollectorError
-from agents.ppo import train
+from agents.training.config import DEFAULT_CONFIG, load_config
+from agents.training.lean_collector import CollectorError
+from agents.training.loop import train
 
 
 @reports_bad_input("python -m agents.train")

@@ -9,7 +9,7 @@ Measured in one run, on grasp/train (arm mount unless --mount floating):
 * parallel: TorchRL's default scale-out, one ``Collector`` over ``ParallelEnv(2)``;
   (these two act with the ``ProbabilisticActor`` itself, as TorchRL does);
 * multisync: ``MultiSyncCollector`` with two worker processes, one env each,
-  acting through ``agents.sampling_policy.SamplingPolicy`` as training does;
+  acting through ``agents.training.sampling_policy.SamplingPolicy`` as training does;
 * multisync x4 / x8 / x16 / x32: the same with 4 to 32 environments stepped
   together per worker (``GraspEnv(num_envs=N)``), 4000 frames per batch as in
   the training config (x8 is the training default).
@@ -36,10 +36,10 @@ from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.envs import ParallelEnv
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
-from agents.config import load_config
-from agents.networks import build_networks
-from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import make_grasp_env
+from agents.training.config import load_config
+from agents.training.networks import build_networks
+from agents.training.sampling_policy import SamplingPolicy
+from agents.training.torchrl_env import make_grasp_env
 from graspsuite import suite
 
 
@@ -157,7 +157,7 @@ def main():
     print(f"{name:18s} {np.median(rates[name]):9.0f} {np.median(ratios[name]):21.2f} "
           f"  ({min(ratios[name]):.2f}-{max(ratios[name]):.2f})")
   # One PPO iteration of the default config, split into collection and update.
-  from agents.ppo import train  # pylint: disable=import-outside-toplevel
+  from agents.training.loop import train# pylint: disable=import-outside-toplevel
   import tempfile  # pylint: disable=import-outside-toplevel
   import csv  # pylint: disable=import-outside-toplevel
   with tempfile.TemporaryDirectory() as out:

@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from agents.scripted import ScriptedGrasper
+from agents.evaluation.scripted import ScriptedGrasper
 from graspsuite import geometry, suite
 from graspsuite.control import inverse_kinematics
 from graspsuite.tasks import contacts, perception, rewards

@@ -24,7 +24,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.policies import TrainedPolicy
+from agents.evaluation.policies import TrainedPolicy
 from graspsuite.batched import BatchedGraspEnvironment
 from graspsuite.batched.environment import STEP_PARTS
 

@@ -5,7 +5,7 @@ the initial policy, advantages from GAE), then the same update (10 epochs x
 8 minibatches of 500, Adam, gradient clipping) from the same weights, in
 turn over rounds, each with fused Adam as training runs it: TorchRL's
 ClipPPOLoss through a replay buffer (``ppo.loss=torchrl``, the reference),
-the analytic update (:class:`agents.analytic_update.AnalyticUpdate`: the
+the analytic update (:class:`agents.training.analytic_update.AnalyticUpdate`: the
 same losses, the gradients in closed form in torch, no autograd) and the
 compiled update (``ppo.loss=compiled``, the default: the analytic update's
 epochs in one numba call; compiled before the rounds, or loaded from
@@ -31,13 +31,14 @@ from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from agents.analytic_update import AnalyticUpdate
-from agents.compiled_update import CompiledUpdate
-from agents.config import load_config
-from agents.ppo import _torchrl_update, make_agent
-from agents.ppo_loss import LeanClipPPOLoss
-from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import make_grasp_env
+from agents.training.analytic_update import AnalyticUpdate
+from agents.training.compiled_update import CompiledUpdate
+from agents.training.config import load_config
+from agents.training.loop import _torchrl_update
+from agents.training.agent import make_agent
+from agents.training.ppo_loss import LeanClipPPOLoss
+from agents.training.sampling_policy import SamplingPolicy
+from agents.training.torchrl_env import make_grasp_env
 
 
 def _batch(config):

@@ -23,9 +23,9 @@ import tqdm
 from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.networks import build_networks
-from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import make_grasp_env
+from agents.training.networks import build_networks
+from agents.training.sampling_policy import SamplingPolicy
+from agents.training.torchrl_env import make_grasp_env
 from collection import collector_rate, plain_rate  # the sibling benchmark's timing loops
 
 TASK = {"task": "train", "task_kwargs": {"mount": "arm"}}

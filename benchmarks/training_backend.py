@@ -45,10 +45,12 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.config import load_config
-from agents.policies import SHIPPED_CHECKPOINT
-from agents.ppo import _collector, make_agent, train
-from agents.sampling_policy import SamplingPolicy
+from agents.training.config import load_config
+from agents.evaluation.policies import SHIPPED_CHECKPOINT
+from agents.training.collectors import make_collector
+from agents.training.agent import make_agent
+from agents.training.loop import train
+from agents.training.sampling_policy import SamplingPolicy
 from graspsuite.batched import BatchedGraspEnvironment
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -89,7 +91,7 @@ def raw_rate(model, states, substeps=10):
 def collection_rate(config, actor, batches):
   """Frames/s of the config's collector over ``batches`` batches after the first."""
   frames = int(config.collector.frames_per_batch)
-  collector = _collector(config, actor, frames * (batches + 1), seed=0,
+  collector = make_collector(config, actor, frames * (batches + 1), seed=0,
                          task_kwargs=OmegaConf.to_container(config.env.task_kwargs))
   count, start = 0, None
   for i, data in enumerate(collector):

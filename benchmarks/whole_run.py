@@ -37,9 +37,10 @@ import time
 import numpy as np
 import torch
 
-import agents.ppo as ppo_module
-from agents.config import load_config
-from agents.ppo import make_agent, train
+import agents.training.loop as ppo_module
+from agents.training.config import load_config
+from agents.training.agent import make_agent
+from agents.training.loop import train
 from training_backend import raw_rate, record_states
 
 FRAMES_PER_BATCH = 4000  # the default config's

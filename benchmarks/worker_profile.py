@@ -7,7 +7,7 @@ step, the time of each part measured in place (the policy's call and the
 parts of ``BatchedGraspEnvironment.step``: the before-step half, the physics
 call, the measurements, the after-step half with the read-outs, the policy
 observation), once with each of the lean collector's draws
-(``agents.lean_collector.DRAWS``: the compiled one and the actor's torch
+(``agents.training.lean_collector.DRAWS``: the compiled one and the actor's torch
 operations), the policy's call again when nothing runs between calls, and
 per step of all worlds a plain loop (policy + worlds) against TorchRL's
 ``Collector`` over the same environment (the torch draw, as TorchRL's
@@ -28,11 +28,11 @@ from omegaconf import OmegaConf
 from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.config import load_config
-from agents.lean_collector import DRAWS, _WorkerLoop, empty_batch, make_draw
-from agents.ppo import make_agent
-from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import make_grasp_env
+from agents.training.config import load_config
+from agents.training.lean_collector import DRAWS, _WorkerLoop, empty_batch, make_draw
+from agents.training.agent import make_agent
+from agents.training.sampling_policy import SamplingPolicy
+from agents.training.torchrl_env import make_grasp_env
 from graspsuite.batched.environment import STEP_PARTS
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM

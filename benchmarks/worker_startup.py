@@ -4,7 +4,7 @@ In one process, ``--collectors`` lean collectors of 2 workers x 2 static
 worlds (floating mount, ``draw=torch``) are built one after another, each
 run to its first batch of 30 steps and shut down: first with spawned workers,
 then with workers forked from the fork server the suite uses
-(``agents/worker_processes.py``), each method in a fresh interpreter of its
+(``agents/training/worker_processes.py``), each method in a fresh interpreter of its
 own so that neither finds the other's imports or server. Printed: the CPU
 model, each collector's seconds to its first batch, and the fork server's
 time over spawn's for every collector after the first.
@@ -37,10 +37,10 @@ def measure(method, collectors):
   """Seconds to the first batch of each collector, built in this process."""
   import torch  # pylint: disable=import-outside-toplevel
   from torch import multiprocessing  # pylint: disable=import-outside-toplevel
-  from agents import lean_collector  # pylint: disable=import-outside-toplevel
-  from agents.config import load_config  # pylint: disable=import-outside-toplevel
-  from agents.ppo import make_agent  # pylint: disable=import-outside-toplevel
-  from agents.sampling_policy import SamplingPolicy  # pylint: disable=import-outside-toplevel
+  from agents.training import lean_collector# pylint: disable=import-outside-toplevel
+  from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
+  from agents.training.agent import make_agent# pylint: disable=import-outside-toplevel
+  from agents.training.sampling_policy import SamplingPolicy  # pylint: disable=import-outside-toplevel
   if method == "spawn":
     lean_collector.worker_context = lambda: multiprocessing.get_context("spawn")
   torch.manual_seed(0)

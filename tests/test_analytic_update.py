@@ -8,12 +8,12 @@ from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import ClipPPOLoss
 
-from agents.analytic_update import AnalyticUpdate
-from agents.networks import build_networks
-from agents.observation_scales import physical_statistics
-from agents.ppo import _torchrl_update
-from agents.ppo_loss import LeanClipPPOLoss
-from agents.torchrl_env import make_grasp_env
+from agents.training.analytic_update import AnalyticUpdate
+from agents.training.networks import build_networks
+from agents.training.observation_scales import physical_statistics
+from agents.training.loop import _torchrl_update
+from agents.training.ppo_loss import LeanClipPPOLoss
+from agents.training.torchrl_env import make_grasp_env
 
 SIZE = 500
 

@@ -6,8 +6,8 @@ import pickle
 import pytest
 import torch
 
-from agents.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from agents.policies import SHIPPED_CHECKPOINT, TrainedPolicy
+from agents.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from agents.evaluation.policies import SHIPPED_CHECKPOINT, TrainedPolicy
 
 
 class _CreatesAFile:

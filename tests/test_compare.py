@@ -1,4 +1,4 @@
-"""agents.compare: variants' evaluations read, averaged per seed and drawn."""
+"""agents.experiments.compare: variants' evaluations read, averaged per seed and drawn."""
 
 import json
 
@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from agents import compare  # pylint: disable=wrong-import-position
+from agents.experiments import compare# pylint: disable=wrong-import-position
 
 
 def _evaluation(folder, rates, trials=20):

@@ -5,14 +5,14 @@ import pytest
 import torch
 from torch import nn
 
-from agents.compiled_draw import CompiledDraw
-from agents.networks import build_networks
-from agents.observation_scales import physical_statistics
-from agents.policies import SHIPPED_CHECKPOINT
-from agents.ppo import make_agent
-from agents.config import load_config
-from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import GraspEnv
+from agents.training.compiled_draw import CompiledDraw
+from agents.training.networks import build_networks
+from agents.training.observation_scales import physical_statistics
+from agents.evaluation.policies import SHIPPED_CHECKPOINT
+from agents.training.agent import make_agent
+from agents.training.config import load_config
+from agents.training.sampling_policy import SamplingPolicy
+from agents.training.torchrl_env import GraspEnv
 
 TASK = {"task": "train", "task_kwargs": {"mount": "floating"}}
 

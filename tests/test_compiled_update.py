@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import torch
 
-from agents.analytic_update import AnalyticUpdate
-from agents.checkpoint import load_checkpoint
-from agents.compiled_update import CompiledUpdate, tanh_into
-from agents.config import load_config
-from agents.ppo import train
-from agents.ppo_loss import LeanClipPPOLoss
+from agents.training.analytic_update import AnalyticUpdate
+from agents.training.checkpoint import load_checkpoint
+from agents.training.compiled_update import CompiledUpdate, tanh_into
+from agents.training.config import load_config
+from agents.training.loop import train
+from agents.training.ppo_loss import LeanClipPPOLoss
 from tests.test_analytic_update import NETWORK_SHAPES, _batch, _inputs, _loss, _networks
 from tests.test_ppo import TINY
 

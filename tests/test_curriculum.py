@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from agents.checkpoint import load_checkpoint
-from agents.config import CONFIG_DIR, load_config
-from agents.curriculum import stages
-from agents.ppo import train
+from agents.training.checkpoint import load_checkpoint
+from agents.training.config import CONFIG_DIR, load_config
+from agents.training.curriculum import stages
+from agents.training.loop import train
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 from tests.test_ppo import TINY
 

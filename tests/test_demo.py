@@ -5,7 +5,7 @@ import json
 import imageio.v2 as imageio
 import pytest
 
-from agents.demo import run_demo
+from agents.evaluation.demo import run_demo
 
 
 def test_scripted_demo_lifts_and_holds_the_cube_in_three_trials(tmp_path):

@@ -6,11 +6,12 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from agents.config import load_config
-from agents.evaluate import (UNSEEN_PROPS, evaluate, main, markdown_tables, recovery_curves,
+from agents.training.config import load_config
+from agents.evaluation.protocol import (UNSEEN_PROPS, evaluate, main, markdown_tables, recovery_curves,
                              recovery_time_with_breaks, summarize)
-from agents.ppo import train
-from agents.render import render
+from agents.training.loop import train
+from agents.evaluation.render import render
+from agents.evaluation.video import VideoRecorder
 from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
 from tests.test_ppo import TINY
@@ -140,6 +141,29 @@ def test_render_writes_the_expected_number_of_frames(tmp_path):
     pytest.skip(f"offscreen rendering unavailable: {error}")
   assert frames == (metrics["steps"] + 1 + 4) // 5  # the first frame plus every fifth step
   assert len(imageio.mimread(path, memtest=False)) == frames
+
+
+def test_a_strip_takes_evenly_spaced_frames_up_to_the_time_asked(tmp_path):
+  recorder = VideoRecorder(fps=10)
+  recorder.frames = [np.full((2, 3, 3), k, dtype=np.uint8) for k in range(100)]  # frame k: value k
+  strip = imageio.imread(recorder.save_strip(tmp_path / "strip.png", count=4, seconds=6.0))
+  assert strip.shape == (2, 12, 3)
+  assert [int(strip[0, 3 * k, 0]) for k in range(4)] == [0, 20, 40, 60]  # 0, 2, 4 and 6 s
+  whole = imageio.imread(recorder.save_strip(tmp_path / "whole.png", count=3))
+  assert [int(whole[0, 3 * k, 0]) for k in range(3)] == [0, 50, 99]
+  with pytest.raises(ValueError, match="at least one frame"):
+    recorder.save_strip(tmp_path / "none.png", count=0)
+
+
+def test_render_writes_a_strip_beside_the_video(tmp_path):
+  try:
+    render("static", "random", seed=0, width=48, height=32, fps=10, output=tmp_path / "s.mp4",
+           strip=tmp_path / "strip.png", strip_frames=4, strip_seconds=6.0)
+  except Exception as error:  # pylint: disable=broad-except
+    pytest.skip(f"offscreen rendering unavailable: {error}")
+  assert imageio.imread(tmp_path / "strip.png").shape == (32, 4 * 48, 3)
+  with pytest.raises(ValueError, match="at least 1"):
+    render("static", "random", output=tmp_path / "t.mp4", strip=tmp_path / "t.png", strip_frames=0)
 
 
 def test_render_takes_the_ycb_meshes_from_the_folder_it_is_given(tmp_path):

@@ -11,12 +11,13 @@ pytest.importorskip("torchrl")
 from torchrl.collectors import MultiSyncCollector  # pylint: disable=wrong-import-position
 from torchrl.weight_update import SharedMemWeightSyncScheme  # pylint: disable=wrong-import-position
 
-from agents.checkpoint import load_checkpoint  # pylint: disable=wrong-import-position
-from agents.config import load_config  # pylint: disable=wrong-import-position
-from agents.lean_collector import LeanCollector  # pylint: disable=wrong-import-position
-from agents.ppo import make_agent, train  # pylint: disable=wrong-import-position
-from agents.sampling_policy import SamplingPolicy  # pylint: disable=wrong-import-position
-from agents.torchrl_env import make_grasp_env  # pylint: disable=wrong-import-position
+from agents.training.checkpoint import load_checkpoint  # pylint: disable=wrong-import-position
+from agents.training.config import load_config  # pylint: disable=wrong-import-position
+from agents.training.lean_collector import LeanCollector  # pylint: disable=wrong-import-position
+from agents.training.agent import make_agent
+from agents.training.loop import train# pylint: disable=wrong-import-position
+from agents.training.sampling_policy import SamplingPolicy  # pylint: disable=wrong-import-position
+from agents.training.torchrl_env import make_grasp_env  # pylint: disable=wrong-import-position
 from tests.test_ppo import TINY  # pylint: disable=wrong-import-position
 
 WORKERS, WORLDS, STEPS, BATCHES = 2, 2, 30, 4
@@ -128,7 +129,7 @@ def test_a_worker_killed_between_batches_stops_the_collector_with_the_reason():
   # read), the learner hears that a worker died.
   import os  # pylint: disable=import-outside-toplevel
   import signal  # pylint: disable=import-outside-toplevel
-  from agents.lean_collector import CollectorError  # pylint: disable=import-outside-toplevel
+  from agents.training.lean_collector import CollectorError  # pylint: disable=import-outside-toplevel
   torch.manual_seed(0)
   actor = make_agent(load_config())[0]
   frames = WORKERS * WORLDS * STEPS

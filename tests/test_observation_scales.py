@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from agents.networks import CLIP, ObservationNormalizer
-from agents.observation_scales import OBSERVATION_LAYOUT, physical_statistics
-from agents.scripted import ScriptedGrasper
+from agents.training.networks import CLIP, ObservationNormalizer
+from agents.training.observation_scales import OBSERVATION_LAYOUT, physical_statistics
+from agents.evaluation.scripted import ScriptedGrasper
 from graspsuite import suite
 
 

@@ -7,9 +7,9 @@ from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
-from agents.networks import build_networks
-from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import GraspEnv, make_grasp_env
+from agents.training.networks import build_networks
+from agents.training.sampling_policy import SamplingPolicy
+from agents.training.torchrl_env import GraspEnv, make_grasp_env
 
 KEYS = ("loc", "scale", "action", "action_log_prob")
 TASK = {"task": "train", "task_kwargs": {"mount": "floating"}}

@@ -4,8 +4,8 @@ import pathlib
 
 import pytest
 
-from agents.checkpoint import load_checkpoint
-from agents.policies import SHIPPED_CHECKPOINT, TrainedPolicy
+from agents.training.checkpoint import load_checkpoint
+from agents.evaluation.policies import SHIPPED_CHECKPOINT, TrainedPolicy
 from graspsuite import suite
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[1]
@@ -74,7 +74,7 @@ LIFT_FLOORS = {"static": 0.85, "dynamic_5n": 0.85, "dynamic_8n": 0.45,
 
 @pytest.mark.long
 def test_the_shipped_policy_keeps_its_table_i_rates_and_recovers_within_2_s(tmp_path):
-  from agents.evaluate import evaluate  # pylint: disable=import-outside-toplevel
+  from agents.evaluation.protocol import evaluate  # pylint: disable=import-outside-toplevel
   summary = evaluate("trained", str(SHIPPED_CHECKPOINT), trials=LONG_TRIALS, seed=20_000,
                      workers=2, output=tmp_path, plot=False, progress=False)
   lifts = {row: result["lift"] for row, result in summary["rows"].items()}

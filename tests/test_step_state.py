@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from agents.scripted import ScriptedGrasper
+from agents.evaluation.scripted import ScriptedGrasper
 from graspsuite import suite
 from graspsuite.tasks import grasp, perception, rewards
 from graspsuite.tasks.contacts import count_contacts, count_touching_geoms

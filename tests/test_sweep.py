@@ -1,4 +1,4 @@
-"""agents.sweep: seeds trained and evaluated once, a killed sweep continued, settings kept."""
+"""agents.experiments.sweep: seeds trained and evaluated once, a killed sweep continued, settings kept."""
 
 import json
 
@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("torchrl")
 
-from agents import sweep  # pylint: disable=wrong-import-position
+from agents.experiments import sweep# pylint: disable=wrong-import-position
 from tests.test_ppo import TINY  # pylint: disable=wrong-import-position
 
 ARGS = ["--frames", "200", "--rows", "static", "--arm-trials", "1", "--floating-trials", "1",

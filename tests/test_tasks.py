@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from agents.scripted import ScriptedGrasper
+from agents.evaluation.scripted import ScriptedGrasper
 from graspsuite import suite
 from graspsuite.tasks import grasp, initial_states, scenarios
 

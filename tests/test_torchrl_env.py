@@ -6,7 +6,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import check_env_specs
 
-from agents.torchrl_env import GraspEnv
+from agents.training.torchrl_env import GraspEnv
 from graspsuite import suite
 
 

@@ -2,8 +2,8 @@
 
 import pytest
 
-from agents.checkpoint import save_checkpoint
-from agents.training_log import (COLUMNS, TrainingLog, plot_learning_curve, run_weight_stages,
+from agents.training.checkpoint import save_checkpoint
+from agents.training.log import (COLUMNS, TrainingLog, plot_learning_curve, run_weight_stages,
                                  run_weights, weights_of_rows)
 
 

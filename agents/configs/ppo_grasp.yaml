@@ -25,7 +25,7 @@ env:
                             # (world j gets props[j % len]), e.g. [cube, cube, cylinder, can];
                             # null: every world has task_kwargs.prop
 
-# Stages of task kwargs by frame count (agents/curriculum.py). Contact
+# Stages of task kwargs by frame count (agents/training/curriculum.py). Contact
 # first: p_objVel at the paper's -2 until the hand has learned to touch the
 # cube, then -10 (above); with -10 from the start two of four seeds never
 # touched it in 960 k frames, with this stage all four lift (docs/training.md,
@@ -37,16 +37,16 @@ curriculum:
         obj_vel: -2.0
 
 collector:
-  kind: lean                # lean (agents/lean_collector.py: multisync's batches bit for bit with draw=torch, faster) | multisync (TorchRL's, the reference) | single (one process: debugging) | ray (a cluster)
+  kind: lean                # lean (agents/training/lean_collector.py: multisync's batches bit for bit with draw=torch, faster) | multisync (TorchRL's, the reference) | single (one process: debugging) | ray (a cluster)
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
   envs_per_worker: 16       # environments stepped together in each process (8 before: 16 collects faster and learned as well or better, docs/training.md)
-  draw: compiled            # lean only: the workers' action draw: compiled (agents/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
+  draw: compiled            # lean only: the workers' action draw: compiled (agents/training/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   total_frames: 20000000
 
 normalization:
-  kind: physical            # physical (agents/observation_scales.py) | random_steps
+  kind: physical            # physical (agents/training/observation_scales.py) | random_steps
   init_steps: 4000          # random_steps only: random-action steps for the statistics
 
 network:
@@ -66,7 +66,7 @@ ppo:
   max_grad_norm: 0.5
   normalize_advantage: true
   reward_scale: 0.01        # the critic learns returns x this (O(10) instead of O(1000))
-  # compiled (agents/compiled_update.py: ClipPPOLoss's losses with the gradients in closed form,
+  # compiled (agents/training/compiled_update.py: ClipPPOLoss's losses with the gradients in closed form,
   # all epochs in one numba call; float32 round-off from it) | torchrl (ClipPPOLoss itself, the
   # reference; also the only update with an entropy bonus)
   loss: compiled

@@ -1,7 +1,7 @@
 """Actor and critic of the paper: MLPs with two hidden layers of 64 units.
 
 Both start with the same fixed observation normaliser, saved with the
-weights: fixed physical scales (:mod:`agents.observation_scales`, the
+weights: fixed physical scales (:mod:`agents.training.observation_scales`, the
 default) or statistics estimated once from random-action rollouts.
 """
 
@@ -37,7 +37,7 @@ class ObservationNormalizer(nn.Module):
     self.scale.copy_(observations.std(0).clamp_min(min_std))
 
   def set_physical_scales(self, log_mask, loc, scale):
-    """Fixed per-input scales (:func:`agents.observation_scales.physical_statistics`)."""
+    """Fixed per-input scales (:func:`agents.training.observation_scales.physical_statistics`)."""
     if log_mask.shape != self.loc.shape:
       raise ValueError(f"physical scales cover {log_mask.shape[0]} inputs, the observation "
                        f"has {self.loc.shape[0]}")

@@ -1,6 +1,6 @@
 """The analytic PPO update's epochs as one compiled call.
 
-:class:`~agents.analytic_update.AnalyticUpdate` writes the losses' gradients
+:class:`~agents.training.analytic_update.AnalyticUpdate` writes the losses' gradients
 out in closed form, so a minibatch step is some sixty small torch operations
 (forward and backward through actor and critic, the clipped surrogate, the
 gradient-norm clip, fused Adam). At this suite's network size each costs
@@ -34,8 +34,8 @@ import scipy.linalg.cython_blas  # noqa: F401  (numba's np.dot calls it: loaded 
 import torch
 from threadpoolctl import ThreadpoolController
 
-from agents.analytic_update import AnalyticUpdate
-from agents.sampling_policy import LOG_SQRT_TWO_PI
+from agents.training.analytic_update import AnalyticUpdate
+from agents.training.sampling_policy import LOG_SQRT_TWO_PI
 
 # numba's np.dot calls scipy's OpenBLAS, whose default pool of one thread per
 # core spins for about 0.1 s of CPU after each update (measured: 0.10 s of CPU
@@ -285,7 +285,7 @@ class CompiledUpdate(AnalyticUpdate):
   """:class:`AnalyticUpdate`'s epochs in one numba call (see the module's doc).
 
   Args:
-    loss_module: a :class:`~agents.ppo_loss.LeanClipPPOLoss`, as for
+    loss_module: a :class:`~agents.training.ppo_loss.LeanClipPPOLoss`, as for
       :class:`AnalyticUpdate` (which checks it).
   """
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 from torch import multiprocessing
 
 # What every worker imports: the lean collector's worker loop and the worlds it builds.
-WORKER_MODULES = ("agents.lean_collector", "agents.torchrl_env")
+WORKER_MODULES = ("agents.training.lean_collector", "agents.training.torchrl_env")
 
 
 def worker_context():

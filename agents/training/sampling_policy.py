@@ -40,7 +40,7 @@ def squash_log_jacobian(preimage, log_half_range):
 
 class SamplingPolicy(TensorDictModuleBase):
   """``actor`` (a ``ProbabilisticActor`` over a ``TanhNormal``, as
-  :func:`agents.networks.build_networks` makes) with its random draw inlined."""
+  :func:`agents.training.networks.build_networks` makes) with its random draw inlined."""
 
   def __init__(self, actor):
     super().__init__()

@@ -1,14 +1,14 @@
 """A controlled comparison: one training variant, several seeds, each trained and evaluated.
 
-    python -m agents.sweep NAME [--seeds 0 1 2 3] [--frames 960000] [--config C]
+    python -m agents.experiments.sweep NAME [--seeds 0 1 2 3] [--frames 960000] [--config C]
         [--against OTHER] [key=value ...]
 
 Seed ``S`` trains in ``ROOT/NAME/seed_S`` as ``python -m agents.train
 seed=S collector.total_frames=FRAMES logging.output_dir=ROOT/NAME/seed_S
 key=value ...`` would, then its deterministic policy is evaluated on
 ``--rows`` on each mount with trials asked for (``eval_arm``,
-``eval_floating``: ``agents.evaluate`` folders). Prints, per mount, every
-seed's success rates and their mean (``agents.compare``), beside the sweep
+``eval_floating``: ``agents.evaluation.protocol`` folders). Prints, per mount, every
+seed's success rates and their mean (``agents.experiments.compare``), beside the sweep
 ``OTHER`` (a name under the same root) when given, and writes them to
 ``NAME/comparison_MOUNT.md`` and ``.png``.
 
@@ -26,7 +26,7 @@ import pathlib
 import time
 
 from agents.cli import reports_bad_input, stop_on_signals
-from agents.compare import load_variant, markdown_table, plot
+from agents.experiments.compare import load_variant, markdown_table, plot
 
 MOUNTS = ("arm", "floating")
 
@@ -60,9 +60,9 @@ def _log(folder, message):
 
 def run_seed(folder, seed, args, progress):
   """Trains (or resumes, or skips) one seed's run and evaluates it; its folder."""
-  from agents.config import load_config  # pylint: disable=import-outside-toplevel
-  from agents.evaluate import evaluate  # pylint: disable=import-outside-toplevel
-  from agents.ppo import train  # pylint: disable=import-outside-toplevel
+  from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
+  from agents.evaluation.protocol import evaluate  # pylint: disable=import-outside-toplevel
+  from agents.training.loop import train# pylint: disable=import-outside-toplevel
   run = folder / f"seed_{seed}"
   config = load_config(args.config, [f"seed={seed}", f"collector.total_frames={args.frames}",
                                      f"logging.output_dir={run}", *args.overrides])
@@ -93,12 +93,12 @@ def comparison(root, name, against, rows, mount):
   return variants
 
 
-@reports_bad_input("python -m agents.sweep")
+@reports_bad_input("python -m agents.experiments.sweep")
 def main(argv=None):
   """Trains and evaluates one variant over several seeds, then compares."""
-  from agents.config import DEFAULT_CONFIG  # pylint: disable=import-outside-toplevel
+  from agents.training.config import DEFAULT_CONFIG  # pylint: disable=import-outside-toplevel
   from graspsuite.tasks.scenarios import TABLE_I_ROWS  # pylint: disable=import-outside-toplevel
-  parser = argparse.ArgumentParser(prog="python -m agents.sweep",
+  parser = argparse.ArgumentParser(prog="python -m agents.experiments.sweep",
                                    description=__doc__.splitlines()[0])
   parser.add_argument("name", help="the variant's name: its folder under --root")
   parser.add_argument("overrides", nargs="*", help="config overrides of the variant (key=value)")

@@ -16,10 +16,10 @@ environments with the same seeds: the same keys (all but
 ``("collector", "traj_ids")``, which training does not read), shape
 ``[workers, worlds, steps]``, the same values bit for bit
 (``tests/test_lean_collector.py``): the workers seed torch as
-:func:`~agents.torchrl_env.make_grasp_env` does and draw their actions with
+:func:`~agents.training.torchrl_env.make_grasp_env` does and draw their actions with
 the same policy in the same order. The default, ``draw="compiled"``, draws
 the same noise and computes the same numbers in one compiled call per step
-(:mod:`agents.compiled_draw`), within float32 round-off of the actor's;
+(:mod:`agents.training.compiled_draw`), within float32 round-off of the actor's;
 contacts amplify a difference in the last bit, so its trajectories part
 from the bit-for-bit ones sooner or later (a run is another draw of its
 seed; docs/training.md compares their learning).
@@ -40,7 +40,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
-from agents.worker_processes import worker_context
+from agents.training.worker_processes import worker_context
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM
 from graspsuite.tasks.rewards import TERM_NAMES
@@ -77,7 +77,7 @@ def empty_batch(num_worlds, steps, observation_size, action_size):
 
 
 def torch_draw(policy):
-  """``policy.sample`` (a :class:`~agents.sampling_policy.SamplingPolicy`) over
+  """``policy.sample`` (a :class:`~agents.training.sampling_policy.SamplingPolicy`) over
   NumPy: observation (N, inputs) float64 to (loc, scale, action, log_prob)
   float32 arrays; the observation rounded to float32 first."""
   def draw(observation):
@@ -92,13 +92,13 @@ DRAWS = ("compiled", "torch")
 
 def make_draw(policy, kind):
   """The worker's draw of ``kind`` (:data:`DRAWS`) for ``policy``: the
-  compiled one (:mod:`agents.compiled_draw`, the default) or the actor's own
+  compiled one (:mod:`agents.training.compiled_draw`, the default) or the actor's own
   operations (bit for bit ``MultiSyncCollector``'s)."""
   if kind not in DRAWS:
     raise ValueError(f"unknown draw {kind!r}; valid: {', '.join(DRAWS)}")
   if kind == "torch":
     return torch_draw(policy)
-  from agents.compiled_draw import CompiledDraw  # pylint: disable=import-outside-toplevel
+  from agents.training.compiled_draw import CompiledDraw  # pylint: disable=import-outside-toplevel
   return CompiledDraw(policy)
 
 
@@ -109,7 +109,7 @@ class _WorkerLoop:
   """One worker's worlds and draw, and the rows it writes (see the module docstring)."""
 
   def __init__(self, env_kwargs, draw, batch):
-    from agents.torchrl_env import make_grasp_env  # pylint: disable=import-outside-toplevel
+    from agents.training.torchrl_env import make_grasp_env  # pylint: disable=import-outside-toplevel
     env = make_grasp_env(**env_kwargs)  # seeds this process's torch generator (torch_seed)
     self._worlds = env.worlds
     self._draw = draw
@@ -179,7 +179,7 @@ def _worker(env_kwargs, shared_policy, batch, connection, torch_threads, draw):
 
 class LeanCollector:
   """Batches of ``frames_per_batch`` frames from one worker process per entry of
-  ``env_kwargs`` (keyword arguments of :func:`~agents.torchrl_env.make_grasp_env`,
+  ``env_kwargs`` (keyword arguments of :func:`~agents.training.torchrl_env.make_grasp_env`,
   ``torch_seed`` included), until ``total_frames`` (rounded up to whole batches).
 
   Args:

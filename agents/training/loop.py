@@ -1,54 +1,50 @@
-"""PPO as the paper trains it, with TorchRL's collectors and GAE and
-ClipPPOLoss's objective, computed on plain tensors by default
-(:mod:`agents.ppo_loss`; ``ppo.loss=torchrl`` runs ClipPPOLoss itself, and
-trains to the same weights).
+"""PPO as the paper trains it (Algorithm 1): TorchRL's GAE, ClipPPOLoss's
+losses, and the collectors of :mod:`agents.training.collectors`.
 
-``train(config)`` runs the loop of Algorithm 1: collect a batch with the
-current stochastic policy, estimate advantages with GAE, then several epochs
-of clipped-objective updates of the actor and squared-error updates of the
-critic on shuffled minibatches. Every ``checkpoint_every`` iterations (and at
-the end) the run is checkpointed atomically; ``resume=True`` continues from
-the last checkpoint with the same iteration count, optimiser state and
-normaliser statistics.
+``train(config)`` collects a batch with the current stochastic policy,
+estimates advantages with GAE, then runs several epochs of clipped-objective
+updates of the actor and squared-error updates of the critic on shuffled
+minibatches: by default with the compiled update
+(:mod:`agents.training.compiled_update`), or ClipPPOLoss itself
+(``ppo.loss=torchrl``), which trains to the same weights within float32
+round-off. Every ``checkpoint_every`` iterations (and at the end) the run is
+checkpointed atomically; ``resume=True`` continues from the last checkpoint
+with the same iteration count, optimiser state and normaliser statistics.
 """
 
 from __future__ import annotations
 
-import datetime
 import pathlib
 import time
 
 import numpy as np
 import torch
 from omegaconf import OmegaConf
-from torchrl.collectors import Collector, MultiSyncCollector
 from torchrl.data import LazyTensorStorage, ReplayBuffer
 from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
-from torchrl.weight_update import SharedMemWeightSyncScheme
 from tqdm import tqdm
 
-from agents.checkpoint import load_checkpoint, save_checkpoint
-from agents.compiled_update import CompiledUpdate
-from agents.curriculum import stages
-from agents.lean_collector import DRAWS, CollectorError, LeanCollector
-from agents.networks import build_networks, collect_normalizer_statistics
-from agents.observation_scales import physical_statistics
-from agents.ppo_loss import LeanClipPPOLoss
-from agents.sampling_policy import SamplingPolicy
-from agents.torchrl_env import BACKENDS, make_grasp_env
-from agents.training_log import TrainingLog, plot_learning_curve, weight_stages
-from graspsuite.entities.props import PROP_NAMES
+from agents.training.agent import build_agent, check_same_networks
+from agents.training.checkpoint import load_checkpoint, save_checkpoint
+from agents.training.collectors import backend_kwargs, make_collector, training_props
+from agents.training.compiled_update import CompiledUpdate
+from agents.training.curriculum import stages
+from agents.training.lean_collector import CollectorError
+from agents.training.networks import collect_normalizer_statistics
+from agents.training.observation_scales import physical_statistics
+from agents.training.log import TrainingLog, plot_learning_curve, weight_stages
+from agents.training.ppo_loss import LeanClipPPOLoss
+from agents.training.torchrl_env import make_grasp_env
 from graspsuite.tasks.rewards import TERM_NAMES
 
 CHECKPOINT_NAME = "checkpoint.pt"
-COLLECTOR_KINDS = ("single", "multisync", "lean", "ray")
-# ppo.loss: "compiled" (agents.compiled_update: the update's epochs with
-# closed-form gradients in one numba call, the default) or "torchrl"
+# ppo.loss: "compiled" (agents.training.compiled_update: the update's epochs
+# with closed-form gradients in one numba call, the default) or "torchrl"
 # (ClipPPOLoss on tensordicts through a replay buffer, the reference): the
 # same losses, gradients and minibatches (tests/test_analytic_update.py,
-# tests/test_compiled_update.py, tests/test_ppo.py).
+# tests/test_compiled_update.py).
 LOSS_KINDS = ("compiled", "torchrl")
 NORMALIZATION_KINDS = ("physical", "random_steps")
 
@@ -81,159 +77,6 @@ class EpisodeTracker:
         finished.append(torch.cat([self._sums[e], physics[e, t], stable[e, t]]))
         self._sums[e] = 0
     return torch.stack(finished) if finished else None
-
-
-def _collector(config, actor, frames_left, seed, task_kwargs):
-  kind, workers = config.collector.kind, int(config.collector.workers)
-  env_kwargs = {"task": config.env.task, "task_kwargs": task_kwargs,
-                "num_envs": int(config.collector.envs_per_worker), **backend_kwargs(config)}
-  stride = int(config.collector.envs_per_worker)  # seeds: seed + i for every environment
-  props = training_props(config)
-  if kind not in COLLECTOR_KINDS:
-    raise ValueError(f"unknown collector kind {kind!r}; valid: {', '.join(COLLECTOR_KINDS)}")
-  common = dict(frames_per_batch=int(config.collector.frames_per_batch), total_frames=frames_left,
-                auto_register_policy_transforms=False)
-  draw = str(config.collector.get("draw", "compiled"))
-  if draw not in DRAWS:
-    raise ValueError(f"unknown collector.draw {draw!r}; valid: {', '.join(DRAWS)}")
-  # The actor's own draw, without a distribution object per call (bit for bit the same).
-  policy = SamplingPolicy(actor)
-  if kind == "single":
-    return Collector(make_grasp_env, policy, create_env_kwargs=dict(
-        env_kwargs, seed=seed, props=worker_props(props, 0, stride)), **common)
-  # Each worker seeds its torch generator (its policy's sampling noise) too.
-  worker_kwargs = [dict(env_kwargs, seed=seed + stride * i, torch_seed=seed + i,
-                        props=worker_props(props, i, stride)) for i in range(workers)]
-  if kind == "ray":
-    return _ray_collector(config, policy, worker_kwargs, common)
-  if kind == "lean":  # MultiSyncCollector's batches (bit for bit with draw=torch), leaner
-    return LeanCollector(worker_kwargs, policy, common["frames_per_batch"], frames_left,
-                         torch_threads=int(config.torch_threads), draw=draw)
-  return MultiSyncCollector(
-      [make_grasp_env] * workers, policy, num_workers=workers,
-      create_env_kwargs=worker_kwargs,
-      cat_results="stack",
-      # Workers act with the weights of the last update_policy_weights_() only.
-      weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)}, **common)
-
-
-def backend_kwargs(config):
-  """``backend`` and ``physics_threads`` of the config's environment. The
-  physics threads default to one per core in a single process and one per
-  worker process otherwise (the workers already fill the cores)."""
-  backend = config.env.get("backend", "composer")
-  if backend not in BACKENDS:
-    raise ValueError(f"unknown env.backend {backend!r}; valid: {', '.join(BACKENDS)}")
-  threads = config.env.get("physics_threads")
-  if threads is None and config.collector.kind != "single":
-    threads = 1
-  return {"backend": backend, "physics_threads": None if threads is None else int(threads)}
-
-
-def training_props(config):
-  """``env.props`` as a list of prop names (None: every world has
-  ``env.task_kwargs.prop``); a ValueError names an unknown prop."""
-  props = config.env.get("props")
-  if props is None:
-    return None
-  if OmegaConf.is_config(props):
-    props = OmegaConf.to_container(props)
-  props = [str(prop) for prop in ([props] if isinstance(props, str) else props)]
-  unknown = sorted(set(props) - set(PROP_NAMES))
-  if not props or unknown:
-    raise ValueError(f"env.props must list props of {', '.join(PROP_NAMES)}, got {props}")
-  return props
-
-
-def worker_props(props, worker, worlds_per_worker):
-  """The props of one worker's worlds: ``props`` cycled over all workers'
-  worlds in order (world ``j`` overall gets ``props[j % len(props)]``), or
-  None when ``props`` is None."""
-  if props is None:
-    return None
-  first = worker * worlds_per_worker
-  return [props[(first + i) % len(props)] for i in range(worlds_per_worker)]
-
-
-# TorchRL's Ray weight sync joins the learner and every remote collector in one
-# torch.distributed group and waits 60 s (its module's _DIST_TIMEOUT) for all of
-# them; remote collectors that import torch and build their worlds on a loaded
-# machine can take longer. Ten minutes, on the learner and (through Ray's
-# worker setup hook) on every Ray worker.
-RAY_WEIGHT_SYNC_TIMEOUT = datetime.timedelta(minutes=10)
-
-
-def patient_ray_weight_sync():
-  """Gives TorchRL's Ray weight-sync rendezvous :data:`RAY_WEIGHT_SYNC_TIMEOUT`."""
-  from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
-  _ray._DIST_TIMEOUT = RAY_WEIGHT_SYNC_TIMEOUT  # pylint: disable=protected-access
-
-
-def ray_init_config(config, workers):
-  """``ray.init``'s keyword arguments for ``workers`` remote collectors: the
-  cluster at ``collector.ray_address``, or a local instance of ``workers``
-  CPUs; every Ray worker runs :func:`patient_ray_weight_sync` as it starts.
-  (Ray already initialised by the caller is used as it is.)"""
-  address = config.collector.get("ray_address") or None
-  init = {"address": address, "ignore_reinit_error": True,
-          "runtime_env": {"worker_process_setup_hook": "agents.ppo.patient_ray_weight_sync"}}
-  if address is None:
-    init.update(num_cpus=workers, include_dashboard=False)
-  return init
-
-
-def _ray_collector(config, policy, worker_kwargs, common):
-  """TorchRL's RayCollector: ``workers`` remote collectors on a Ray cluster
-  (``collector.ray_address``; empty: a local Ray instance), synchronous, so
-  every batch comes from the latest weights, as with ``multisync``."""
-  try:
-    from torchrl.collectors.distributed import RayCollector  # pylint: disable=import-outside-toplevel
-    import ray  # noqa: F401  pylint: disable=import-outside-toplevel,unused-import
-  except ImportError as error:
-    raise ValueError("collector.kind=ray needs Ray: pip install 'graspsuite[ray]'") from error
-  workers = len(worker_kwargs)
-  patient_ray_weight_sync()
-  common = dict(common)
-  common.pop("auto_register_policy_transforms", None)
-  return RayCollector(
-      [make_grasp_env] * workers, policy, num_collectors=workers, sync=True,
-      collector_class=Collector,
-      collector_kwargs=[{"create_env_kwargs": kwargs} for kwargs in worker_kwargs],
-      ray_init_config=ray_init_config(config, workers),
-      remote_configs={"num_cpus": 1, "memory": 2**30}, **common)
-
-
-def build_agent(config, env):
-  """Actor, critic and normaliser for ``env`` from the config's network section."""
-  return build_networks(env.observation_spec["observation"].shape[-1], env.action_spec,
-                        hidden=tuple(config.network.hidden), activation=config.network.activation,
-                        initial_std=float(config.network.initial_std))
-
-
-def make_agent(config, checkpoint=None):
-  """(actor, critic) of the config's networks for its training task: as a
-  fresh run with the default normaliser (fixed physical scales) starts them,
-  or with the actor, critic and normaliser saved in ``checkpoint``."""
-  probe_env = make_grasp_env(config.env.task, task_kwargs=OmegaConf.to_container(config.env.task_kwargs))
-  actor, critic, normalizer = build_agent(config, probe_env)
-  if checkpoint is None:
-    normalizer.set_physical_scales(*physical_statistics())
-  else:
-    state = load_checkpoint(checkpoint)
-    actor.load_state_dict(state["actor"])
-    critic.load_state_dict(state["critic"])
-  return actor, critic
-
-
-def _check_same_networks(config, state, path):
-  """A checkpoint's networks must be the config's: else say what differs."""
-  saved = state["config"].get("network", {})
-  wanted = OmegaConf.to_container(config.network)
-  differs = {key: (saved.get(key), wanted[key]) for key in ("hidden", "activation")
-             if saved.get(key) != wanted[key]}
-  if differs:
-    detail = "; ".join(f"network.{k}: checkpoint {a}, config {b}" for k, (a, b) in differs.items())
-    raise ValueError(f"checkpoint {path} was written by another network ({detail})")
 
 
 def _torchrl_update(loss_module, optimizer, buffer, data, epochs, updates_per_epoch, max_grad_norm):
@@ -318,7 +161,7 @@ def train(config, resume=False, progress=True):
   checkpoint_path = out / CHECKPOINT_NAME
   if resume and checkpoint_path.exists():
     state = load_checkpoint(checkpoint_path)
-    _check_same_networks(config, state, checkpoint_path)
+    check_same_networks(config, state, checkpoint_path)
     actor.load_state_dict(state["actor"])
     critic.load_state_dict(state["critic"])
     optimizer.load_state_dict(state["optimizer"])
@@ -328,7 +171,7 @@ def train(config, resume=False, progress=True):
     # Fine-tuning: a new run (its own iterations, frames, optimiser) that
     # starts from another run's actor, critic and normaliser.
     state = load_checkpoint(config.init_from)
-    _check_same_networks(config, state, config.init_from)
+    check_same_networks(config, state, config.init_from)
     actor.load_state_dict(state["actor"])
     critic.load_state_dict(state["critic"])
   else:
@@ -373,7 +216,7 @@ def train(config, resume=False, progress=True):
         continue
       # A fresh collector per stage (and per resumed run) resets its worlds,
       # seeded past the episodes already drawn; no episode spans two collectors.
-      collector = _collector(config, actor, stage_end - frames,
+      collector = make_collector(config, actor, stage_end - frames,
                              int(config.seed) + 1000 * (iteration + 1), stage_kwargs)
       tracker = EpisodeTracker()
       start = time.perf_counter()

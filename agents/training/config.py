@@ -7,13 +7,13 @@ import pathlib
 import yaml
 from omegaconf import OmegaConf
 
-CONFIG_DIR = pathlib.Path(__file__).resolve().parent / "configs"
+CONFIG_DIR = pathlib.Path(__file__).resolve().parents[1] / "configs"
 DEFAULT_CONFIG = CONFIG_DIR / "ppo_grasp.yaml"
 
 
 # Sections whose keys are open: any task kwarg (reward_weights, beta, ...) may
 # be added by a variant config or on the command line; the task checks them.
-# So are the task kwargs of each curriculum stage (agents/curriculum.py).
+# So are the task kwargs of each curriculum stage (agents/training/curriculum.py).
 OPEN_SECTIONS = ("env.task_kwargs",)
 
 

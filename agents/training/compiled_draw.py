@@ -18,7 +18,7 @@ float32 round-off for the same noise (``tests/test_compiled_draw.py``), not
 bit for bit. PPO scores the recorded action with the actor itself, so the
 ratio of the first epoch is 1 within that round-off.
 
-Networks of :func:`agents.networks.build_networks` with any hidden sizes and
+Networks of :func:`agents.training.networks.build_networks` with any hidden sizes and
 a tanh, ReLU or ELU activation are supported; another network is
 refused with the reason (TypeError).
 """
@@ -30,8 +30,8 @@ import numpy as np
 import torch
 from torchrl.modules import MLP
 
-from agents.networks import CLIP, ObservationNormalizer, mlp_layers
-from agents.sampling_policy import LOG_SQRT_TWO_PI, LOG_TWO
+from agents.training.networks import CLIP, ObservationNormalizer, mlp_layers
+from agents.training.sampling_policy import LOG_SQRT_TWO_PI, LOG_TWO
 
 _ACTIVATION_CODES = {"tanh": 0, None: 0, "relu": 1, "elu": 2}  # None: one layer, unused
 _CLIP = float(CLIP)
@@ -142,8 +142,8 @@ class CompiledDraw:
   """:meth:`SamplingPolicy.sample` for NumPy observations in one compiled call.
 
   Args:
-    policy: a :class:`~agents.sampling_policy.SamplingPolicy` of a network
-      made by :func:`agents.networks.build_networks`.
+    policy: a :class:`~agents.training.sampling_policy.SamplingPolicy` of a network
+      made by :func:`agents.training.networks.build_networks`.
 
   Calling it with an (N, inputs) observation array returns (loc, scale,
   action, log_prob) as float32 arrays of shapes (N, A), (N, A), (N, A), (N,);

@@ -33,7 +33,7 @@ class LeanClipPPOLoss(nn.Module):
 
   Args:
     actor: a ``ProbabilisticActor`` over a ``TanhNormal`` (as
-      :func:`agents.networks.build_networks` makes).
+      :func:`agents.training.networks.build_networks` makes).
     critic: its ``ValueOperator``.
     clip_epsilon, entropy_coeff, critic_coeff, normalize_advantage: as ClipPPOLoss.
   """
@@ -58,7 +58,7 @@ class LeanClipPPOLoss(nn.Module):
     self._normalize_advantage = bool(normalize_advantage)
 
   # Settings and networks, for an update that computes the same losses otherwise
-  # (agents.analytic_update).
+  # (agents.training.analytic_update).
 
   @property
   def policy_network(self):

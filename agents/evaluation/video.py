@@ -8,6 +8,7 @@ import pathlib
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import imageio.v2 as imageio  # noqa: E402
+import numpy as np  # noqa: E402
 
 
 class VideoRecorder:
@@ -47,4 +48,23 @@ class VideoRecorder:
       for frame in self.frames:
         writer.append_data(frame)
     os.replace(tmp, path)  # A killed run leaves no half-written video behind.
+    return path
+
+  def save_strip(self, path, count=6, seconds=None):
+    """Writes ``count`` frames side by side as one image (PNG), evenly spaced
+    from the first frame to the one at ``seconds`` into the episode (default:
+    the last frame); returns the path."""
+    if count < 1:
+      raise ValueError(f"a strip needs at least one frame, got {count}")
+    if not self.frames:
+      raise ValueError("no frames recorded")
+    last = len(self.frames) - 1
+    if seconds is not None:
+      last = min(last, int(round(seconds * self.fps)))
+    picks = np.linspace(0, last, count).round().astype(int)
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".partial" + path.suffix)
+    imageio.imwrite(tmp, np.concatenate([self.frames[k] for k in picks], axis=1), format="png")
+    os.replace(tmp, path)
     return path

@@ -14,14 +14,14 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.checkpoint import CheckpointError, load_checkpoint
-from agents.networks import build_networks
-from agents.scripted import ScriptedGrasper
+from agents.training.checkpoint import CheckpointError, load_checkpoint
+from agents.training.networks import build_networks
+from agents.evaluation.scripted import ScriptedGrasper
 from graspsuite.tasks.grasp import flat_policy_observation
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
 # The checkpoint shipped with the repository (see docs/training.md).
-SHIPPED_CHECKPOINT = pathlib.Path(__file__).resolve().parent / "checkpoints" / "ppo_grasp.pt"
+SHIPPED_CHECKPOINT = pathlib.Path(__file__).resolve().parents[1] / "checkpoints" / "ppo_grasp.pt"
 POLICY_KINDS = ("trained", "scripted", "random")
 
 

@@ -77,8 +77,8 @@ def run_weight_stages(run_dir):
   if not checkpoint.is_file():
     return [(math.inf, RewardWeights())]
   from omegaconf import OmegaConf  # pylint: disable=import-outside-toplevel
-  from agents.checkpoint import load_checkpoint  # pylint: disable=import-outside-toplevel
-  from agents.curriculum import stages  # pylint: disable=import-outside-toplevel
+  from agents.training.checkpoint import load_checkpoint  # pylint: disable=import-outside-toplevel
+  from agents.training.curriculum import stages  # pylint: disable=import-outside-toplevel
   config = OmegaConf.create(load_checkpoint(checkpoint)["config"])
   config.setdefault("env", {}).setdefault("task_kwargs", {})
   return weight_stages(stages(config, total_frames=math.inf))
@@ -142,7 +142,7 @@ def plot_learning_curve(csv_path, png_path, weights=None):
   return png_path
 
 
-@reports_bad_input("python -m agents.training_log")
+@reports_bad_input("python -m agents.training.log")
 def main(argv=None):
   """Draws the learning curve of a (possibly still running or killed) run."""
   import argparse  # pylint: disable=import-outside-toplevel

@@ -7,7 +7,7 @@ on every row and metric asked for and the mean over seeds (a markdown table),
 and draws one panel per row: every seed's rate as a dot and the variant's
 mean as a bar, so the seed-to-seed spread stays in view.
 
-    python -m agents.compare \\
+    python -m agents.experiments.compare \\
         --variant "contact first" outputs/cf_s0/eval_arm outputs/cf_s1/eval_arm \\
         --variant "point counting" outputs/points_s0/eval_arm outputs/points_s1/eval_arm \\
         --rows static dynamic_regrasp --png docs/images/comparison.png
@@ -24,7 +24,7 @@ trials, lift, shake_12, shake_15``; a rate not recorded is left empty), and
 (its variants in the order they first appear, or those named by
 ``--labels``):
 
-    python -m agents.compare --csv docs/comparisons_arm.csv --png docs/images/comparisons_arm.png
+    python -m agents.experiments.compare --csv docs/comparisons_arm.csv --png docs/images/comparisons_arm.png
 """
 
 from __future__ import annotations
@@ -218,14 +218,14 @@ def _parse_variants(argv):
   return groups, rest
 
 
-@reports_bad_input("python -m agents.compare")
+@reports_bad_input("python -m agents.experiments.compare")
 def main(argv=None):
   """Prints the comparison table of training variants and draws its plot."""
   import sys  # pylint: disable=import-outside-toplevel
   argv = sys.argv[1:] if argv is None else list(argv)
   groups, rest = _parse_variants(argv)
   parser = argparse.ArgumentParser(
-      prog="python -m agents.compare", description=__doc__.splitlines()[0],
+      prog="python -m agents.experiments.compare", description=__doc__.splitlines()[0],
       epilog="--variant LABEL EVALUATION [EVALUATION ...] (two or more times): a variant's "
              "label and its runs' evaluation folders")
   parser.add_argument("--rows", nargs="+", default=["static", "dynamic_regrasp"])

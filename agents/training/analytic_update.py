@@ -4,7 +4,7 @@ With this suite's 64x64 networks a minibatch step of ClipPPOLoss with
 autograd is about a hundred small torch operations forward and as many
 backward, each costing more in dispatch than in arithmetic
 (``python benchmarks/ppo_update.py``). The losses
-(:class:`agents.ppo_loss.LeanClipPPOLoss`, ClipPPOLoss's on plain tensors)
+(:class:`agents.training.ppo_loss.LeanClipPPOLoss`, ClipPPOLoss's on plain tensors)
 are simple enough to differentiate by hand:
 
 * the clipped surrogate ``-mean(min(r A, clip(r, 1-eps, 1+eps) A))`` with
@@ -32,7 +32,7 @@ sides, as autograd does. ``tests/test_analytic_update.py`` checks the losses
 and gradients against ``LeanClipPPOLoss`` with autograd and against
 ``ClipPPOLoss`` on fixed batches (float32 round-off: the sums run in another
 order), and a whole update's weights against autograd's.
-:class:`agents.compiled_update.CompiledUpdate`, the default
+:class:`agents.training.compiled_update.CompiledUpdate`, the default
 (``ppo.loss=compiled``), runs the same epochs in one numba call.
 
 There is no entropy bonus: the tanh-squashed Gaussian's entropy has no
@@ -45,8 +45,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from agents.networks import mlp_layers
-from agents.sampling_policy import LOG_SQRT_TWO_PI, squash_log_jacobian
+from agents.training.networks import mlp_layers
+from agents.training.sampling_policy import LOG_SQRT_TWO_PI, squash_log_jacobian
 
 _DERIVATIVES = {
     # d act / d pre-activation, from the pre-activation a and the output h,
@@ -95,7 +95,7 @@ class AnalyticUpdate:
   """The PPO update's epochs for ``loss_module`` with closed-form gradients.
 
   Args:
-    loss_module: a :class:`~agents.ppo_loss.LeanClipPPOLoss` (its actor,
+    loss_module: a :class:`~agents.training.ppo_loss.LeanClipPPOLoss` (its actor,
       critic, clip range, critic weight and advantage normalisation; its
       parameters are the optimiser's).
   """

@@ -15,7 +15,7 @@ import pickle
 
 import torch
 
-# What every graspsuite checkpoint holds (agents.ppo writes these and more).
+# What every graspsuite checkpoint holds (agents.training.loop writes these and more).
 REQUIRED_KEYS = ("actor", "config", "iteration", "frames")
 
 

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from agents.training.checkpoint import load_checkpoint
-from agents.training.config import CONFIG_DIR, load_config
+from agents.training.config import load_config
 from agents.training.curriculum import stages
 from agents.training.loop import train
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
@@ -21,24 +21,21 @@ STAGE_ONE = ("curriculum=[{until_frames: 400, task_kwargs: {reward_weights: {obj
 
 
 def test_stages_merge_each_stage_onto_the_task_kwargs():
-  config = load_config(CONFIG_DIR / "ppo_grasp_contact_first.yaml",
-                       ["collector.total_frames=960000"])
+  config = load_config(overrides=["collector.total_frames=960000"])
   (end_one, one), (end_two, two) = stages(config)
   assert (end_one, end_two) == (480000, 960000)
   assert one["reward_weights"] == {"obj_vel": -2.0} and two["reward_weights"] == {"obj_vel": -10.0}
   for kwargs in (one, two):  # the stage changes its key only
     assert kwargs["mount"] == "floating" and kwargs["lift_probability"] == 1.0
-  # The default config has the same stages; a stage past the run's end is
-  # cut there; no curriculum: one stage.
+  # A stage past the run's end is cut there; no curriculum: one stage.
   assert [end for end, _ in stages(load_config())] == [480000, 20000000]
-  short = load_config(CONFIG_DIR / "ppo_grasp_contact_first.yaml", ["collector.total_frames=1000"])
+  short = load_config(overrides=["collector.total_frames=1000"])
   assert [end for end, _ in stages(short)] == [1000]
   assert [end for end, _ in stages(load_config(overrides=["curriculum=[]"]))] == [20000000]
 
 
 def test_the_command_line_reaches_into_a_stage():
-  config = load_config(CONFIG_DIR / "ppo_grasp_contact_first.yaml",
-                       ["curriculum.0.until_frames=240000",
+  config = load_config(overrides=["curriculum.0.until_frames=240000",
                         "curriculum.0.task_kwargs.reward_weights.contact=1.0"])
   (end, kwargs), _ = stages(config)
   assert end == 240000 and kwargs["reward_weights"] == {"obj_vel": -2.0, "contact": 1.0}

@@ -260,19 +260,21 @@ def test_every_config_loads(path):
   assert ("grasp", config.env.task) in suite.ALL_TASKS and int(config.collector.total_frames) > 0
 
 
-def _committed_run_configs():
-  """The configs that write under runs/ (each a run kept in the repository)."""
-  return sorted(path.name for path in CONFIG_DIR.glob("*.yaml")
-                if str(load_config(path).logging.output_dir).startswith("runs/"))
+RUNS = CONFIG_DIR.parents[1] / "runs"
 
 
-@pytest.mark.parametrize("config_name", _committed_run_configs())
-def test_each_committed_run_resumes_with_its_config(config_name):
-  # `python -m agents.train --resume --config C` continues runs/<name>: the
-  # config writes there, and its networks are those of the checkpoint.
-  from agents.training.agent import check_same_networks# pylint: disable=import-outside-toplevel
-  config = load_config(CONFIG_DIR / config_name)
-  run = CONFIG_DIR.parents[1] / config.logging.output_dir
-  assert run.parent.name == "runs" and (run / "README.md").exists()
-  checkpoint = run / "checkpoint.pt"
+@pytest.mark.parametrize("run", sorted(path.parent.name for path in RUNS.glob("*/config.yaml")))
+def test_each_committed_run_resumes_with_its_config(run):
+  # `python -m agents.train --resume --config runs/<name>/config.yaml`
+  # continues runs/<name>: the config writes there, and its networks are
+  # those of the checkpoint.
+  from agents.training.agent import check_same_networks  # pylint: disable=import-outside-toplevel
+  config = load_config(RUNS / run / "config.yaml")
+  assert str(config.logging.output_dir) == f"runs/{run}" and (RUNS / run / "README.md").exists()
+  checkpoint = RUNS / run / "checkpoint.pt"
   check_same_networks(config, load_checkpoint(checkpoint), checkpoint)
+
+
+def test_every_run_folder_has_its_config():
+  assert sorted(path.name for path in RUNS.iterdir() if path.is_dir()) == sorted(
+      path.parent.name for path in RUNS.glob("*/config.yaml"))

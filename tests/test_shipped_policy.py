@@ -40,21 +40,13 @@ def test_the_shipped_checkpoint_is_a_trained_run():
     TrainedPolicy(SHIPPED_CHECKPOINT.with_name("missing.pt"))
 
 
-def test_the_policies_shipped_before_are_kept_beside_it():
-  earlier = SHIPPED_CHECKPOINT.with_name("ppo_grasp_arm_finetune_it310.pt")
-  policy = TrainedPolicy(earlier)
-  assert (policy.iteration, policy.frames) == (310, 1_240_000)
-  assert TrainedPolicy(SHIPPED_CHECKPOINT).frames != policy.frames
+def test_the_policies_shipped_before_are_kept_in_its_chain():
   previous = TrainedPolicy(REPOSITORY / "runs/ppo_worlds16_s4_arm/iteration_00555.pt")
   assert (previous.iteration, previous.frames) == (555, 2_220_000)
   last = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30/checkpoint.pt")
   assert (last.iteration, last.frames) == (200, 800_000)
   before = TrainedPolicy(REPOSITORY / "runs/ppo_objvel30_long/iteration_00400.pt")
   assert (before.iteration, before.frames) == (400, 1_600_000)
-  # Its fine-tune on the aluminium cube, tried and not shipped (it lifts the
-  # unseen objects less often), is kept for comparison.
-  tuned = TrainedPolicy(REPOSITORY / "runs/ppo_aluminium_cube/iteration_00100.pt")
-  assert (tuned.iteration, tuned.frames) == (100, 400_000)
   # The shipped file is iteration 400 of runs/ppo_objvel60, committed there.
   same_run = REPOSITORY / "runs/ppo_objvel60/iteration_00400.pt"
   assert SHIPPED_CHECKPOINT.read_bytes() == same_run.read_bytes()

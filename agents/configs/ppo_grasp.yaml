@@ -1,10 +1,10 @@
 # PPO on grasp/train, the paper's training distribution, with the recipe of
 # docs/training.md: the floating mount, every episode going on into the lift
 # and a 5 s hold, p_objVel weighted -2 for the first 480 k frames and -10
-# after (contact first). The shipped policy's run had -10 throughout
-# (ppo_grasp_floating_lift.yaml); ppo_grasp_paper.yaml is the paper's
-# literal set-up. Every field can be
-# overridden from the command line, e.g.
+# after (contact first). The shipped policy's first link is this config with
+# seed 4 (runs/ppo_worlds16_s4/config.yaml); ppo_grasp_paper.yaml is the
+# paper's literal set-up. Every field can be overridden from the command
+# line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
@@ -28,7 +28,7 @@ env:
 # Stages of task kwargs by frame count (agents/training/curriculum.py). Contact
 # first: p_objVel at the paper's -2 until the hand has learned to touch the
 # cube, then -10 (above); with -10 from the start two of four seeds never
-# touched it in 960 k frames, with this stage all four lift (docs/training.md,
+# touched it in 960 k frames, with this stage all four lift (docs/log.md,
 # "How much the seed matters"). A fine-tune (init_from) sets curriculum=[].
 curriculum:
   - until_frames: 480000
@@ -40,7 +40,7 @@ collector:
   kind: lean                # lean (agents/training/lean_collector.py: multisync's batches bit for bit with draw=torch, faster) | multisync (TorchRL's, the reference) | single (one process: debugging) | ray (a cluster)
   ray_address: ""           # ray only: a cluster address for ray.init; empty: a local Ray instance
   workers: 2                # processes
-  envs_per_worker: 16       # environments stepped together in each process (8 before: 16 collects faster and learned as well or better, docs/training.md)
+  envs_per_worker: 16       # environments stepped together in each process (8 before: 16 collects faster and learned as well or better, docs/log.md)
   draw: compiled            # lean only: the workers' action draw: compiled (agents/training/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   total_frames: 20000000

@@ -4,7 +4,7 @@ A config's ``curriculum`` lists stages, each ``{until_frames: N, task_kwargs:
 {...}}``: until the run has collected N frames its environments take the
 stage's task kwargs merged onto ``env.task_kwargs``; after the last stage,
 ``env.task_kwargs`` alone. For example the contact-first recipe
-(agents/configs/ppo_grasp_contact_first.yaml) weighs p_objVel -2 for the
+(the default, agents/configs/ppo_grasp.yaml) weighs p_objVel -2 for the
 first 480 k frames and -10 after::
 
     curriculum:

@@ -22,7 +22,7 @@ the same noise and computes the same numbers in one compiled call per step
 (:mod:`agents.training.compiled_draw`), within float32 round-off of the actor's;
 contacts amplify a difference in the last bit, so its trajectories part
 from the bit-for-bit ones sooner or later (a run is another draw of its
-seed; docs/training.md compares their learning).
+seed; docs/log.md compares their learning).
 
 The policy's parameters live in shared memory: :meth:`update_policy_weights_`
 copies the learner's weights there, and each worker copies them into its own

@@ -64,7 +64,7 @@ def _use_numbas_thread_pool():
   An OpenMP launch sets the calling thread's OpenMP thread count, which torch
   shares (a process that set torch to one thread found two after a physics
   call), and OpenMP's spinning threads lose 2.3-2.7x when the cores are busy
-  (16 worlds on 2 loaded cores; docs/performance.md)."""
+  (16 worlds on 2 loaded cores; docs/log.md)."""
   if numba.config.THREADING_LAYER == "default":  # NUMBA_THREADING_LAYER unset
     numba.config.THREADING_LAYER = "workqueue"
 
@@ -113,7 +113,7 @@ class MultiWorldStepper:
     With one thread the worlds are stepped in the calling thread
     (:meth:`advance_serial`): handing one thread's work to numba's pool costs
     10-20 us a world-step, 10-15 % of calm physics, in a process whose
-    other core is busy or idle alike (docs/performance.md)."""
+    other core is busy or idle alike (docs/log.md)."""
     if self.threads == 1:
       return self.advance_serial(worlds)
     _use_numbas_thread_pool()

@@ -55,7 +55,7 @@ DEFAULT_BETA = 0.8
 # policy driving the fingers; "policy" keeps the policy's v_x, v_y and yaw
 # rate acting. The policy's state has no hand position in the workspace, so
 # under "policy" a small constant velocity bias walks a held object out of
-# the workspace over the 30 s of lift and shake tests (docs/training.md).
+# the workspace over the 30 s of lift and shake tests (docs/log.md).
 TEST_HAND_MOTIONS = ("robot", "policy")
 # How r_contact (n_con) and p_collision (n_c) count contacts with the object.
 # "regions": the hand's sensing regions that touch it, at most 7 inner (palm
@@ -67,7 +67,7 @@ CONTACT_COUNTS = ("regions", "points")
 # Training only: the share of episodes that go on after the grasp phase into
 # the lift (1 s) and a short hold, so that the policy experiences the lift it
 # is evaluated on. The paper's learning path is the 400-step grasp phase alone
-# (lift_probability 0, the default); docs/training.md says why and measures.
+# (lift_probability 0, the default); docs/log.md says why and measures.
 TRAIN_HOLD_STEPS = 100  # default: 2 s of hold after the 1 s lift
 # A stable grasp, for the recovery time: pads of F3 and of F1 or F2 touch the
 # object (opposition) and the object moves slower than this.

@@ -1,7 +1,15 @@
-# The full config of the latest checkpoint (iteration 600, 2400000 frames).
-seed: 0
+# The arm fine-tune of the seed-4 16-world run, as the shipped recipe
+# fine-tunes its floating run: a new run from the weights and normaliser of
+# runs/ppo_worlds16_s4/checkpoint.pt on the arm mount, at a lower step size,
+# p_objVel -10 throughout. runs/ppo_worlds16_s4_arm/README.md lists its
+# stretches and evaluations.
+#
+# The whole config this run trained with (its checkpoint's), so that
+#   python -m agents.train --resume --config runs/ppo_worlds16_s4_arm/config.yaml
+# continues it. (ppo_grasp_worlds16_s4_arm.yaml in agents/configs/ before the configs moved here.)
+seed: 4
 torch_threads: 1
-init_from: agents/checkpoints/ppo_grasp.pt
+init_from: runs/ppo_worlds16_s4/checkpoint.pt
 env:
   task: train
   backend: batched
@@ -13,14 +21,12 @@ env:
     train_hold_steps: 250
     reward_weights:
       obj_vel: -10.0
-    beta: 0.5
 curriculum: []
 collector:
   kind: lean
   ray_address: ''
   workers: 2
-  envs_per_worker: 8
-  overlap: false
+  envs_per_worker: 16
   draw: compiled
   frames_per_batch: 4000
   total_frames: 2400000
@@ -46,9 +52,7 @@ ppo:
   normalize_advantage: true
   reward_scale: 0.01
   loss: compiled
-  decoupled: false
-  compile: false
 logging:
-  output_dir: runs/ppo_shipped_regrasp
+  output_dir: runs/ppo_worlds16_s4_arm
   checkpoint_every: 5
   tensorboard: false

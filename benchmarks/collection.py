@@ -157,7 +157,7 @@ def main():
     print(f"{name:18s} {np.median(rates[name]):9.0f} {np.median(ratios[name]):21.2f} "
           f"  ({min(ratios[name]):.2f}-{max(ratios[name]):.2f})")
   # One PPO iteration of the default config, split into collection and update.
-  from agents.training.loop import train# pylint: disable=import-outside-toplevel
+  from agents.training.loop import train  # pylint: disable=import-outside-toplevel
   import tempfile  # pylint: disable=import-outside-toplevel
   import csv  # pylint: disable=import-outside-toplevel
   with tempfile.TemporaryDirectory() as out:

@@ -31,11 +31,11 @@ from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
+from agents.training.agent import make_agent
 from agents.training.analytic_update import AnalyticUpdate
 from agents.training.compiled_update import CompiledUpdate
 from agents.training.config import load_config
 from agents.training.loop import _torchrl_update
-from agents.training.agent import make_agent
 from agents.training.ppo_loss import LeanClipPPOLoss
 from agents.training.sampling_policy import SamplingPolicy
 from agents.training.torchrl_env import make_grasp_env

@@ -45,10 +45,10 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from agents.training.config import load_config
 from agents.evaluation.policies import SHIPPED_CHECKPOINT
-from agents.training.collectors import make_collector
 from agents.training.agent import make_agent
+from agents.training.collectors import make_collector
+from agents.training.config import load_config
 from agents.training.loop import train
 from agents.training.sampling_policy import SamplingPolicy
 from graspsuite.batched import BatchedGraspEnvironment

@@ -38,8 +38,8 @@ import numpy as np
 import torch
 
 import agents.training.loop as ppo_module
-from agents.training.config import load_config
 from agents.training.agent import make_agent
+from agents.training.config import load_config
 from agents.training.loop import train
 from training_backend import raw_rate, record_states
 

@@ -28,9 +28,9 @@ from omegaconf import OmegaConf
 from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from agents.training.agent import make_agent
 from agents.training.config import load_config
 from agents.training.lean_collector import DRAWS, _WorkerLoop, empty_batch, make_draw
-from agents.training.agent import make_agent
 from agents.training.sampling_policy import SamplingPolicy
 from agents.training.torchrl_env import make_grasp_env
 from graspsuite.batched.environment import STEP_PARTS

@@ -37,9 +37,9 @@ def measure(method, collectors):
   """Seconds to the first batch of each collector, built in this process."""
   import torch  # pylint: disable=import-outside-toplevel
   from torch import multiprocessing  # pylint: disable=import-outside-toplevel
-  from agents.training import lean_collector# pylint: disable=import-outside-toplevel
+  from agents.training import lean_collector  # pylint: disable=import-outside-toplevel
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
-  from agents.training.agent import make_agent# pylint: disable=import-outside-toplevel
+  from agents.training.agent import make_agent  # pylint: disable=import-outside-toplevel
   from agents.training.sampling_policy import SamplingPolicy  # pylint: disable=import-outside-toplevel
   if method == "spawn":
     lean_collector.worker_context = lambda: multiprocessing.get_context("spawn")

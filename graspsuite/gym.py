@@ -14,8 +14,8 @@ render size go to the task (:func:`graspsuite.suite.load`'s task kwargs).
 * action: ``Box`` in the paper's units, (v_x, v_y [m/s], yaw rate [rad/s],
   tau_F1, tau_F2, tau_F3 [N m]), bounds +-1, +-1, +-1, +-2.
 * observation: the paper's state as one flat ``Box`` of 17 float32 numbers in
-  :data:`OBSERVATION_LAYOUT` order: object position in the hand frame (3, m),
-  hand yaw (1, rad), proximal finger angles (3, rad), fingertip distances to
+  :data:`~graspsuite.tasks.grasp.POLICY_OBSERVATION_LAYOUT` order: object
+  position in the hand frame (3, m), hand yaw (1, rad), proximal finger angles (3, rad), fingertip distances to
   the nearest observed key point (3, m), inner contact forces (7, N: palm,
   then proximal and distal pad of F1, F2, F3); ``dict_observation=True``
   gives the same numbers as a ``Dict`` by name.
@@ -42,7 +42,6 @@ from graspsuite.tasks.grasp import POLICY_OBSERVATION_LAYOUT
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
 MOUNTS = ("arm", "floating")
-OBSERVATION_LAYOUT = POLICY_OBSERVATION_LAYOUT
 CAMERAS = ("front", "side", "top")
 
 
@@ -68,15 +67,17 @@ class GraspGymEnv(gymnasium.Env):
     self._camera = camera
     self._env = suite.load("grasp", task, task_kwargs=dict(task_kwargs, mount=mount))
     self._keys = self._env.task.policy_observation_keys
-    if tuple(k for k, _ in OBSERVATION_LAYOUT) != tuple(self._keys):
-      raise RuntimeError(f"observation layout {OBSERVATION_LAYOUT} does not match {self._keys}")
+    if tuple(k for k, _ in POLICY_OBSERVATION_LAYOUT) != tuple(self._keys):
+      raise RuntimeError(f"observation layout {POLICY_OBSERVATION_LAYOUT} does not match "
+                         f"{self._keys}")
     self.action_space = spaces.Box(ACTION_MINIMUM.astype(np.float32),
                                    ACTION_MAXIMUM.astype(np.float32), dtype=np.float32)
     if self._dict_observation:
       self.observation_space = spaces.Dict(collections.OrderedDict(
-          (key, spaces.Box(-np.inf, np.inf, (size,), np.float32)) for key, size in OBSERVATION_LAYOUT))
+          (key, spaces.Box(-np.inf, np.inf, (size,), np.float32))
+          for key, size in POLICY_OBSERVATION_LAYOUT))
     else:
-      size = sum(n for _, n in OBSERVATION_LAYOUT)
+      size = sum(n for _, n in POLICY_OBSERVATION_LAYOUT)
       self.observation_space = spaces.Box(-np.inf, np.inf, (size,), np.float32)
 
   @property

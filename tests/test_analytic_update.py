@@ -9,9 +9,9 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import ClipPPOLoss
 
 from agents.training.analytic_update import AnalyticUpdate
+from agents.training.loop import _torchrl_update
 from agents.training.networks import build_networks
 from agents.training.observation_scales import physical_statistics
-from agents.training.loop import _torchrl_update
 from agents.training.ppo_loss import LeanClipPPOLoss
 from agents.training.torchrl_env import make_grasp_env
 

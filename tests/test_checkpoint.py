@@ -6,8 +6,8 @@ import pickle
 import pytest
 import torch
 
-from agents.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from agents.evaluation.policies import SHIPPED_CHECKPOINT, TrainedPolicy
+from agents.training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 
 
 class _CreatesAFile:

@@ -43,15 +43,15 @@ def broken_yaml(tmp_path_factory):
     (("agents.train", "ppo.learning_rate=1"), "bad override"),
     (("agents.train", "ppo.lr=fast"), "ppo.lr takes a number"),
     (("agents.train", "--config", "no/such.yaml"), "no config at"),
-    (("agents.evaluation.protocol", "--checkpoint", "no/such.pt", "--trials", "1"), "no checkpoint at"),
-    (("agents.evaluation.protocol", "--policy", "scripted", "--trials", "0"), "--trials must be at least 1"),
-    (("agents.evaluation.render", "--task", "juggle"), "invalid choice: 'juggle'"),
-    (("agents.evaluation.render", "--policy", "scripted", "--prop", "banana", "--output",
+    (("agents.evaluate", "--checkpoint", "no/such.pt", "--trials", "1"), "no checkpoint at"),
+    (("agents.evaluate", "--policy", "scripted", "--trials", "0"), "--trials must be at least 1"),
+    (("agents.render", "--task", "juggle"), "invalid choice: 'juggle'"),
+    (("agents.render", "--policy", "scripted", "--prop", "banana", "--output",
       "/tmp/graspsuite_cli_test/x.mp4"), "unknown prop 'banana'"),
     (("agents.training.log", "no/such/run"), "no/such/run"),
-    (("agents.evaluation.demo", "--trials", "0"), "--trials must be at least 1"),
-    (("agents.evaluation.demo", "--policy", "scripted", "--mount", "wall"), "invalid choice: 'wall'"),
-    (("agents.evaluation.demo", "--checkpoint", "no/such.pt", "--no-video"), "no checkpoint at"),
+    (("agents.demo", "--trials", "0"), "--trials must be at least 1"),
+    (("agents.demo", "--policy", "scripted", "--mount", "wall"), "invalid choice: 'wall'"),
+    (("agents.demo", "--checkpoint", "no/such.pt", "--no-video"), "no checkpoint at"),
 ])
 def test_bad_input_ends_with_one_line_and_status_2(capsys, args, message):
   status, stderr = _main(capsys, *args)
@@ -85,7 +85,7 @@ def test_python_m_prints_the_one_line_and_nothing_else(broken_yaml):
 
 
 def test_a_garbage_checkpoint_is_named_before_any_worker_starts(capsys, garbage_checkpoint):
-  status, stderr = _main(capsys, "agents.evaluation.protocol", "--checkpoint", str(garbage_checkpoint),
+  status, stderr = _main(capsys, "agents.evaluate", "--checkpoint", str(garbage_checkpoint),
                          "--trials", "1", "--workers", "2")
   assert status == 2
   assert f"not a graspsuite checkpoint ({garbage_checkpoint})" in stderr
@@ -95,7 +95,7 @@ def test_a_garbage_checkpoint_is_named_before_any_worker_starts(capsys, garbage_
 def test_an_output_folder_that_cannot_be_written_is_named(capsys, tmp_path):
   blocker = tmp_path / "a_file"
   blocker.write_text("")
-  status, stderr = _main(capsys, "agents.evaluation.protocol", "--policy", "scripted", "--trials", "1",
+  status, stderr = _main(capsys, "agents.evaluate", "--policy", "scripted", "--trials", "1",
                          "--output", str(blocker / "sub"))
   assert status == 2
   assert "cannot write to the output folder" in stderr.strip().splitlines()[-1]

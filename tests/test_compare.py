@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
-from agents.experiments import compare# pylint: disable=wrong-import-position
+from agents.experiments import compare  # pylint: disable=wrong-import-position
 
 
 def _evaluation(folder, rates, trials=20):

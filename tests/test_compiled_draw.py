@@ -5,12 +5,12 @@ import pytest
 import torch
 from torch import nn
 
-from agents.training.compiled_draw import CompiledDraw
-from agents.training.networks import build_networks
-from agents.training.observation_scales import physical_statistics
 from agents.evaluation.policies import SHIPPED_CHECKPOINT
 from agents.training.agent import make_agent
+from agents.training.compiled_draw import CompiledDraw
 from agents.training.config import load_config
+from agents.training.networks import build_networks
+from agents.training.observation_scales import physical_statistics
 from agents.training.sampling_policy import SamplingPolicy
 from agents.training.torchrl_env import GraspEnv
 

@@ -6,12 +6,12 @@ import imageio.v2 as imageio
 import numpy as np
 import pytest
 
-from agents.training.config import load_config
-from agents.evaluation.protocol import (UNSEEN_PROPS, evaluate, main, markdown_tables, recovery_curves,
-                             recovery_time_with_breaks, summarize)
-from agents.training.loop import train
+from agents.evaluation.protocol import (UNSEEN_PROPS, evaluate, main, markdown_tables,
+                                        recovery_curves, recovery_time_with_breaks, summarize)
 from agents.evaluation.render import render
 from agents.evaluation.video import VideoRecorder
+from agents.training.config import load_config
+from agents.training.loop import train
 from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
 from graspsuite.tasks.scenarios import TABLE_I_ROWS
 from tests.test_ppo import TINY

@@ -9,6 +9,7 @@ import graspsuite.gym  # noqa: E402  pylint: disable=wrong-import-position
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from graspsuite import suite  # noqa: E402
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_LAYOUT  # noqa: E402
 
 
 def test_one_id_per_task_and_mount():
@@ -38,7 +39,7 @@ def test_task_kwargs_pass_through_make_and_the_dict_observation_matches_the_flat
       suite.load("grasp", "static").task.prop.mass)
   a, _ = flat.reset(seed=4)
   b, _ = named.reset(seed=4)
-  np.testing.assert_array_equal(a, np.concatenate([b[k] for k, _ in graspsuite.gym.OBSERVATION_LAYOUT]))
+  np.testing.assert_array_equal(a, np.concatenate([b[k] for k, _ in POLICY_OBSERVATION_LAYOUT]))
 
 
 def test_seeded_resets_repeat_and_info_carries_the_terms_and_metrics():

@@ -11,11 +11,11 @@ pytest.importorskip("torchrl")
 from torchrl.collectors import MultiSyncCollector  # pylint: disable=wrong-import-position
 from torchrl.weight_update import SharedMemWeightSyncScheme  # pylint: disable=wrong-import-position
 
+from agents.training.agent import make_agent  # pylint: disable=wrong-import-position
 from agents.training.checkpoint import load_checkpoint  # pylint: disable=wrong-import-position
 from agents.training.config import load_config  # pylint: disable=wrong-import-position
 from agents.training.lean_collector import LeanCollector  # pylint: disable=wrong-import-position
-from agents.training.agent import make_agent
-from agents.training.loop import train# pylint: disable=wrong-import-position
+from agents.training.loop import train  # pylint: disable=wrong-import-position
 from agents.training.sampling_policy import SamplingPolicy  # pylint: disable=wrong-import-position
 from agents.training.torchrl_env import make_grasp_env  # pylint: disable=wrong-import-position
 from tests.test_ppo import TINY  # pylint: disable=wrong-import-position

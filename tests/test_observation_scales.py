@@ -5,7 +5,8 @@ import pytest
 import torch
 
 from agents.training.networks import CLIP, ObservationNormalizer
-from agents.training.observation_scales import OBSERVATION_LAYOUT, physical_statistics
+from agents.training.observation_scales import physical_statistics
+from graspsuite.tasks.grasp import POLICY_OBSERVATION_LAYOUT
 from agents.evaluation.scripted import ScriptedGrasper
 from graspsuite import suite
 
@@ -14,8 +15,8 @@ def test_layout_is_the_tasks_policy_state():
   env = suite.load("grasp", "static", seed=0)
   spec = env.observation_spec()
   keys = env.task.policy_observation_keys
-  assert tuple(k for k, _ in OBSERVATION_LAYOUT) == keys
-  assert [n for _, n in OBSERVATION_LAYOUT] == [int(np.prod(spec[k].shape)) for k in keys]
+  assert tuple(k for k, _ in POLICY_OBSERVATION_LAYOUT) == keys
+  assert [n for _, n in POLICY_OBSERVATION_LAYOUT] == [int(np.prod(spec[k].shape)) for k in keys]
 
 
 def test_log_compression_and_affine_map_on_known_values():

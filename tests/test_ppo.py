@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import torch
 
-from agents.training.checkpoint import load_checkpoint
-from agents.training.config import CONFIG_DIR, load_config
 from agents.evaluation.policies import TrainedPolicy
-from agents.training.loop import train
+from agents.training.checkpoint import load_checkpoint
 from agents.training.collectors import worker_props
+from agents.training.config import CONFIG_DIR, load_config
+from agents.training.loop import train
 from graspsuite import suite
 
 TINY = ["collector.kind=single", "collector.envs_per_worker=1", "collector.frames_per_batch=200",
@@ -136,7 +136,7 @@ def test_reward_scale_shrinks_the_critic_targets_not_the_logged_return(tmp_path)
 
 def test_episode_tracker_counts_episodes_ended_by_unstable_physics():
   from tensordict import TensorDict  # pylint: disable=import-outside-toplevel
-  from agents.training.loop import EpisodeTracker# pylint: disable=import-outside-toplevel
+  from agents.training.loop import EpisodeTracker  # pylint: disable=import-outside-toplevel
   envs, steps = 2, 3
   done = torch.zeros(envs, steps, 1, dtype=torch.bool)
   done[0, 1] = done[1, 2] = True
@@ -182,7 +182,7 @@ def test_two_ray_iterations_on_a_local_instance_with_two_workers(tmp_path, monke
       "collector.kind=ray", "collector.workers=2", "collector.total_frames=400",
       f"logging.output_dir={tmp_path}"])
   import ray  # pylint: disable=import-outside-toplevel
-  from agents.training.collectors import RAY_WEIGHT_SYNC_TIMEOUT, ray_init_config# pylint: disable=import-outside-toplevel
+  from agents.training.collectors import RAY_WEIGHT_SYNC_TIMEOUT, ray_init_config  # pylint: disable=import-outside-toplevel
   ray.init(**ray_init_config(config, workers=2))  # the instance training would start
   try:
     # The weight-sync rendezvous waits ten minutes, not TorchRL's 60 s, on the

@@ -6,9 +6,9 @@ from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import ClipPPOLoss
 
+from agents.training.agent import build_agent
 from agents.training.config import load_config
 from agents.training.observation_scales import physical_statistics
-from agents.training.agent import build_agent
 from agents.training.ppo_loss import LeanClipPPOLoss
 from agents.training.torchrl_env import make_grasp_env
 

@@ -4,8 +4,8 @@ import pathlib
 
 import pytest
 
-from agents.training.checkpoint import load_checkpoint
 from agents.evaluation.policies import SHIPPED_CHECKPOINT, TrainedPolicy
+from agents.training.checkpoint import load_checkpoint
 from graspsuite import suite
 
 REPOSITORY = pathlib.Path(__file__).resolve().parents[1]

@@ -11,8 +11,8 @@ import time
 import psutil
 import pytest
 
-from agents.training.checkpoint import load_checkpoint
 from agents.train import main as train_main
+from agents.training.checkpoint import load_checkpoint
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY_TRAIN = ["--no-progress", "collector.kind=lean", "collector.workers=2",
@@ -170,7 +170,7 @@ def test_sigkill_mid_run_then_resume_logs_every_iteration_once(tmp_path):
 
 
 def test_a_killed_evaluation_worker_is_reported_and_no_table_is_written(tmp_path):
-  process = _start("agents.evaluation.protocol", "--policy", "scripted", "--trials", "4", "--rows",
+  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "4", "--rows",
                    "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
   stderr, _ = _kill_a_worker(process, 120, lambda: time.sleep(1.0))
   assert process.returncode == 1, stderr
@@ -184,7 +184,7 @@ def test_ctrl_c_stops_an_evaluation_and_its_workers(tmp_path):
   # SIGINT, which the pool's workers ignore; SIGTERM goes through the same
   # handler (agents.cli.stop_on_signals), tested on training above.
   signum = signal.SIGINT
-  process = _start("agents.evaluation.protocol", "--policy", "scripted", "--trials", "20", "--rows",
+  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "20", "--rows",
                    "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
   try:
     _wait_for_workers(process, 2)
@@ -204,7 +204,7 @@ def test_ctrl_c_stops_an_evaluation_and_its_workers(tmp_path):
 
 
 def test_a_finished_evaluation_leaves_no_leaked_semaphores(tmp_path):
-  process = _start("agents.evaluation.protocol", "--policy", "scripted", "--trials", "1", "--rows",
+  process = _start("agents.evaluate", "--policy", "scripted", "--trials", "1", "--rows",
                    "static", "--workers", "2", "--no-plot", "--output", str(tmp_path))
   _, stderr = process.communicate(timeout=180)
   assert process.returncode == 0, stderr

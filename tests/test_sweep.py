@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("torchrl")
 
-from agents.experiments import sweep# pylint: disable=wrong-import-position
+from agents.experiments import sweep  # pylint: disable=wrong-import-position
 from tests.test_ppo import TINY  # pylint: disable=wrong-import-position
 
 ARGS = ["--frames", "200", "--rows", "static", "--arm-trials", "1", "--floating-trials", "1",

@@ -15,7 +15,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 def test_without_a_display_it_says_so_and_exits_2():
   env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-  result = subprocess.run([sys.executable, "-m", "agents.evaluation.view", "--task", "dynamic_regrasp",
+  result = subprocess.run([sys.executable, "-m", "agents.view", "--task", "dynamic_regrasp",
                            "--policy", "scripted"], cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=120, check=False)
   assert result.returncode == 2

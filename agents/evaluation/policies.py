@@ -14,9 +14,9 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from agents.evaluation.scripted import ScriptedGrasper
 from agents.training.checkpoint import CheckpointError, load_checkpoint
 from agents.training.networks import build_networks
-from agents.evaluation.scripted import ScriptedGrasper
 from graspsuite.tasks.grasp import flat_policy_observation
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 

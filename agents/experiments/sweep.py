@@ -62,7 +62,7 @@ def run_seed(folder, seed, args, progress):
   """Trains (or resumes, or skips) one seed's run and evaluates it; its folder."""
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
   from agents.evaluation.protocol import evaluate  # pylint: disable=import-outside-toplevel
-  from agents.training.loop import train# pylint: disable=import-outside-toplevel
+  from agents.training.loop import train  # pylint: disable=import-outside-toplevel
   run = folder / f"seed_{seed}"
   config = load_config(args.config, [f"seed={seed}", f"collector.total_frames={args.frames}",
                                      f"logging.output_dir={run}", *args.overrides])

@@ -21,7 +21,8 @@ def make_agent(config, checkpoint=None):
   """(actor, critic) of the config's networks for its training task: as a
   fresh run with the default normaliser (fixed physical scales) starts them,
   or with the actor, critic and normaliser saved in ``checkpoint``."""
-  probe_env = make_grasp_env(config.env.task, task_kwargs=OmegaConf.to_container(config.env.task_kwargs))
+  probe_env = make_grasp_env(config.env.task,
+                             task_kwargs=OmegaConf.to_container(config.env.task_kwargs))
   actor, critic, normalizer = build_agent(config, probe_env)
   if checkpoint is None:
     normalizer.set_physical_scales(*physical_statistics())

@@ -32,9 +32,9 @@ from agents.training.collectors import backend_kwargs, make_collector, training_
 from agents.training.compiled_update import CompiledUpdate
 from agents.training.curriculum import stages
 from agents.training.lean_collector import CollectorError
+from agents.training.log import TrainingLog, plot_learning_curve, weight_stages
 from agents.training.networks import collect_normalizer_statistics
 from agents.training.observation_scales import physical_statistics
-from agents.training.log import TrainingLog, plot_learning_curve, weight_stages
 from agents.training.ppo_loss import LeanClipPPOLoss
 from agents.training.torchrl_env import make_grasp_env
 from graspsuite.tasks.rewards import TERM_NAMES

@@ -38,11 +38,7 @@ PHYSICAL_SCALES = {
     "fingertip_distances": (False, 0.15, 0.15),
     "contact_forces": (True, 0.0, 2.0),
 }
-# The paper's state S = {X_r, theta, q, d, F}, as the task lays it out.
-OBSERVATION_LAYOUT = POLICY_OBSERVATION_LAYOUT
-
-
-def physical_statistics(layout=OBSERVATION_LAYOUT):
+def physical_statistics(layout=POLICY_OBSERVATION_LAYOUT):
   """(log_mask, loc, scale) tensors over the flat observation of ``layout``."""
   log_mask, loc, scale = [], [], []
   for key, size in layout:

@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test test-long test-other-cpu venv videos clean
+.PHONY: demo policy test test-long test-other-cpu venv videos clean
 
 venv: $(VENV)/.installed
 
@@ -19,6 +19,14 @@ $(VENV)/.installed: setup.cfg pyproject.toml
 # The shipped policy on dynamic re-grasp with the lift test: writes outputs/demo/demo.mp4 and results.json.
 demo: venv
 	$(PY) -m agents.demo --output outputs/demo
+
+# The recipe (agents/configs/ppo_grasp.yaml) from scratch on four seeds, each
+# seed's best.pt evaluated on the reporting seeds: runs/recipe_s<seed>/, docs/recipe/.
+# Resumable: run it again and it goes on where it stopped.
+# With YCB (default ../shared/ycb) a folder of the YCB meshes, also on them.
+YCB ?= ../shared/ycb
+policy: venv
+	$(PY) -m agents.experiments.recipe --seeds 0 1 2 3 $(if $(wildcard $(YCB)),--ycb-root $(YCB))
 
 # The shipped policy on each of the six scenarios of Table I, with the lift test
 # (320x240, 25 fps, seed 0): docs/videos/<scenario>.mp4.

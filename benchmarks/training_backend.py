@@ -91,8 +91,7 @@ def raw_rate(model, states, substeps=10):
 def collection_rate(config, actor, batches):
   """Frames/s of the config's collector over ``batches`` batches after the first."""
   frames = int(config.collector.frames_per_batch)
-  collector = make_collector(config, actor, frames * (batches + 1), seed=0,
-                         task_kwargs=OmegaConf.to_container(config.env.task_kwargs))
+  collector = make_collector(config, actor, frames * (batches + 1), seed=0)
   count, start = 0, None
   for i, data in enumerate(collector):
     if i == 0:

@@ -1,4 +1,4 @@
-"""Curriculum stages: task kwargs by frame count, checked and trained."""
+"""Curriculum stages: config fields by frame count, checked, trained and resumed."""
 
 import csv
 
@@ -8,7 +8,7 @@ import torch
 
 from agents.training.checkpoint import load_checkpoint
 from agents.training.config import load_config
-from agents.training.curriculum import stages
+from agents.training.curriculum import stages, task_kwargs_of
 from agents.training.loop import train
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 from tests.test_ppo import TINY
@@ -20,25 +20,54 @@ STAGED = TINY + ["env.task_kwargs.lift_probability=0.0", "collector.total_frames
 STAGE_ONE = ("curriculum=[{until_frames: 400, task_kwargs: {reward_weights: {obj_vel: -2.0}}}]")
 
 
-def test_stages_merge_each_stage_onto_the_task_kwargs():
+def test_the_default_config_is_the_recipe_in_stages():
+  recipe = stages(load_config())
+  assert [(stage.name, stage.end) for stage in recipe] == [
+      ("contact", 480000), ("floating", 4800000), ("arm", 7000000), ("objvel30", 9400000),
+      ("final", 11000000)]
+  assert [task_kwargs_of(stage)["mount"] for stage in recipe] == ["floating"] * 2 + ["arm"] * 3
+  assert [task_kwargs_of(stage)["reward_weights"]["obj_vel"] for stage in recipe] == [
+      -2.0, -10.0, -10.0, -30.0, -60.0]
+  assert [stage.config.ppo.lr for stage in recipe] == [3.0e-4] * 2 + [1.0e-4] * 3
+  assert [stage.config.selection.every for stage in recipe] == [0, 0, 0, 100, 100]
+  for stage in recipe:  # a stage changes its own keys only
+    assert task_kwargs_of(stage)["lift_probability"] == 1.0
+    assert "curriculum" not in stage.config
+
+
+def test_stages_merge_each_stage_onto_the_config():
   config = load_config(overrides=["collector.total_frames=960000"])
-  (end_one, one), (end_two, two) = stages(config)
-  assert (end_one, end_two) == (480000, 960000)
-  assert one["reward_weights"] == {"obj_vel": -2.0} and two["reward_weights"] == {"obj_vel": -10.0}
-  for kwargs in (one, two):  # the stage changes its key only
-    assert kwargs["mount"] == "floating" and kwargs["lift_probability"] == 1.0
-  # A stage past the run's end is cut there; no curriculum: one stage.
-  assert [end for end, _ in stages(load_config())] == [480000, 20000000]
+  one, two = stages(config)  # a stage past the run's end is cut there, and the last
+  assert (one.end, two.end) == (480000, 960000) and two.name == "floating"
+  assert task_kwargs_of(one)["reward_weights"] == {"obj_vel": -2.0}
   short = load_config(overrides=["collector.total_frames=1000"])
-  assert [end for end, _ in stages(short)] == [1000]
-  assert [end for end, _ in stages(load_config(overrides=["curriculum=[]"]))] == [20000000]
+  assert [stage.end for stage in stages(short)] == [1000]
+  # No curriculum: one stage, the config itself.
+  only, = stages(load_config(overrides=["curriculum=[]"]))
+  assert only.end == 11000000 and task_kwargs_of(only)["mount"] == "arm"
+
+
+def test_a_stage_changes_any_config_field():
+  config = load_config(overrides=[
+      "curriculum=[{until_frames: 1000, name: floating, env: {task_kwargs: {mount: floating}, "
+      "props: [cube, can]}, ppo: {lr: 1.0e-3, epochs: 3}, collector: {frames_per_batch: 200}}]",
+      "env.task_kwargs.mount=arm"])
+  first, last = stages(config)
+  assert (first.name, last.name) == ("floating", "final")
+  assert task_kwargs_of(first)["mount"] == "floating" and task_kwargs_of(last)["mount"] == "arm"
+  assert list(first.config.env.props) == ["cube", "can"] and last.config.env.props is None
+  assert (first.config.ppo.lr, first.config.ppo.epochs) == (1.0e-3, 3)
+  assert (last.config.ppo.lr, last.config.ppo.epochs) == (1.0e-4, 10)
+  assert first.config.collector.frames_per_batch == 200
+  assert first.config.ppo.gamma == last.config.ppo.gamma == 0.99  # the rest is the config's
 
 
 def test_the_command_line_reaches_into_a_stage():
   config = load_config(overrides=["curriculum.0.until_frames=240000",
-                        "curriculum.0.task_kwargs.reward_weights.contact=1.0"])
-  (end, kwargs), _ = stages(config)
-  assert end == 240000 and kwargs["reward_weights"] == {"obj_vel": -2.0, "contact": 1.0}
+                                  "curriculum.0.task_kwargs.reward_weights.contact=1.0"])
+  stage = stages(config)[0]
+  assert stage.end == 240000
+  assert task_kwargs_of(stage)["reward_weights"] == {"obj_vel": -2.0, "contact": 1.0}
 
 
 @pytest.mark.parametrize("curriculum, match", [
@@ -48,6 +77,9 @@ def test_the_command_line_reaches_into_a_stage():
     ("[{until_frames: 0}]", "above 0"),
     ("[{until_frames: 1.5}]", "integer"),
     ("[3]", "mapping"),
+    ("[{until_frames: 100, network: {hidden: [8]}}]", "unknown keys \\['network'\\]"),
+    ("[{until_frames: 100, collector: {total_frames: 5}}]", "cannot change"),
+    ("[{until_frames: 100, ppo: {lrr: 0.1}}]", "lrr"),
 ])
 def test_malformed_curricula_say_what_is_wrong(curriculum, match):
   with pytest.raises(ValueError, match=match):
@@ -72,7 +104,7 @@ def test_each_stage_trains_with_its_own_reward_weights(tmp_path):
         progress=False)
   rows = _rows(tmp_path)
   assert [int(row["frames"]) for row in rows] == [400, 800]
-  for row, obj_vel in zip(rows, (-2.0, -10.0)):
+  for row, obj_vel in zip(rows, (-2.0, -60.0)):
     terms = np.array([float(row[f"term_{name}"]) for name in TERM_NAMES])
     weights = RewardWeights.from_mapping({"obj_vel": obj_vel}).as_array()
     np.testing.assert_allclose(float(row["episode_return"]), weights @ terms, rtol=1e-4)
@@ -94,3 +126,67 @@ def test_a_staged_run_is_its_stages_trained_with_resume(tmp_path):
     torch.testing.assert_close(one["actor"][key], two["actor"][key], rtol=0, atol=0, msg=key)
   assert [r["episode_return"] for r in _rows(staged)] == [r["episode_return"]
                                                           for r in _rows(two_commands)]
+
+
+def test_a_stage_switch_carries_the_run_over_with_the_stages_own_fields(tmp_path, monkeypatch):
+  # Stage one: the floating mount, 200-frame batches, lr 1e-3, one epoch;
+  # then the arm, 400-frame batches, the config's lr 3e-4 and two epochs.
+  from agents.training import loop  # pylint: disable=import-outside-toplevel
+  seen, made = [], []
+  update_call, make = loop._Update.__call__, loop.make_collector  # pylint: disable=protected-access
+
+  def recording_update(self, optimizer, data):
+    frames = data.numel()
+    losses = update_call(self, optimizer, data)
+    seen.append((optimizer.param_groups[0]["lr"], int(self.ppo.epochs), frames,
+                 id(optimizer.state[next(iter(optimizer.state))]["exp_avg"])))
+    return losses
+
+  def recording_make(config, *args):
+    made.append(config.env.task_kwargs.mount)
+    return make(config, *args)
+
+  monkeypatch.setattr(loop._Update, "__call__",  # pylint: disable=protected-access
+                      recording_update)
+  monkeypatch.setattr(loop, "make_collector", recording_make)
+  stage = ("curriculum=[{until_frames: 400, env: {task_kwargs: {mount: floating}}, "
+           "ppo: {lr: 1.0e-3, epochs: 1}, collector: {frames_per_batch: 200}}]")
+  train(load_config(overrides=TINY + [stage, "env.task_kwargs.mount=arm",
+                                      "collector.frames_per_batch=400",
+                                      "collector.total_frames=1200",
+                                      "env.task_kwargs.lift_probability=0.0",
+                                      f"logging.output_dir={tmp_path}"]), progress=False)
+  assert made == ["floating", "arm"]  # new worlds for the arm
+  assert [(lr, epochs, frames) for lr, epochs, frames, _ in seen] == [
+      (1.0e-3, 1, 200), (1.0e-3, 1, 200), (3.0e-4, 2, 400), (3.0e-4, 2, 400)]
+  assert len({moments for *_, moments in seen}) == 1  # one optimiser state throughout
+  state = load_checkpoint(tmp_path / "checkpoint.pt")
+  # Adam's steps: 1 epoch x 2 minibatches twice, then 2 epochs x 4 minibatches twice.
+  assert state["frames"] == 1200 and state["iteration"] == 4
+  steps = {int(s["step"]) for s in state["optimizer"]["state"].values()}
+  assert steps == {2 * 2 + 2 * 8} and state["optimizer"]["param_groups"][0]["lr"] == 3.0e-4
+
+
+def _progress(out):
+  with open(out / "progress.csv", newline="") as handle:
+    return [{k: v for k, v in row.items() if k not in ("fps", "collect_seconds", "update_seconds")}
+            for row in csv.DictReader(handle)]
+
+
+def test_a_run_resumed_inside_a_stage_repeats_the_unstopped_run(tmp_path):
+  # Collectors restart every 2 iterations; stopped at iteration 4, inside the
+  # second stage, and resumed, the run gives the unstopped run's iterations.
+  common = STAGED + [STAGE_ONE, "collector.restart_every=2", "collector.total_frames=1200"]
+  whole, stopped = tmp_path / "whole", tmp_path / "stopped"
+  train(load_config(overrides=common + [f"logging.output_dir={whole}"]), progress=False)
+  train(load_config(overrides=common + ["collector.total_frames=800",
+                                        f"logging.output_dir={stopped}"]), progress=False)
+  assert load_checkpoint(stopped / "checkpoint.pt")["iteration"] == 4
+  train(load_config(overrides=common + [f"logging.output_dir={stopped}"]), resume=True,
+        progress=False)
+  one, two = (load_checkpoint(path / "checkpoint.pt") for path in (whole, stopped))
+  assert one["iteration"] == two["iteration"] == 6
+  for key in one["actor"]:
+    torch.testing.assert_close(one["actor"][key], two["actor"][key], rtol=0, atol=0, msg=key)
+  assert _progress(whole) == _progress(stopped)
+  assert sum(int(row["episodes"]) for row in _progress(whole)) >= 2

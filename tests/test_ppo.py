@@ -156,6 +156,7 @@ def test_fine_tuning_starts_from_another_runs_weights_as_a_new_run(tiny_run, tmp
   out, _ = tiny_run
   source = load_checkpoint(out / "checkpoint.pt")
   config = load_config(overrides=TINY + ["collector.total_frames=200", "ppo.lr=0.0",
+                                         "curriculum=[]",
                                          f"init_from={out / 'checkpoint.pt'}",
                                          f"logging.output_dir={tmp_path}"])
   summary = train(config, progress=False)

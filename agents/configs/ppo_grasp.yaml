@@ -1,10 +1,17 @@
-# PPO on grasp/train, the paper's training distribution, with the recipe of
-# docs/training.md: the floating mount, every episode going on into the lift
-# and a 5 s hold, p_objVel weighted -2 for the first 480 k frames and -10
-# after (contact first). The shipped policy's first link is this config with
-# seed 4 (runs/ppo_worlds16_s4/config.yaml); ppo_grasp_paper.yaml is the
-# paper's literal set-up. Every field can be overridden from the command
-# line, e.g.
+# The recipe: PPO on grasp/train, the paper's training distribution, from
+# scratch to the policy it ships, in stages (agents/training/curriculum.py;
+# docs/training.md, "The recipe"):
+#   contact    0-0.48 M frames   floating mount, lr 3e-4, p_objVel -2 (the paper's)
+#   floating   to 4.8 M          floating mount, lr 3e-4, p_objVel -10
+#   arm        to 7.0 M          the arm, lr 1e-4, p_objVel -10
+#   objvel30   to 9.4 M          p_objVel -30; choosing among snapshots begins
+#   objvel60   to 11.0 M         p_objVel -60 (the fields below, which every stage
+#                                starts from)
+# Every episode goes on into the lift and a 5 s hold. From 7.0 M frames on the
+# run evaluates its policy every 100 iterations on selection seeds 500-519 and
+# keeps the best as best.pt (selection.csv beside progress.csv).
+# ppo_grasp_paper.yaml is the paper's literal set-up. Every field can be
+# overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
@@ -15,26 +22,31 @@ env:
   backend: batched          # batched (graspsuite.batched) | composer: the same transitions bit for bit
   physics_threads: null     # batched: physics threads per process (null: 1 per worker, all cores if single)
   task_kwargs:
-    mount: floating         # arm | floating (faster; the policy transfers to the arm)
+    mount: arm              # arm | floating (faster; the early stages train on it, and the policy transfers)
     prop: cube
     lift_probability: 1.0   # share of episodes that go on into the lift (paper: 0)
     train_hold_steps: 250   # 5 s of hold after the 1 s lift
     reward_weights:
-      obj_vel: -10.0        # paper: -2; the other five weights are the paper's
+      obj_vel: -60.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
   props: null              # a mixed training distribution: prop names cycled over all workers' worlds
                             # (world j gets props[j % len]), e.g. [cube, cube, cylinder, can];
                             # null: every world has task_kwargs.prop
 
-# Stages of task kwargs by frame count (agents/training/curriculum.py). Contact
-# first: p_objVel at the paper's -2 until the hand has learned to touch the
-# cube, then -10 (above); with -10 from the start two of four seeds never
-# touched it in 960 k frames, with this stage all four lift (docs/log.md,
-# "How much the seed matters"). A fine-tune (init_from) sets curriculum=[].
+# The stages before the last (which is the config itself). Contact first:
+# p_objVel at the paper's -2 until the hand has learned to touch the cube;
+# with -10 from the start two of four seeds never touched it in 960 k frames,
+# with this stage all four lifted (docs/log.md, "How much the seed matters").
+# The object speed then dearer in steps: -30 halved the recovery times and
+# taught the hand to settle on a tipped bottle, -60 steadied the held cube
+# (docs/log.md). A fine-tune (init_from) sets curriculum=[].
 curriculum:
-  - until_frames: 480000
-    task_kwargs:
-      reward_weights:
-        obj_vel: -2.0
+  - {until_frames: 480000, name: contact, task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0}},
+     ppo: {lr: 3.0e-4}, selection: {every: 0}}
+  - {until_frames: 4800000, name: floating, task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0}},
+     ppo: {lr: 3.0e-4}, selection: {every: 0}}
+  - {until_frames: 7000000, name: arm, task_kwargs: {reward_weights: {obj_vel: -10.0}},
+     selection: {every: 0}}
+  - {until_frames: 9400000, name: objvel30, task_kwargs: {reward_weights: {obj_vel: -30.0}}}
 
 collector:
   kind: lean                # lean (agents/training/lean_collector.py: multisync's batches bit for bit with draw=torch, faster) | multisync (TorchRL's, the reference) | single (one process: debugging) | ray (a cluster)
@@ -43,7 +55,8 @@ collector:
   envs_per_worker: 16       # environments stepped together in each process (8 before: 16 collects faster and learned as well or better, docs/log.md)
   draw: compiled            # lean only: the workers' action draw: compiled (agents/training/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
-  total_frames: 20000000
+  restart_every: 100        # iterations: a fresh collector (and a checkpoint) every so many, so that a run resumed there repeats the unstopped run bit for bit (0: only at stage starts)
+  total_frames: 11000000   # the last stage, objvel60, ends here
 
 normalization:
   kind: physical            # physical (agents/training/observation_scales.py) | random_steps
@@ -60,7 +73,7 @@ ppo:
   clip_epsilon: 0.2
   epochs: 10
   minibatch_size: 500
-  lr: 3.0e-4
+  lr: 1.0e-4                # the arm's; the floating stages' 3e-4
   entropy_coeff: 0.0
   critic_coeff: 0.5
   max_grad_norm: 0.5
@@ -70,6 +83,21 @@ ppo:
   # all epochs in one numba call; float32 round-off from it) | torchrl (ClipPPOLoss itself, the
   # reference; also the only update with an entropy bonus)
   loss: compiled
+
+# Choosing the best snapshot inside the run (agents/training/selection.py):
+# every `every` iterations (0: never; a stage may set it) the policy is
+# evaluated on `trials` trials a row from seed `seed` (all below 1000, the
+# reporting seeds), best.pt keeps the best by `criterion` and selection.csv
+# records every evaluation.
+selection:
+  every: 100                # the stages that do not choose set 0
+  rows: [static, dynamic_5n, dynamic_8n, close_finger_regrasp, shallow_regrasp, dynamic_regrasp]
+  trials: 20
+  seed: 500                 # selection seeds 500-519
+  props: false              # also the unseen stand-ins (static)
+  test: lift                # each trial's test: lift (half the time of lift_and_shake) | lift_and_shake
+  criterion: mean_lift      # the mean lift over rows (and props); ties: the shorter mean recovery
+  workers: 2
 
 logging:
   output_dir: outputs/ppo_grasp

@@ -75,7 +75,7 @@ def _env_for(row, prop):
   from graspsuite import suite  # pylint: disable=import-outside-toplevel
   key = (row, prop)
   if key not in _WORKER["envs"]:
-    kwargs = dict(_WORKER["task_kwargs"], test="lift_and_shake", privileged_observables=True)
+    kwargs = dict({"test": "lift_and_shake"}, **_WORKER["task_kwargs"], privileged_observables=True)
     if prop is not None:
       kwargs["prop"] = prop
     _WORKER["envs"][key] = suite.load("grasp", row, seed=0, task_kwargs=kwargs)
@@ -83,7 +83,8 @@ def _env_for(row, prop):
 
 
 def run_trial(row, seed, prop=None, record_actions=False):
-  """One lift-and-shake trial of ``row``; returns its record."""
+  """One trial of ``row`` (lift and shake unless the evaluation's task kwargs
+  name another test); returns its record."""
   env = _env_for(row, prop)
   policy = _WORKER["policy"]
   env.random_state.seed(seed)

@@ -24,8 +24,11 @@ from graspsuite.entities.props import PROP_NAMES
 COLLECTOR_KINDS = ("single", "multisync", "lean", "ray")
 
 
-def make_collector(config, actor, frames_left, seed, task_kwargs):
+def make_collector(config, actor, frames_left, seed):
+  """The collector of ``config`` (a stage's whole config) for ``frames_left``
+  frames of ``actor``'s stochastic policy, its worlds seeded from ``seed``."""
   kind, workers = config.collector.kind, int(config.collector.workers)
+  task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
   env_kwargs = {"task": config.env.task, "task_kwargs": task_kwargs,
                 "num_envs": int(config.collector.envs_per_worker), **backend_kwargs(config)}
   stride = int(config.collector.envs_per_worker)  # seeds: seed + i for every environment

@@ -84,10 +84,11 @@ def run_weight_stages(run_dir):
   return weight_stages(stages(config, total_frames=math.inf))
 
 
-def weight_stages(kwargs_stages):
-  """[(end frames, RewardWeights)] of [(end frames, task kwargs)] stages."""
-  return [(end, RewardWeights.from_mapping(kwargs.get("reward_weights")))
-          for end, kwargs in kwargs_stages]
+def weight_stages(run_stages):
+  """[(end frames, RewardWeights)] of a run's stages (:func:`agents.training.curriculum.stages`)."""
+  from agents.training.curriculum import task_kwargs_of  # pylint: disable=import-outside-toplevel
+  return [(stage.end, RewardWeights.from_mapping(task_kwargs_of(stage).get("reward_weights")))
+          for stage in run_stages]
 
 
 def weights_of_rows(rows, weights):

@@ -30,12 +30,13 @@ from agents.training.agent import build_agent, check_same_networks
 from agents.training.checkpoint import load_checkpoint, save_checkpoint
 from agents.training.collectors import backend_kwargs, make_collector, training_props
 from agents.training.compiled_update import CompiledUpdate
-from agents.training.curriculum import stages
+from agents.training.curriculum import stages, task_kwargs_of
 from agents.training.lean_collector import CollectorError
 from agents.training.log import TrainingLog, plot_learning_curve, weight_stages
 from agents.training.networks import collect_normalizer_statistics
 from agents.training.observation_scales import physical_statistics
 from agents.training.ppo_loss import LeanClipPPOLoss
+from agents.training.selection import Selection, check_selection, evaluate_snapshot
 from agents.training.torchrl_env import make_grasp_env
 from graspsuite.tasks.rewards import TERM_NAMES
 
@@ -118,45 +119,119 @@ def _progress_row(iteration, frames, batch_frames, collect_seconds, update_secon
   return row
 
 
+class _Update:
+  """A stage's update: its loss module, GAE and (for ``ppo.loss=torchrl``) the
+  replay buffer, over the run's actor and critic. ``torchrl_loss``: the
+  ClipPPOLoss of the run's first stage, whose parameters the optimiser holds."""
+
+  def __init__(self, ppo, actor, critic, batch, torchrl_loss=None):
+    self.ppo = ppo
+    self.kind = ppo.get("loss", "compiled")
+    if self.kind not in LOSS_KINDS:
+      raise ValueError(f"unknown ppo.loss {self.kind!r}; valid: {', '.join(LOSS_KINDS)}")
+    common = dict(clip_epsilon=float(ppo.clip_epsilon), entropy_coeff=float(ppo.entropy_coeff),
+                  critic_coeff=float(ppo.critic_coeff),
+                  normalize_advantage=bool(ppo.normalize_advantage))
+    self.compiled, self.buffer = None, None
+    if self.kind == "compiled":  # ClipPPOLoss's losses, gradients in closed form
+      self.loss_module = LeanClipPPOLoss(actor, critic, **common)
+      self.compiled = CompiledUpdate(self.loss_module)
+    else:
+      self.loss_module = torchrl_loss or ClipPPOLoss(
+          actor, critic, entropy_bonus=common["entropy_coeff"] > 0, loss_critic_type="l2",
+          **common)
+      self.buffer = ReplayBuffer(storage=LazyTensorStorage(batch),
+                                 sampler=SamplerWithoutReplacement(),
+                                 batch_size=int(ppo.minibatch_size))
+    self.advantage = GAE(gamma=float(ppo.gamma), lmbda=float(ppo.lmbda), value_network=critic,
+                         average_gae=False)
+    self.updates_per_epoch = max(batch // int(ppo.minibatch_size), 1)
+
+  def __call__(self, optimizer, data):
+    ppo = self.ppo
+    # The critic learns scaled returns; the logs keep the task's reward.
+    data["next", "reward"] = data["next", "reward"] * float(ppo.reward_scale)
+    with torch.no_grad():
+      self.advantage(data)
+    if self.compiled is not None:
+      return self.compiled.run(optimizer, data.reshape(-1), int(ppo.epochs),
+                               int(ppo.minibatch_size), float(ppo.max_grad_norm))
+    return _torchrl_update(self.loss_module, optimizer, self.buffer, data.reshape(-1),
+                           int(ppo.epochs), self.updates_per_epoch, float(ppo.max_grad_norm))
+
+
+# The fields of ppo.loss=torchrl's loss module, which its optimiser is bound
+# to: a stage may not change them (the compiled update's may).
+_TORCHRL_FIXED = ("loss", "clip_epsilon", "entropy_coeff", "critic_coeff", "normalize_advantage")
+
+
+def _check_stages(config, run_stages, probe_env):
+  """Every stage's settings, checked before any work."""
+  base_kwargs = OmegaConf.to_container(config.env.task_kwargs)
+  for stage in run_stages:
+    stage_config = stage.config
+    training_props(stage_config)
+    if stage_config.get("selection") is not None:
+      check_selection(stage_config.selection)
+    kwargs = task_kwargs_of(stage)
+    stage_env = (probe_env if kwargs == base_kwargs and stage_config.env.task == config.env.task
+                 else make_grasp_env(stage_config.env.task, task_kwargs=kwargs))
+    if (backend_kwargs(stage_config)["backend"] == "batched"
+        and stage_env.composer_env.substep_hooks_needed):
+      raise ValueError("env.backend=batched cannot step worlds that act between physics substeps "
+                       "(breakaway): set env.backend=composer")
+    if stage_env.observation_spec["observation"].shape != probe_env.observation_spec[
+        "observation"].shape:
+      raise ValueError(f"stage {stage.name!r} observes another state than the run's networks take")
+    first = run_stages[0].config.ppo
+    if first.get("loss", "compiled") == "torchrl":
+      changed = [key for key in _TORCHRL_FIXED if stage_config.ppo.get(key) != first.get(key)]
+      if changed:
+        raise ValueError(f"stage {stage.name!r} changes ppo.{', ppo.'.join(changed)}, which "
+                         f"ppo.loss=torchrl's loss module fixes for the whole run")
+    elif stage_config.ppo.get("loss", "compiled") != first.get("loss", "compiled"):
+      raise ValueError(f"stage {stage.name!r} changes ppo.loss: one update for the whole run")
+    every = int(OmegaConf.select(stage_config, "selection.every") or 0)
+    if every and every % int(stage_config.logging.checkpoint_every):
+      raise ValueError("selection.every must be a multiple of logging.checkpoint_every "
+                       "(a selection evaluates a checkpointed policy)")
+
+
+def _segments(stage, iteration, frames, batch, restart_every):
+  """Frames for the next collector of ``stage`` from ``iteration`` (``frames``
+  collected): to the stage's end, or to the next multiple of
+  ``restart_every`` iterations (0: the stage's end)."""
+  left = stage.end - frames
+  if restart_every > 0:
+    left = min(left, (restart_every - iteration % restart_every) * batch)
+  return left
+
+
 def train(config, resume=False, progress=True):
-  """Runs PPO as configured; returns a summary dict. See agents/configs/ppo_grasp.yaml."""
+  """Runs PPO as configured; returns a summary dict. See agents/configs/ppo_grasp.yaml.
+
+  Each stage of the config's curriculum (:mod:`agents.training.curriculum`)
+  trains with its own fields; a fresh collector starts at each stage and every
+  ``collector.restart_every`` iterations (seeded by the iteration count), with
+  a checkpoint there, so that a run resumed from such a checkpoint repeats the
+  iterations of the run that was not stopped, bit for bit. With
+  ``selection.every`` a stage evaluates its checkpoints on selection seeds
+  and keeps the best as best.pt (:mod:`agents.training.selection`)."""
   out = pathlib.Path(config.logging.output_dir)
   out.mkdir(parents=True, exist_ok=True)
   torch.manual_seed(int(config.seed))
   torch.set_num_threads(int(config.torch_threads))
-  task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
-  run_stages = stages(config)  # [(end frames, task kwargs)]: one stage unless a curriculum
-  training_props(config)  # checked before any work
-  probe_env = make_grasp_env(config.env.task, seed=int(config.seed), task_kwargs=task_kwargs)
-  for _, stage_kwargs in run_stages:  # every stage's task kwargs are checked before any work
-    stage_env = (probe_env if stage_kwargs == task_kwargs
-                 else make_grasp_env(config.env.task, task_kwargs=stage_kwargs))
-    if backend_kwargs(config)["backend"] == "batched" and stage_env.composer_env.substep_hooks_needed:
-      raise ValueError("env.backend=batched cannot step worlds that act between physics substeps "
-                       "(breakaway): set env.backend=composer")
+  run_stages = stages(config)
+  probe_env = make_grasp_env(config.env.task, seed=int(config.seed),
+                             task_kwargs=OmegaConf.to_container(config.env.task_kwargs))
+  _check_stages(config, run_stages, probe_env)
   actor, critic, normalizer = build_agent(config, probe_env)
-  ppo = config.ppo
-  loss_kind = ppo.get("loss", "compiled")
-  if loss_kind not in LOSS_KINDS:
-    raise ValueError(f"unknown ppo.loss {loss_kind!r}; valid: {', '.join(LOSS_KINDS)}")
-  compiled = None
-  if loss_kind == "compiled":  # ClipPPOLoss's losses, gradients in closed form
-    loss_module = LeanClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
-                                  entropy_coeff=float(ppo.entropy_coeff),
-                                  critic_coeff=float(ppo.critic_coeff),
-                                  normalize_advantage=bool(ppo.normalize_advantage))
-    compiled = CompiledUpdate(loss_module)
-  else:
-    loss_module = ClipPPOLoss(actor, critic, clip_epsilon=float(ppo.clip_epsilon),
-                              entropy_bonus=float(ppo.entropy_coeff) > 0,
-                              entropy_coeff=float(ppo.entropy_coeff),
-                              critic_coeff=float(ppo.critic_coeff), loss_critic_type="l2",
-                              normalize_advantage=bool(ppo.normalize_advantage))
-  advantage = GAE(gamma=float(ppo.gamma), lmbda=float(ppo.lmbda), value_network=critic,
-                  average_gae=False)
+  first_batch = int(run_stages[0].config.collector.frames_per_batch)
+  update = _Update(run_stages[0].config.ppo, actor, critic, first_batch)
   # fused: one kernel for all parameters instead of a loop over them (the
   # same update rule; per-tensor overhead dominates at this network size).
-  optimizer = torch.optim.Adam(loss_module.parameters(), lr=float(ppo.lr), fused=True)
+  optimizer = torch.optim.Adam(update.loss_module.parameters(), lr=float(config.ppo.lr),
+                               fused=True)
   iteration, frames = 0, 0
   checkpoint_path = out / CHECKPOINT_NAME
   if resume and checkpoint_path.exists():
@@ -177,28 +252,21 @@ def train(config, resume=False, progress=True):
   else:
     kind = config.normalization.kind
     if kind not in NORMALIZATION_KINDS:
-      raise ValueError(f"unknown normalization kind {kind!r}; valid: {', '.join(NORMALIZATION_KINDS)}")
+      raise ValueError(f"unknown normalization kind {kind!r}; valid: "
+                       f"{', '.join(NORMALIZATION_KINDS)}")
     if kind == "physical":
       normalizer.set_physical_scales(*physical_statistics())
     else:
       observations = collect_normalizer_statistics(probe_env, int(config.normalization.init_steps),
                                                    seed=int(config.seed))
       normalizer.set_statistics(observations)
-  reward_scale = float(ppo.reward_scale)
-  total_frames = int(config.collector.total_frames)
   summary = {"iterations": iteration, "frames": frames, "checkpoint": str(checkpoint_path)}
-  if all(end <= frames for end, _ in run_stages):
+  selection = Selection(out)
+  selection.forget_after(iteration)
+  if all(stage.end <= frames for stage in run_stages):
     return summary
-  batch = int(config.collector.frames_per_batch)
-  buffer = None
-  if loss_kind == "torchrl":  # the compiled update slices the batch itself
-    buffer = ReplayBuffer(storage=LazyTensorStorage(batch), sampler=SamplerWithoutReplacement(),
-                          batch_size=int(ppo.minibatch_size))
   log = TrainingLog(out, tensorboard=bool(config.logging.tensorboard),
                     resume_iteration=iteration if resume else None)
-  updates_per_epoch = max(batch // int(ppo.minibatch_size), 1)
-
-  snapshot_every = int(config.logging.get("snapshot_every") or 0)
 
   def checkpoint(path=None):
     save_checkpoint(path or checkpoint_path, {
@@ -206,52 +274,82 @@ def train(config, resume=False, progress=True):
         "optimizer": optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
         "iteration": iteration, "frames": frames, "config": OmegaConf.to_container(config)})
 
-  bar = tqdm(total=total_frames, initial=frames, unit="frames", disable=not progress,
-             dynamic_ncols=True)
+  def select(stage):
+    """Evaluates the checkpoint just written on the selection seeds."""
+    start = time.perf_counter()
+    snapshot = out / "snapshots" / f"iteration_{iteration:05d}.pt"
+    if not snapshot.exists():
+      checkpoint(snapshot)
+    result = evaluate_snapshot(snapshot, stage.config.selection,
+                               out / "selection" / f"iteration_{iteration:05d}")
+    row = selection.record(result, snapshot, iteration, frames, stage.name,
+                           time.perf_counter() - start)
+    bar.write(f"selection at iteration {iteration}: mean lift {row['mean_lift']}, "
+              f"recovery {row['mean_recovery']} s{' (best so far)' if row['best'] == '1' else ''}")
+
+  def selects_at(stage, at):
+    every = int(OmegaConf.select(stage.config, "selection.every") or 0)
+    return every > 0 and at % every == 0 and not any(
+        int(row["iteration"]) == at for row in selection.rows)
+
+  bar = tqdm(total=int(config.collector.total_frames), initial=frames, unit="frames",
+             disable=not progress, dynamic_ncols=True)
   between_iterations = True  # the weights, counters and log agree (safe to checkpoint)
   collector = None
   try:
-    for stage_end, stage_kwargs in run_stages:
-      if stage_end <= frames:  # done before a resume, or by a collector's last whole batch
+    for stage in run_stages:
+      if stage.end <= frames:  # done before a resume, or by a collector's last whole batch
         continue
-      # A fresh collector per stage (and per resumed run) resets its worlds,
-      # seeded past the episodes already drawn; no episode spans two collectors.
-      collector = make_collector(config, actor, stage_end - frames,
-                             int(config.seed) + 1000 * (iteration + 1), stage_kwargs)
-      tracker = EpisodeTracker()
-      start = time.perf_counter()
-      for data in collector:
-        between_iterations = False
-        collect_seconds = time.perf_counter() - start
-        update_start = time.perf_counter()
-        finished = tracker.update(data)
-        # The critic learns scaled returns; the logs keep the task's reward.
-        data["next", "reward"] = data["next", "reward"] * reward_scale
-        with torch.no_grad():
-          advantage(data)
-        if compiled is not None:
-          losses = compiled.run(optimizer, data.reshape(-1), int(ppo.epochs),
-                                int(ppo.minibatch_size), float(ppo.max_grad_norm))
-        else:
-          losses = _torchrl_update(loss_module, optimizer, buffer, data.reshape(-1),
-                                   int(ppo.epochs), updates_per_epoch, float(ppo.max_grad_norm))
-        collector.update_policy_weights_()
-        update_seconds = time.perf_counter() - update_start
-        iteration += 1
-        frames += data.numel()
-        row = _progress_row(iteration, frames, data.numel(), collect_seconds, update_seconds,
-                            losses, finished)
-        log.write(row)
-        bar.update(data.numel())
-        bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])
-        between_iterations = True
-        if iteration % int(config.logging.checkpoint_every) == 0:
-          checkpoint()
-        if snapshot_every and iteration % snapshot_every == 0:  # kept, for choosing among them
-          checkpoint(out / "snapshots" / f"iteration_{iteration:05d}.pt")
+      stage_config = stage.config
+      if iteration and selects_at(stage, iteration):  # a selection a stop cut short
+        select(stage)
+      update = _Update(stage_config.ppo, actor, critic,
+                       int(stage_config.collector.frames_per_batch),
+                       torchrl_loss=update.loss_module if update.kind == "torchrl" else None)
+      for group in optimizer.param_groups:  # the optimiser's state carries over
+        group["lr"] = float(stage_config.ppo.lr)
+      restart_every = int(stage_config.collector.get("restart_every") or 0)
+      batch = int(stage_config.collector.frames_per_batch)
+      while frames < stage.end:
+        # A fresh collector per stage, per restart_every iterations and per
+        # resumed run resets its worlds, seeded past the episodes already
+        # drawn; no episode spans two collectors.
+        collector = make_collector(stage_config, actor,
+                                   _segments(stage, iteration, frames, batch, restart_every),
+                                   int(config.seed) + 1000 * (iteration + 1))
+        tracker = EpisodeTracker()
         start = time.perf_counter()
-      collector.shutdown()
-      collector = None
+        for data in collector:
+          between_iterations = False
+          collect_seconds = time.perf_counter() - start
+          update_start = time.perf_counter()
+          finished = tracker.update(data)
+          losses = update(optimizer, data)
+          collector.update_policy_weights_()
+          update_seconds = time.perf_counter() - update_start
+          iteration += 1
+          frames += data.numel()
+          row = _progress_row(iteration, frames, data.numel(), collect_seconds, update_seconds,
+                              losses, finished)
+          log.write(row)
+          bar.update(data.numel())
+          bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])
+          between_iterations = True
+          at_restart = restart_every > 0 and iteration % restart_every == 0
+          if at_restart or iteration % int(stage_config.logging.checkpoint_every) == 0:
+            checkpoint()
+          snapshot_every = int(stage_config.logging.get("snapshot_every") or 0)
+          if snapshot_every and iteration % snapshot_every == 0:  # kept, for choosing among them
+            checkpoint(out / "snapshots" / f"iteration_{iteration:05d}.pt")
+          if selects_at(stage, iteration):
+            collector.shutdown()  # the evaluation's workers take the cores
+            collector = None
+            select(stage)
+            break
+          start = time.perf_counter()
+        if collector is not None:
+          collector.shutdown()
+          collector = None
   except (KeyboardInterrupt, CollectorError):
     # SIGINT, SIGTERM through agents.cli.stop_on_signals, or a dead collector
     # worker: keep the run resumable. Between iterations (while collecting)
@@ -271,4 +369,6 @@ def train(config, resume=False, progress=True):
   except (ValueError, IndexError):
     pass  # Too few finished episodes to draw.
   summary.update(iterations=iteration, frames=frames)
+  if selection.best is not None:
+    summary.update(best=str(selection.best_path), best_iteration=selection.best[2])
   return summary

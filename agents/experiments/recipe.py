@@ -1,0 +1,231 @@
+"""The recipe on several seeds: each trained from scratch, its best snapshot
+evaluated with the reporting protocol, and every cell's spread over seeds.
+
+    python -m agents.experiments.recipe [--seeds 0 1 2 3] [--config C] [--root runs]
+        [--trials 100] [--ycb-root PATH] [--output docs/recipe] [key=value ...]
+
+Seed ``S`` trains in ``ROOT/recipe_sS`` as ``python -m agents.train seed=S
+logging.output_dir=ROOT/recipe_sS key=value ...`` would: the whole recipe of
+the config, its selection included (best.pt, selection.csv). Its best.pt is
+then evaluated as the README reports a policy: ``--trials`` trials a row on
+seeds 1000 on, the six rows of Table I and the unseen stand-ins
+(``evaluation/``), and with ``--ycb-root`` the YCB meshes
+(``evaluation_ycb/``). ``recipe.json`` in the run records its wall times.
+
+Run again, it goes on where it stopped: a seed that finished training is
+not trained again, a shorter one resumes inside its stage, an evaluation
+already written is kept. Then it writes ``--output``/seeds.md and seeds.csv
+(every seed's cells, and per cell the mean, the interquartile mean and its
+95 % bootstrap interval over seeds: agents.experiments.seed_statistics) and
+seeds.png (each seed a dot against the paper's value).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import pathlib
+import time
+
+from agents.cli import reports_bad_input, stop_on_signals
+from agents.experiments.seed_statistics import describe
+
+LIFT_COLUMNS = ("lift", "shake_12", "shake_15")
+COLUMN_TITLES = {"lift": "Lift", "shake_12": "Shake12", "shake_15": "Shake15",
+                 "recovery_time": "Recover [s]"}
+
+
+def run_folder(root, seed):
+  return pathlib.Path(root) / f"recipe_s{seed}"
+
+
+def train_seed(seed, args, progress=True):
+  """Trains (or resumes, or skips) one seed's recipe; its folder and wall seconds."""
+  from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
+  from agents.training.loop import train  # pylint: disable=import-outside-toplevel
+  run = run_folder(args.root, seed)
+  config = load_config(args.config, [f"seed={seed}", f"logging.output_dir={run}",
+                                     "logging.tensorboard=false", *args.overrides])
+  run.mkdir(parents=True, exist_ok=True)
+  record = _record(run)
+  start = time.perf_counter()
+  try:
+    summary = train(config, resume=True, progress=progress)  # returns at once when done
+  finally:  # a stopped stretch's time counts too
+    record["train_seconds"] = record.get("train_seconds", 0.0) + time.perf_counter() - start
+    (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
+  record.update(frames=summary["frames"], best_iteration=summary.get("best_iteration"))
+  (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
+  return run
+
+
+def _record(run):
+  path = run / "recipe.json"
+  return json.loads(path.read_text()) if path.exists() else {}
+
+
+def evaluate_seed(run, args, progress=True):
+  """The reporting evaluations of a run's best.pt (kept when already written)."""
+  from agents.evaluation.protocol import evaluate  # pylint: disable=import-outside-toplevel
+  from graspsuite.tasks.scenarios import TABLE_I_ROWS  # pylint: disable=import-outside-toplevel
+  best = run / "best.pt"
+  if not best.exists():
+    raise FileNotFoundError(f"{best} is missing: the run chose no snapshot (selection.every 0?)")
+  jobs = [("evaluation", TABLE_I_ROWS, {})]
+  if args.ycb_root:
+    jobs.append(("evaluation_ycb", (), {"ycb_root": str(args.ycb_root)}))
+  record = _record(run)
+  for name, rows, task_kwargs in jobs:
+    output = run / name
+    if (output / "evaluation.json").exists():
+      continue
+    start = time.perf_counter()
+    evaluate("trained", str(best), trials=args.trials, seed=args.eval_seed, workers=args.workers,
+             rows=rows, props=True, task_kwargs=task_kwargs, output=output, plot=False,
+             progress=progress)
+    record[f"{name}_seconds"] = time.perf_counter() - start
+    (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
+
+
+def cells(run):
+  """{(part, column): value} of a run's evaluations: part a row or a prop
+  (``ycb:`` before a mesh), column lift, shake_12, shake_15 or recovery_time."""
+  result = {}
+  for name, prefix in (("evaluation", ""), ("evaluation_ycb", "ycb:")):
+    path = run / name / "evaluation.json"
+    if not path.exists():
+      continue
+    summary = json.loads(path.read_text())["summary"]
+    parts = [(row, values) for row, values in summary["rows"].items()]
+    parts += [(f"{prefix}{prop}", values) for prop, values in summary["props"].items()]
+    for part, values in parts:
+      for column in LIFT_COLUMNS + ("recovery_time",):
+        if values.get(column) is not None:
+          result[(part, column)] = float(values[column])
+  return result
+
+
+def spread_table(seed_cells):
+  """[(part, column, per-seed values, description)] of every cell all seeds have."""
+  shared = set.intersection(*(set(c) for c in seed_cells.values()))
+  order = list(next(iter(seed_cells.values())))
+  rows = []
+  for key in [k for k in order if k in shared]:
+    values = [seed_cells[seed][key] for seed in seed_cells]
+    rows.append((key[0], key[1], values, describe(values)))
+  return rows
+
+
+def _paper(part, column):
+  from agents.evaluation.protocol import PAPER_TABLE_I  # pylint: disable=import-outside-toplevel
+  if part not in PAPER_TABLE_I:
+    return None
+  index = {"lift": 0, "shake_12": 1, "shake_15": 2, "recovery_time": 3}[column]
+  value = PAPER_TABLE_I[part][index]
+  return None if value is None else (value / 100 if index < 3 else value)
+
+
+def write_outputs(seed_cells, output):
+  """seeds.csv, seeds.md and seeds.png in ``output``."""
+  output = pathlib.Path(output)
+  output.mkdir(parents=True, exist_ok=True)
+  table = spread_table(seed_cells)
+  seeds = list(seed_cells)
+  with (output / "seeds.csv").open("w", newline="") as handle:
+    writer = csv.writer(handle)
+    writer.writerow(["part", "column", *[f"seed_{s}" for s in seeds], "mean", "iqm",
+                     "iqm_low", "iqm_high", "paper"])
+    for part, column, values, d in table:
+      writer.writerow([part, column, *[f"{v:.4f}" for v in values], f"{d['mean']:.4f}",
+                       f"{d['iqm']:.4f}", f"{d['low']:.4f}", f"{d['high']:.4f}",
+                       "" if _paper(part, column) is None else _paper(part, column)])
+
+  def fmt(column, value):
+    return f"{value:.2f} s" if column == "recovery_time" else f"{100 * value:.0f} %"
+
+  lines = ["| cell | " + " | ".join(f"seed {s}" for s in seeds)
+           + " | mean | IQM [95 % interval] | paper |",
+           "|---|" + "---|" * (len(seeds) + 3)]
+  for part, column, values, d in table:
+    paper = _paper(part, column)
+    lines.append(f"| {part} {COLUMN_TITLES[column]} | " + " | ".join(fmt(column, v) for v in values)
+                 + f" | {fmt(column, d['mean'])} | {fmt(column, d['iqm'])} "
+                 f"[{fmt(column, d['low'])}, {fmt(column, d['high'])}] | "
+                 + ("" if paper is None else fmt(column, paper)) + " |")
+  (output / "seeds.md").write_text("\n".join(lines) + "\n")
+  _plot(table, seeds, output / "seeds.png")
+  return output
+
+
+def _plot(table, seeds, path):
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  lifts = [(part, values) for part, column, values, _ in table if column == "lift"]
+  recoveries = [(part, values) for part, column, values, _ in table if column == "recovery_time"]
+  figure, (left, right) = plt.subplots(1, 2, figsize=(11, 4), width_ratios=(3, 1))
+  for axis, entries, column, unit in ((left, lifts, "lift", 100), (right, recoveries,
+                                                                  "recovery_time", 1)):
+    for k, (part, values) in enumerate(entries):
+      axis.scatter([k] * len(values), [unit * v for v in values], color="tab:blue", s=18,
+                   zorder=3, label="a seed" if k == 0 else None)
+      paper = _paper(part, column)
+      if paper is not None:
+        axis.scatter([k], [unit * paper], marker="_", s=400, color="tab:red", zorder=4,
+                     label="paper" if k == 0 else None)
+    axis.set_xticks(range(len(entries)), [part for part, _ in entries], rotation=60, ha="right",
+                    fontsize=8)
+    axis.grid(alpha=0.3)
+  left.set_ylabel("lift [%]")
+  right.set_ylabel("recovery [s]")
+  left.legend(fontsize=8, loc="lower left")
+  figure.suptitle(f"The recipe on seeds {', '.join(map(str, seeds))}: best.pt of each, "
+                  "reporting seeds")
+  figure.tight_layout()
+  figure.savefig(path, dpi=110)
+  plt.close(figure)
+
+
+def parse_args(argv=None):
+  """The command line's arguments (argparse exits 2 on bad ones)."""
+  from agents.training.config import DEFAULT_CONFIG  # pylint: disable=import-outside-toplevel
+  parser = argparse.ArgumentParser(prog="python -m agents.experiments.recipe",
+                                   description=__doc__.splitlines()[0])
+  parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
+  parser.add_argument("--config", default=str(DEFAULT_CONFIG))
+  parser.add_argument("--root", default="runs", help="where recipe_s<seed>/ goes")
+  parser.add_argument("--trials", type=int, default=100)
+  parser.add_argument("--eval-seed", type=int, default=1000)
+  parser.add_argument("--workers", type=int, default=2)
+  parser.add_argument("--ycb-root", default=None, help="also evaluate on the real YCB meshes")
+  parser.add_argument("--output", default="docs/recipe", help="where seeds.md/.csv/.png go")
+  parser.add_argument("--no-train", action="store_true",
+                      help="only evaluate and tabulate the seeds already trained")
+  parser.add_argument("--no-progress", action="store_true")
+  parser.add_argument("overrides", nargs="*", help="dotted config overrides for every seed")
+  args = parser.parse_args(argv)
+  if args.trials < 1:
+    parser.error("--trials must be at least 1")
+  if args.eval_seed < 1000:
+    parser.error("--eval-seed must be 1000 or more: seeds below are for selection")
+  return args
+
+
+@reports_bad_input("python -m agents.experiments.recipe")
+def main(argv=None):
+  args = parse_args(argv)
+  progress = not args.no_progress
+  seed_cells = {}
+  with stop_on_signals():
+    for seed in args.seeds:
+      run = run_folder(args.root, seed) if args.no_train else train_seed(seed, args, progress)
+      evaluate_seed(run, args, progress)
+      seed_cells[seed] = cells(run)
+  output = write_outputs(seed_cells, args.output)
+  print((output / "seeds.md").read_text())
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

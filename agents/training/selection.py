@@ -1,0 +1,155 @@
+"""Choosing a run's best snapshot inside the run, on seeds kept for choosing.
+
+With ``selection.every: N`` a stage evaluates the policy every N
+iterations with the evaluation protocol (:func:`agents.evaluation.protocol.evaluate`:
+``selection.rows``, ``selection.trials`` a row from ``selection.seed``,
+the unseen props with ``selection.props``, each trial with
+``selection.test``: ``lift``, half the simulated time of the full
+``lift_and_shake``), writes one row per
+evaluation to ``selection.csv`` beside progress.csv, and keeps the best
+snapshot so far as ``best.pt``. The criterion (``selection.criterion``):
+
+* ``mean_lift``: the mean lift rate over the rows (and the props), ties
+  broken by the shorter mean recovery time over the re-grasp rows (a row
+  with no recovery counts as 10 s), then by the earlier iteration.
+
+Selection seeds lie below :data:`REPORTING_SEED`: the seeds from 1000 on
+report a policy (README, docs/evaluation.md) and never choose one. The
+time spent evaluating counts in the run's wall time (``seconds`` column).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import pathlib
+import shutil
+
+from graspsuite.tasks.scenarios import TABLE_I_ROWS, TESTS
+
+REPORTING_SEED = 1000  # seeds from here on report, never select
+CRITERIA = ("mean_lift",)
+REGRASP_ROWS = ("close_finger_regrasp", "shallow_regrasp", "dynamic_regrasp")
+NO_RECOVERY_SECONDS = 10.0  # a re-grasp row with no recovered trial, for the tie-break
+BEST_NAME = "best.pt"
+TABLE_NAME = "selection.csv"
+
+
+def check_selection(selection):
+  """Raises a ValueError for selection settings that cannot run, or that would
+  use a reporting seed."""
+  every, trials, seed = int(selection.every), int(selection.trials), int(selection.seed)
+  if every < 0:
+    raise ValueError(f"selection.every must be 0 (none) or more, got {every}")
+  if every == 0:
+    return
+  if trials < 1:
+    raise ValueError(f"selection.trials must be at least 1, got {trials}")
+  if seed < 0 or seed + trials > REPORTING_SEED:
+    raise ValueError(f"selection seeds {seed}-{seed + trials - 1} must lie in 0-{REPORTING_SEED - 1}: "
+                     f"seeds from {REPORTING_SEED} on are the reporting seeds")
+  rows = list(selection.rows)
+  unknown = sorted(set(rows) - set(TABLE_I_ROWS))
+  if not rows or unknown:
+    raise ValueError(f"selection.rows must name rows of {', '.join(TABLE_I_ROWS)}, got {rows}")
+  if selection.get("test", "lift") not in TESTS or selection.get("test") == "none":
+    raise ValueError(f"selection.test must be one of {', '.join(t for t in TESTS if t != 'none')}, "
+                     f"got {selection.get('test')!r}")
+  if selection.criterion not in CRITERIA:
+    raise ValueError(f"unknown selection.criterion {selection.criterion!r}; valid: "
+                     f"{', '.join(CRITERIA)}")
+
+
+def score(summary):
+  """(mean lift, mean recovery seconds) of an evaluation summary: the lift over
+  its rows and props, the recovery over its re-grasp rows."""
+  parts = list(summary["rows"].values()) + list(summary.get("props", {}).values())
+  lift = sum(part["lift"] for part in parts) / len(parts)
+  times = [summary["rows"][row]["recovery_time"] for row in REGRASP_ROWS if row in summary["rows"]]
+  times = [NO_RECOVERY_SECONDS if t is None else t for t in times]
+  return lift, (sum(times) / len(times) if times else math.nan)
+
+
+def better(candidate, incumbent):
+  """Whether the (lift, recovery) ``candidate`` beats ``incumbent`` (None: any
+  candidate does): more lift, or as much and a shorter recovery."""
+  if incumbent is None:
+    return True
+  (lift, recovery), (best_lift, best_recovery) = candidate, incumbent
+  if not math.isclose(lift, best_lift, abs_tol=1e-9):
+    return lift > best_lift
+  if math.isnan(recovery) or math.isnan(best_recovery):
+    return False
+  return recovery < best_recovery - 1e-9
+
+
+class Selection:
+  """A run's selection table and best snapshot in ``out``; reads what an
+  earlier stretch of the run wrote (a resumed run goes on choosing)."""
+
+  def __init__(self, out):
+    self.out = pathlib.Path(out)
+    self.table = self.out / TABLE_NAME
+    self.best_path = self.out / BEST_NAME
+    self.rows = []
+    if self.table.exists():
+      with self.table.open(newline="") as handle:
+        self.rows = list(csv.DictReader(handle))
+
+  @property
+  def best(self):
+    """(lift, recovery, iteration) of the best snapshot so far, or None."""
+    chosen = [row for row in self.rows if row["best"] == "1"]
+    if not chosen:
+      return None
+    row = chosen[-1]
+    return float(row["mean_lift"]), float(row["mean_recovery"]), int(row["iteration"])
+
+  def forget_after(self, iteration):
+    """Drops the rows of iterations after ``iteration`` (a resumed run redoes them)."""
+    self.rows = [row for row in self.rows if int(row["iteration"]) <= iteration]
+    self._write()
+
+  def record(self, summary, snapshot, iteration, frames, stage, seconds):
+    """Adds an evaluation of ``snapshot`` (taken at ``iteration``); copies it to
+    best.pt when it beats the best so far. Returns the table's new row."""
+    lift, recovery = score(summary)
+    best = self.best
+    wins = better((lift, recovery), None if best is None else best[:2])
+    row = {"iteration": iteration, "frames": frames, "stage": stage,
+           **{f"lift_{name}": f"{part['lift']:.4f}" for name, part in summary["rows"].items()},
+           **{f"lift_{name}": f"{part['lift']:.4f}" for name, part in summary.get("props", {}).items()},
+           "mean_lift": f"{lift:.4f}", "mean_recovery": f"{recovery:.4f}",
+           "seconds": f"{seconds:.1f}", "best": "1" if wins else "0"}
+    if wins:
+      partial = self.best_path.with_name(BEST_NAME + ".partial")
+      shutil.copyfile(snapshot, partial)
+      partial.replace(self.best_path)  # atomic: a killed run keeps the previous best.pt
+    self.rows.append({key: str(value) for key, value in row.items()})
+    self._write()
+    return row
+
+  def _write(self):
+    if not self.rows:
+      self.table.unlink(missing_ok=True)
+      return
+    fields = list(self.rows[0])
+    for row in self.rows[1:]:
+      fields += [key for key in row if key not in fields]
+    partial = self.table.with_name(TABLE_NAME + ".partial")
+    with partial.open("w", newline="") as handle:
+      writer = csv.DictWriter(handle, fieldnames=fields, restval="")
+      writer.writeheader()
+      writer.writerows(self.rows)
+    partial.replace(self.table)
+
+
+def evaluate_snapshot(snapshot, selection, output):
+  """The evaluation summary of ``snapshot`` under the selection settings."""
+  from agents.evaluation.protocol import evaluate  # pylint: disable=import-outside-toplevel
+  check_selection(selection)
+  return evaluate(policy="trained", checkpoint=str(snapshot), trials=int(selection.trials),
+                  seed=int(selection.seed), workers=int(selection.workers),
+                  rows=tuple(selection.rows), props=bool(selection.props),
+                  task_kwargs={"test": str(selection.get("test", "lift"))}, output=output,
+                  plot=False, progress=False)

@@ -1,0 +1,82 @@
+"""The recipe over seeds: trained once, resumed, evaluated, and each cell's spread."""
+
+import csv
+import json
+
+import pytest
+
+from agents.experiments import recipe
+from agents.experiments.seed_statistics import bootstrap_interval, describe, interquartile_mean
+from tests.test_ppo import TINY
+
+
+def test_the_interquartile_mean_is_the_mean_of_the_middle_half():
+  assert interquartile_mean([0.0, 1.0, 2.0, 100.0]) == 1.5  # the middle two of four
+  assert interquartile_mean([1.0, 2.0, 3.0, 4.0, 5.0]) == pytest.approx(
+      (0.75 * 2 + 3 + 0.75 * 4) / 2.5)  # a quarter of five is not whole: edges weigh 0.75
+  assert interquartile_mean([7.0]) == 7.0
+  low, high = bootstrap_interval([0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 0.55, 0.65])
+  assert 0.5 <= low < interquartile_mean([0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 0.55, 0.65]) < high <= 1.0
+  assert bootstrap_interval([0.8] * 4) == (0.8, 0.8)  # seeds that agree leave no spread
+  d = describe([0.9, 0.95, 1.0, 0.2])
+  assert d["mean"] == pytest.approx(0.7625) and d["iqm"] == pytest.approx(0.925)
+
+
+def _evaluation(folder, lifts, recovery):
+  rows = {row: {"lift": lift, "shake_12": lift, "shake_15": lift,
+                "recovery_time": recovery if row.endswith("regrasp") else None}
+          for row, lift in lifts.items()}
+  folder.mkdir(parents=True)
+  (folder / "evaluation.json").write_text(json.dumps(
+      {"summary": {"rows": rows, "props": {"can": {"lift": 0.9, "shake_12": 0.9,
+                                                   "shake_15": 0.8, "recovery_time": None}}}}))
+
+
+def test_the_seed_table_and_figure_hold_every_seeds_cells(tmp_path):
+  seed_cells = {}
+  for seed, lift in ((0, 1.0), (1, 0.8), (2, 0.9)):
+    run = tmp_path / f"recipe_s{seed}"
+    _evaluation(run / "evaluation", {"static": lift, "dynamic_regrasp": lift - 0.1}, 0.3 + seed)
+    seed_cells[seed] = recipe.cells(run)
+  assert seed_cells[1][("static", "lift")] == 0.8
+  assert seed_cells[2][("dynamic_regrasp", "recovery_time")] == 2.3
+  assert ("static", "recovery_time") not in seed_cells[0]
+  output = recipe.write_outputs(seed_cells, tmp_path / "summary")
+  with (output / "seeds.csv").open(newline="") as handle:
+    table = {(row["part"], row["column"]): row for row in csv.DictReader(handle)}
+  static = table[("static", "lift")]
+  assert [float(static[f"seed_{s}"]) for s in (0, 1, 2)] == [1.0, 0.8, 0.9]
+  assert float(static["mean"]) == pytest.approx(0.9) and float(static["paper"]) == 0.97
+  assert float(static["iqm_low"]) <= float(static["iqm"]) <= float(static["iqm_high"])
+  assert table[("can", "lift")]["paper"] == ""  # the paper gives no numbers for the props
+  markdown = (output / "seeds.md").read_text()
+  assert "| static Lift | 100 % | 80 % | 90 % | 90 % |" in markdown
+  assert (output / "seeds.png").stat().st_size > 10_000
+
+
+def test_a_seed_is_trained_once_and_resumed_where_it_stopped(tmp_path, monkeypatch):
+  calls = []
+
+  def fake_evaluate(snapshot, settings, output):  # the selection's: no simulation
+    calls.append(snapshot)
+    rows = {row: {"lift": 1.0, "recovery_time": 0.5} for row in settings.rows}
+    return {"rows": rows}
+
+  monkeypatch.setattr("agents.training.loop.evaluate_snapshot", fake_evaluate)
+  overrides = TINY + ["curriculum=[]", "selection.every=2", "collector.total_frames=800"]
+  args = recipe.parse_args(["--root", str(tmp_path), *overrides])
+  stopped = recipe.parse_args(["--root", str(tmp_path), *overrides[:-1],
+                               "collector.total_frames=400"])
+  recipe.train_seed(3, stopped, progress=False)  # a first stretch, stopped at 400 frames
+  run = recipe.train_seed(3, args, progress=False)  # resumed: two more iterations
+  assert run == tmp_path / "recipe_s3"
+  record = json.loads((run / "recipe.json").read_text())
+  assert record["frames"] == 800 and record["train_seconds"] > 0
+  with (run / "progress.csv").open(newline="") as handle:
+    assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [1, 2, 3, 4]
+  evaluated = len(calls)
+  recipe.train_seed(3, args, progress=False)  # finished: nothing trains or selects again
+  assert len(calls) == evaluated == 2 and (run / "best.pt").exists()
+  assert json.loads((run / "recipe.json").read_text())["frames"] == 800
+  with pytest.raises(SystemExit):  # a reporting seed below 1000 is refused
+    recipe.parse_args(["--eval-seed", "999"])

@@ -1,0 +1,109 @@
+"""Choosing the best snapshot inside a run: the criterion, best.pt, the seeds."""
+
+import csv
+
+import pytest
+from omegaconf import OmegaConf
+
+from agents.evaluation.policies import SHIPPED_CHECKPOINT
+from agents.evaluation.protocol import summarize
+from agents.training.checkpoint import load_checkpoint
+from agents.training.config import load_config
+from agents.training.loop import train
+from agents.training.selection import (REPORTING_SEED, Selection, better, check_selection,
+                                       evaluate_snapshot, score)
+from tests.test_ppo import TINY
+
+ROWS = ("static", "close_finger_regrasp")
+
+
+def _record(lift, recovery):
+  return {"lift": lift, "shake_12": lift, "shake_15": lift, "recovery_time": recovery,
+          "peak_torques": [1.0, 1.0, 1.0], "peak_velocities": [0.5, 0.5, 0.5],
+          "terminated_by": None if lift else "dropped"}
+
+
+def _summary(static_lifts, regrasp):
+  """An evaluation summary from constructed trial records: ``static_lifts`` as
+  booleans, ``regrasp`` as (lift, recovery seconds or None) pairs."""
+  return {"rows": {"static": summarize([_record(lift, None) for lift in static_lifts]),
+                   "close_finger_regrasp": summarize([_record(*trial) for trial in regrasp])}}
+
+
+def test_the_criterion_is_the_mean_lift_then_the_shorter_recovery():
+  strong = _summary([True] * 4, [(True, 0.5)] * 3 + [(False, None)])  # 1.0 and 0.75
+  assert score(strong) == pytest.approx((0.875, 0.5))
+  weaker = _summary([True] * 3 + [False], [(True, 0.3)] * 3 + [(False, None)])
+  slower = _summary([True] * 4, [(True, 0.9)] * 3 + [(False, None)])
+  assert better(score(strong), score(weaker))  # more lift wins, however slow
+  assert better(score(strong), score(slower)) and not better(score(slower), score(strong))
+  assert not better(score(strong), score(strong))  # a tie keeps the earlier snapshot
+  none = _summary([True] * 4, [(False, None)] * 4)  # no recovery: counted as 10 s
+  assert score(none)[1] == 10.0
+
+
+def test_best_pt_follows_the_best_evaluation_and_survives_a_resume(tmp_path):
+  snapshots = []
+  for iteration in (10, 20, 30):
+    path = tmp_path / f"snapshot_{iteration}.pt"
+    path.write_bytes(bytes([iteration]))
+    snapshots.append(path)
+  chooser = Selection(tmp_path)
+  summaries = [_summary([True, False], [(True, 1.0)]),   # 0.75
+               _summary([True, True], [(True, 0.8)]),    # 1.0: the best
+               _summary([True, True], [(True, 0.9)])]    # 1.0, slower
+  for (iteration, path), summary in zip(zip((10, 20, 30), snapshots), summaries):
+    chooser.record(summary, path, iteration, iteration * 100, "final", 1.0)
+  assert (tmp_path / "best.pt").read_bytes() == bytes([20])
+  with (tmp_path / "selection.csv").open(newline="") as handle:
+    table = list(csv.DictReader(handle))
+  assert [row["best"] for row in table] == ["1", "1", "0"]
+  assert [row["lift_static"] for row in table] == ["0.5000", "1.0000", "1.0000"]
+  resumed = Selection(tmp_path)  # a resumed run reads the table and goes on choosing
+  assert resumed.best == (1.0, 0.8, 20)
+  resumed.forget_after(20)  # iterations after the checkpoint are redone
+  assert [int(row["iteration"]) for row in resumed.rows] == [10, 20]
+
+
+def test_no_reporting_seed_can_select(tmp_path):
+  settings = load_config().selection
+  check_selection(OmegaConf.merge(settings, {"every": 50}))  # seeds 500-519
+  for seed, trials in ((990, 20), (1000, 5), (-1, 5)):
+    with pytest.raises(ValueError, match="reporting seeds"):
+      check_selection(OmegaConf.merge(settings, {"every": 50, "seed": seed, "trials": trials}))
+  with pytest.raises(ValueError, match="reporting seeds"):  # refused before any training
+    train(load_config(overrides=TINY + ["selection.every=2", "selection.seed=999",
+                                        f"logging.output_dir={tmp_path}"]), progress=False)
+  assert not (tmp_path / "progress.csv").exists()
+
+
+def test_a_run_selects_on_its_checkpoints_with_selection_seeds_only(tmp_path, monkeypatch):
+  calls = []
+
+  def fake_evaluate(snapshot, settings, output):
+    state = load_checkpoint(snapshot)
+    calls.append((state["iteration"], int(settings.seed), int(settings.trials)))
+    # The second evaluation lifts most: it is the one best.pt keeps.
+    lift = [True, True] if state["iteration"] == 4 else [True, False]
+    return _summary(lift, [(True, 0.5)])
+
+  monkeypatch.setattr("agents.training.loop.evaluate_snapshot", fake_evaluate)
+  summary = train(load_config(overrides=TINY + [
+      "curriculum=[]", "collector.total_frames=1200", "selection.every=2", "selection.trials=3",
+      f"logging.output_dir={tmp_path}"]), progress=False)
+  assert [iteration for iteration, _, _ in calls] == [2, 4, 6]
+  assert all(seed + trials <= REPORTING_SEED for _, seed, trials in calls)
+  assert summary["best_iteration"] == 4
+  assert load_checkpoint(tmp_path / "best.pt")["iteration"] == 4
+  with (tmp_path / "selection.csv").open(newline="") as handle:
+    assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [2, 4, 6]
+
+
+def test_a_selection_evaluation_runs_the_protocol_on_its_seeds(tmp_path):
+  settings = OmegaConf.merge(load_config().selection,
+                             {"every": 1, "rows": ["static"], "trials": 1, "workers": 1})
+  result = evaluate_snapshot(SHIPPED_CHECKPOINT, settings, tmp_path / "evaluation")
+  assert result["seed"] == 500 and list(result["rows"]) == ["static"]
+  assert result["task_kwargs"] == {"test": "lift"}  # the lift alone: half the time
+  assert result["rows"]["static"]["trials"] == 1
+  assert (tmp_path / "evaluation" / "evaluation.json").exists()

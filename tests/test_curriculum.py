@@ -130,7 +130,7 @@ def test_a_staged_run_is_its_stages_trained_with_resume(tmp_path):
 
 def test_a_stage_switch_carries_the_run_over_with_the_stages_own_fields(tmp_path, monkeypatch):
   # Stage one: the floating mount, 200-frame batches, lr 1e-3, one epoch;
-  # then the arm, 400-frame batches, the config's lr 3e-4 and two epochs.
+  # then the arm, 400-frame batches, the config's lr 1e-4 and two epochs.
   from agents.training import loop  # pylint: disable=import-outside-toplevel
   seen, made = [], []
   update_call, make = loop._Update.__call__, loop.make_collector  # pylint: disable=protected-access
@@ -158,13 +158,13 @@ def test_a_stage_switch_carries_the_run_over_with_the_stages_own_fields(tmp_path
                                       f"logging.output_dir={tmp_path}"]), progress=False)
   assert made == ["floating", "arm"]  # new worlds for the arm
   assert [(lr, epochs, frames) for lr, epochs, frames, _ in seen] == [
-      (1.0e-3, 1, 200), (1.0e-3, 1, 200), (3.0e-4, 2, 400), (3.0e-4, 2, 400)]
+      (1.0e-3, 1, 200), (1.0e-3, 1, 200), (1.0e-4, 2, 400), (1.0e-4, 2, 400)]
   assert len({moments for *_, moments in seen}) == 1  # one optimiser state throughout
   state = load_checkpoint(tmp_path / "checkpoint.pt")
   # Adam's steps: 1 epoch x 2 minibatches twice, then 2 epochs x 4 minibatches twice.
   assert state["frames"] == 1200 and state["iteration"] == 4
   steps = {int(s["step"]) for s in state["optimizer"]["state"].values()}
-  assert steps == {2 * 2 + 2 * 8} and state["optimizer"]["param_groups"][0]["lr"] == 3.0e-4
+  assert steps == {2 * 2 + 2 * 8} and state["optimizer"]["param_groups"][0]["lr"] == 1.0e-4
 
 
 def _progress(out):

@@ -13,6 +13,8 @@ from dm_control import composer
 
 from graspsuite.tasks.grasp_world import GraspWorld
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 
 def main():
   task = GraspWorld(mount="arm")
@@ -43,4 +45,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -42,6 +42,8 @@ from agents.training.sampling_policy import SamplingPolicy
 from agents.training.torchrl_env import make_grasp_env
 from graspsuite import suite
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 
 def plain_rate(envs, frames, seed=0):
   """frames/s of composer environments stepped in turn with random actions."""
@@ -173,4 +175,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -28,6 +28,8 @@ from dm_control import composer
 from graspsuite import suite
 from graspsuite.environment import GraspEnvironment
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 _COMPOSER_FLOOR = "(composer floor)"
 
 
@@ -123,4 +125,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -20,6 +20,8 @@ from graspsuite.entities.barrett_hand import BarrettHand
 from graspsuite.entities.panda_arm import PandaArm
 from graspsuite.tasks.grasp_world import HAND_HEIGHT, PANDA_HOME_QPOS
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 DT = 0.02
 
 
@@ -105,4 +107,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -21,6 +21,8 @@ from graspsuite import geometry, suite
 from graspsuite.control import inverse_kinematics
 from graspsuite.tasks import contacts, perception, rewards
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 
 def numpy_reward_terms(points, normals, hull, key_points, centre, inner, outer, velocity):
   distances = np.linalg.norm(points[:, None, :] - key_points[None], axis=-1)
@@ -130,4 +132,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

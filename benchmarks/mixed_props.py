@@ -28,6 +28,8 @@ from agents.evaluation.policies import TrainedPolicy
 from graspsuite.batched import BatchedGraspEnvironment
 from graspsuite.batched.environment import STEP_PARTS
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 MIXED = ["cube", "cube", "cube", "cube", "cylinder", "can", "mustard_bottle", "wood_block"]
 TASK_KWARGS = {"mount": "arm", "lift_probability": 1.0, "train_hold_steps": 250}
 
@@ -76,4 +78,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -16,6 +16,8 @@ from graspsuite.entities import props
 from graspsuite.tasks import physics_probes
 from graspsuite.tasks.grasp_world import GraspWorld
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 
 def world(mount):
   task = GraspWorld(mount=mount)
@@ -37,4 +39,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -40,6 +40,8 @@ from agents.training.ppo_loss import LeanClipPPOLoss
 from agents.training.sampling_policy import SamplingPolicy
 from agents.training.torchrl_env import make_grasp_env
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 
 def _batch(config):
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
@@ -120,4 +122,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -22,6 +22,8 @@ import numpy as np
 
 from graspsuite import suite
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 
 def _run(env, actions):
   """Steps a reset ``env`` through ``actions``, resetting at episode ends."""
@@ -92,4 +94,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

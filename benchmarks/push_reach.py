@@ -36,6 +36,8 @@ from graspsuite.entities.props import CUBE, PROP_FRICTION, PrimitiveProp
 from graspsuite.tasks.grasp import OBJECT_BOUNDS_X, OBJECT_BOUNDS_Y
 from graspsuite.tasks.grasp_world import PALM_WORKSPACE_X, PALM_WORKSPACE_Y
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 SETTLE_STEPS = 75  # 1.5 s: the push lasts 0.3 s; an 8 N slide stops within about 1 s
 # In a grasp the palm stands 4.1 cm behind the object's centre (docs/tasks.md),
 # so a cube up to this far outside the palm workspace can still be grasped.
@@ -108,4 +110,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

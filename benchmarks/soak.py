@@ -29,6 +29,8 @@ import time
 import numpy as np
 import psutil
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 def rss_mib(pid):
   """Resident memory of ``pid`` in MiB (0 if it has gone)."""
   try:
@@ -128,4 +130,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -28,6 +28,8 @@ from agents.training.sampling_policy import SamplingPolicy
 from agents.training.torchrl_env import make_grasp_env
 from collection import collector_rate, plain_rate  # the sibling benchmark's timing loops
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 TASK = {"task": "train", "task_kwargs": {"mount": "arm"}}
 
 
@@ -73,4 +75,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

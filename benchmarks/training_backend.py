@@ -53,6 +53,8 @@ from agents.training.loop import train
 from agents.training.sampling_policy import SamplingPolicy
 from graspsuite.batched import BatchedGraspEnvironment
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
@@ -198,4 +200,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

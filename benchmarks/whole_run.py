@@ -43,6 +43,8 @@ from agents.training.config import load_config
 from agents.training.loop import train
 from training_backend import raw_rate, record_states
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 FRAMES_PER_BATCH = 4000  # the default config's
 
 
@@ -123,4 +125,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

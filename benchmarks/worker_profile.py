@@ -37,6 +37,8 @@ from graspsuite.batched.environment import STEP_PARTS
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 PARTS = ("policy",) + STEP_PARTS
 
 
@@ -165,4 +167,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -22,6 +22,8 @@ import subprocess
 import sys
 import time
 
+import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
 
 def cpu_model():
   try:
@@ -78,4 +80,5 @@ def main():
 
 
 if __name__ == "__main__":
+  print(benchmark_machine.header(), flush=True)
   main()

@@ -7,6 +7,7 @@ import pytest
 
 from agents.experiments import recipe
 from agents.experiments.seed_statistics import bootstrap_interval, describe, interquartile_mean
+from agents.training.config import load_config
 from tests.test_ppo import TINY
 
 
@@ -70,6 +71,8 @@ def test_a_seed_is_trained_once_and_resumed_where_it_stopped(tmp_path, monkeypat
   recipe.train_seed(3, stopped, progress=False)  # a first stretch, stopped at 400 frames
   run = recipe.train_seed(3, args, progress=False)  # resumed: two more iterations
   assert run == tmp_path / "recipe_s3"
+  config = load_config(run / "config.yaml")  # the whole config, seed and folder included
+  assert config.seed == 3 and config.logging.output_dir == str(run)
   record = json.loads((run / "recipe.json").read_text())
   assert record["frames"] == 800 and record["train_seconds"] > 0
   with (run / "progress.csv").open(newline="") as handle:

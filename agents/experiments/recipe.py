@@ -10,7 +10,8 @@ the config, its selection included (best.pt, selection.csv). Its best.pt is
 then evaluated as the README reports a policy: ``--trials`` trials a row on
 seeds 1000 on, the six rows of Table I and the unseen stand-ins
 (``evaluation/``), and with ``--ycb-root`` the YCB meshes
-(``evaluation_ycb/``). ``recipe.json`` in the run records its wall times.
+(``evaluation_ycb/``). ``config.yaml`` in the run is its whole config and
+``recipe.json`` records its wall times.
 
 Run again, it goes on where it stopped: a seed that finished training is
 not trained again, a shorter one resumes inside its stage, an evaluation
@@ -27,6 +28,8 @@ import csv
 import json
 import pathlib
 import time
+
+from omegaconf import OmegaConf
 
 from agents.cli import reports_bad_input, stop_on_signals
 from agents.experiments.seed_statistics import describe
@@ -48,6 +51,9 @@ def train_seed(seed, args, progress=True):
   config = load_config(args.config, [f"seed={seed}", f"logging.output_dir={run}",
                                      "logging.tensorboard=false", *args.overrides])
   run.mkdir(parents=True, exist_ok=True)
+  # The whole config, so that `python -m agents.train --resume --config
+  # ROOT/recipe_sS/config.yaml` continues the run as this command would.
+  (run / "config.yaml").write_text(OmegaConf.to_yaml(config))
   record = _record(run)
   start = time.perf_counter()
   try:

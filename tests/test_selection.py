@@ -107,3 +107,25 @@ def test_a_selection_evaluation_runs_the_protocol_on_its_seeds(tmp_path):
   assert result["task_kwargs"] == {"test": "lift"}  # the lift alone: half the time
   assert result["rows"]["static"]["trials"] == 1
   assert (tmp_path / "evaluation" / "evaluation.json").exists()
+
+
+def test_a_selection_leaves_the_training_as_it_was(tmp_path, monkeypatch):
+  # An evaluation that draws from torch's generator (loading a policy builds
+  # networks) must not move the run's minibatches: with collectors restarting
+  # where the selections fall, a run that selects trains to the weights of
+  # one that does not.
+  import torch  # pylint: disable=import-outside-toplevel
+
+  def drawing_evaluate(snapshot, settings, output):
+    torch.rand(1000)
+    return _summary([True], [(True, 0.5)])
+
+  monkeypatch.setattr("agents.training.loop.evaluate_snapshot", drawing_evaluate)
+  common = TINY + ["curriculum=[]", "collector.total_frames=800", "collector.restart_every=2"]
+  for name, every in (("a", 2), ("b", 0)):
+    train(load_config(overrides=common + [f"selection.every={every}",
+                                          f"logging.output_dir={tmp_path / name}"]), progress=False)
+  selected, plain = (load_checkpoint(tmp_path / name / "checkpoint.pt") for name in "ab")
+  assert (tmp_path / "a" / "best.pt").exists() and not (tmp_path / "b" / "best.pt").exists()
+  for key in plain["actor"]:
+    torch.testing.assert_close(selected["actor"][key], plain["actor"][key], rtol=0, atol=0)

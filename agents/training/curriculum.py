@@ -66,7 +66,8 @@ def stages(config, total_frames=None):
                        f"that change")
     unknown = sorted(set(stage.keys()) - set(STAGE_KEYS))
     if unknown:
-      raise ValueError(f"curriculum[{k}] has unknown keys {unknown}; valid: {', '.join(STAGE_KEYS)}")
+      raise ValueError(f"curriculum[{k}] has unknown keys {unknown}; valid: "
+                       f"{', '.join(STAGE_KEYS)}")
     end = stage.until_frames
     if isinstance(end, bool) or not isinstance(end, int) or end <= previous:
       raise ValueError(f"curriculum[{k}].until_frames must be an integer above {previous}, "

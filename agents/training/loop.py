@@ -275,13 +275,20 @@ def train(config, resume=False, progress=True):
         "iteration": iteration, "frames": frames, "config": OmegaConf.to_container(config)})
 
   def select(stage):
-    """Evaluates the checkpoint just written on the selection seeds."""
+    """Evaluates the checkpoint just written on the selection seeds. It
+    leaves torch's generator as it found it (loading the policy draws from
+    it), so that a run resumed after a selection trains as the one that
+    was not stopped."""
     start = time.perf_counter()
     snapshot = out / "snapshots" / f"iteration_{iteration:05d}.pt"
     if not snapshot.exists():
       checkpoint(snapshot)
-    result = evaluate_snapshot(snapshot, stage.config.selection,
-                               out / "selection" / f"iteration_{iteration:05d}")
+    rng = torch.get_rng_state()
+    try:
+      result = evaluate_snapshot(snapshot, stage.config.selection,
+                                 out / "selection" / f"iteration_{iteration:05d}")
+    finally:
+      torch.set_rng_state(rng)
     row = selection.record(result, snapshot, iteration, frames, stage.name,
                            time.perf_counter() - start)
     bar.write(f"selection at iteration {iteration}: mean lift {row['mean_lift']}, "

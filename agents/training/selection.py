@@ -46,8 +46,9 @@ def check_selection(selection):
   if trials < 1:
     raise ValueError(f"selection.trials must be at least 1, got {trials}")
   if seed < 0 or seed + trials > REPORTING_SEED:
-    raise ValueError(f"selection seeds {seed}-{seed + trials - 1} must lie in 0-{REPORTING_SEED - 1}: "
-                     f"seeds from {REPORTING_SEED} on are the reporting seeds")
+    raise ValueError(f"selection seeds {seed}-{seed + trials - 1} must lie in "
+                     f"0-{REPORTING_SEED - 1}: seeds from {REPORTING_SEED} on are the reporting "
+                     f"seeds")
   rows = list(selection.rows)
   unknown = sorted(set(rows) - set(TABLE_I_ROWS))
   if not rows or unknown:
@@ -118,7 +119,8 @@ class Selection:
     wins = better((lift, recovery), None if best is None else best[:2])
     row = {"iteration": iteration, "frames": frames, "stage": stage,
            **{f"lift_{name}": f"{part['lift']:.4f}" for name, part in summary["rows"].items()},
-           **{f"lift_{name}": f"{part['lift']:.4f}" for name, part in summary.get("props", {}).items()},
+           **{f"lift_{name}": f"{part['lift']:.4f}"
+              for name, part in summary.get("props", {}).items()},
            "mean_lift": f"{lift:.4f}", "mean_recovery": f"{recovery:.4f}",
            "seconds": f"{seconds:.1f}", "best": "1" if wins else "0"}
     if wins:

@@ -32,6 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
+from agents.evaluation.behaviour import grasp_phase_measures, mean_measures
 from graspsuite.tasks.episode_state import stable_grasp_start, stable_runs
 from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_BREAK_STEPS, STABLE_SPEED_FRAMES
 from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
@@ -60,6 +61,10 @@ ROW_TITLES = {
 }
 
 _WORKER = {}
+# The privileged observables a trial records each grasp-phase step, in the
+# order grasp_phase_measures takes them.
+BEHAVIOUR_INPUTS = ("palm_position", "object_position", "object_velocity", "finger_angles",
+                    "contact_counts", "reward_terms")
 
 
 def _worker_init(policy_kind, checkpoint, task_kwargs):
@@ -90,7 +95,7 @@ def run_trial(row, seed, prop=None, record_actions=False):
   env.random_state.seed(seed)
   policy.reset()
   timestep = env.reset()
-  actions, stable_tests = [], []
+  actions, stable_tests, states = [], [], []
   while not timestep.last():
     action = np.asarray(policy(timestep.observation), dtype=float)
     if len(actions) < GRASP_STEPS:
@@ -99,6 +104,8 @@ def run_trial(row, seed, prop=None, record_actions=False):
     timestep = env.step(action)
     if in_grasp:  # the test this step's bookkeeping read (measured once per step)
       stable_tests.append(env.task.stable_grasp_measured(env.physics))
+      states.append([np.array(timestep.observation[f"privileged/{key}"], dtype=float)
+                     for key in BEHAVIOUR_INPUTS])
   metrics = env.task.episode_metrics
   actions = np.array(actions)
   peaks = np.abs(actions).max(axis=0)
@@ -109,7 +116,10 @@ def run_trial(row, seed, prop=None, record_actions=False):
             "steps": metrics["steps"], "ended_in": env.task.phase,
             "failure_event_time": metrics["failure_event_time"],
             "stable_runs": stable_runs(stable_tests),
-            "peak_torques": peaks[3:].tolist(), "peak_velocities": peaks[:3].tolist()}
+            "peak_torques": peaks[3:].tolist(), "peak_velocities": peaks[:3].tolist(),
+            "behaviour": grasp_phase_measures(
+                *(np.array([state[k] for state in states]) for k in range(len(BEHAVIOUR_INPUTS))),
+                actions[:len(states)], stable_tests)}
   if record_actions:
     record["actions"] = actions.tolist()
   return record
@@ -200,7 +210,8 @@ def summarize(records):
           "peak_torques": np.mean([r["peak_torques"] for r in records], axis=0).tolist(),
           "peak_velocities": np.mean([r["peak_velocities"] for r in records], axis=0).tolist(),
           "terminations": {k: sum(str(r["terminated_by"]) == k for r in records)
-                           for k in sorted({str(r["terminated_by"]) for r in records})}}
+                           for k in sorted({str(r["terminated_by"]) for r in records})},
+          "behaviour": mean_measures([r.get("behaviour") for r in records])}
 
 
 def _percent(x):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from agents.evaluation.behaviour import MEASURES, grasp_phase_measures, mean_measures
+from agents.evaluation.capabilities import capability_rates, marks
 from agents.evaluation.protocol import evaluate
 
 
@@ -64,3 +65,22 @@ def test_every_evaluation_trial_records_them(tmp_path):
   assert behaviour["contact_regions_end"] >= 2 and behaviour["open_fingers_share"] < 0.5
   assert 0.0 <= behaviour["object_speed_held"] < 0.1
   assert summary["rows"]["static"]["behaviour"]["grasped"] == 1.0
+
+
+def _trial(row, reach, grasped, lift, recovery=None):
+  return {"row": row, "prop": None, "lift": lift, "recovery_time": recovery,
+          "behaviour": {"min_palm_distance": reach, "grasped": grasped}}
+
+
+def test_capabilities_are_rates_with_a_threshold():
+  records = ([_trial("static", 0.05, True, True)] * 3 + [_trial("static", 0.20, False, False)]
+             + [_trial("close_finger_regrasp", 0.04, True, True, 0.6),
+                _trial("shallow_regrasp", 0.04, True, True, 2.5),  # recovered, too slowly
+                _trial("shallow_regrasp", 0.04, True, False, None)]
+             + [dict(_trial("static", 0.5, False, False), prop="can")])  # a prop: not a row's
+  rates = capability_rates(records)
+  assert rates == pytest.approx({"reach": 0.75, "grasp": 0.75, "regrasp": 1 / 3, "lift": 0.75})
+  assert marks(rates) == {"reach": True, "grasp": True, "regrasp": False, "lift": True}
+  assert capability_rates(records[:4])["regrasp"] is None  # no re-grasp trials: not measured
+  assert marks({"reach": 0.5, "grasp": 0.49, "regrasp": None, "lift": 1.0}) == {
+      "reach": True, "grasp": False, "regrasp": None, "lift": True}

@@ -44,15 +44,23 @@ def run_folder(root, seed):
 
 
 def train_seed(seed, args, progress=True):
-  """Trains (or resumes, or skips) one seed's recipe; its folder and wall seconds."""
+  """Trains (or resumes, or skips) one seed's recipe; its folder."""
+  return train_run(run_folder(args.root, seed), args.config,
+                   [f"seed={seed}", *args.overrides], progress)
+
+
+def train_run(run, config_path, overrides, progress=True):
+  """Trains (or resumes, or skips) the run of ``config_path`` with
+  ``overrides`` in the folder ``run``; returns the folder. The run's whole
+  config goes to ``run/config.yaml`` (so that ``python -m agents.train
+  --resume --config run/config.yaml`` continues it as this would) and its
+  wall seconds, stopped stretches included, to ``run/recipe.json``."""
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
   from agents.training.loop import train  # pylint: disable=import-outside-toplevel
-  run = run_folder(args.root, seed)
-  config = load_config(args.config, [f"seed={seed}", f"logging.output_dir={run}",
-                                     "logging.tensorboard=false", *args.overrides])
+  run = pathlib.Path(run)
+  config = load_config(config_path, [*overrides, f"logging.output_dir={run}",
+                                     "logging.tensorboard=false"])
   run.mkdir(parents=True, exist_ok=True)
-  # The whole config, so that `python -m agents.train --resume --config
-  # ROOT/recipe_sS/config.yaml` continues the run as this command would.
   (run / "config.yaml").write_text(OmegaConf.to_yaml(config))
   record = _record(run)
   start = time.perf_counter()

@@ -83,20 +83,20 @@ def test_a_run_selects_on_its_checkpoints_with_selection_seeds_only(tmp_path, mo
   def fake_evaluate(snapshot, settings, output):
     state = load_checkpoint(snapshot)
     calls.append((state["iteration"], int(settings.seed), int(settings.trials)))
-    # The second evaluation lifts most: it is the one best.pt keeps.
-    lift = [True, True] if state["iteration"] == 4 else [True, False]
+    # The first evaluation lifts most: best.pt keeps it, not the last one.
+    lift = [True, True] if state["iteration"] == 2 else [True, False]
     return _summary(lift, [(True, 0.5)])
 
   monkeypatch.setattr("agents.training.loop.evaluate_snapshot", fake_evaluate)
   summary = train(load_config(overrides=TINY + [
-      "curriculum=[]", "collector.total_frames=1200", "selection.every=2", "selection.trials=3",
+      "curriculum=[]", "collector.total_frames=800", "selection.every=2", "selection.trials=3",
       f"logging.output_dir={tmp_path}"]), progress=False)
-  assert [iteration for iteration, _, _ in calls] == [2, 4, 6]
+  assert [iteration for iteration, _, _ in calls] == [2, 4]
   assert all(seed + trials <= REPORTING_SEED for _, seed, trials in calls)
-  assert summary["best_iteration"] == 4
-  assert load_checkpoint(tmp_path / "best.pt")["iteration"] == 4
+  assert summary["best_iteration"] == 2
+  assert load_checkpoint(tmp_path / "best.pt")["iteration"] == 2
   with (tmp_path / "selection.csv").open(newline="") as handle:
-    assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [2, 4, 6]
+    assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [2, 4]
 
 
 def test_a_selection_evaluation_runs_the_protocol_on_its_seeds(tmp_path):

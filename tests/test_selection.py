@@ -1,6 +1,7 @@
 """Choosing the best snapshot inside a run: the criterion, best.pt, the seeds."""
 
 import csv
+import math
 
 import pytest
 from omegaconf import OmegaConf
@@ -61,6 +62,23 @@ def test_best_pt_follows_the_best_evaluation_and_survives_a_resume(tmp_path):
   assert [row["lift_static"] for row in table] == ["0.5000", "1.0000", "1.0000"]
   resumed = Selection(tmp_path)  # a resumed run reads the table and goes on choosing
   assert resumed.best == (1.0, 0.8, 20)
+  # Equal lifts whose mean the table rounds (5.6 / 6 read back as 0.9333) tie:
+  # the slower one does not win on the rounding (iterations 1900 and 2000 of
+  # runs/recipe_s0).
+  (tmp_path / "rounded").mkdir()
+
+  def spread(lifts, recovery):
+    rows = {f"row{k}": {"lift": lift, "recovery_time": None} for k, lift in enumerate(lifts)}
+    rows["close_finger_regrasp"] = {"lift": 1.0, "recovery_time": recovery}
+    return {"rows": rows}
+
+  fast, slow = spread((1.0, 0.95, 0.8, 0.95, 0.9), 0.69), spread((1.0, 0.95, 0.75, 1.0, 0.9), 0.74)
+  rounded = Selection(tmp_path / "rounded")
+  rounded.record(fast, snapshots[0], 10, 1000, "final", 1.0)
+  assert not math.isclose(score(fast)[0], float(rounded.rows[0]["mean_lift"]), abs_tol=1e-9)
+  assert Selection(tmp_path / "rounded").record(slow, snapshots[1], 20, 2000, "final", 1.0)[
+      "best"] == "0"
+  assert (tmp_path / "rounded" / "best.pt").read_bytes() == bytes([10])
   resumed.forget_after(20)  # iterations after the checkpoint are redone
   assert [int(row["iteration"]) for row in resumed.rows] == [10, 20]
 

@@ -71,17 +71,24 @@ def score(summary):
   return lift, (sum(times) / len(times) if times else math.nan)
 
 
+# Scores within this of each other tie. selection.csv keeps 4 decimals (the
+# incumbent comes back from it rounded by up to 5e-5), and two lift rates
+# differ by at least 1 / (trials x rows and props), 1e-3 or more here.
+TIE = 1e-4
+
+
 def better(candidate, incumbent):
   """Whether the (lift, recovery) ``candidate`` beats ``incumbent`` (None: any
-  candidate does): more lift, or as much and a shorter recovery."""
+  candidate does): more lift, or as much and a shorter recovery (within
+  :data:`TIE`, a tie keeps the incumbent)."""
   if incumbent is None:
     return True
   (lift, recovery), (best_lift, best_recovery) = candidate, incumbent
-  if not math.isclose(lift, best_lift, abs_tol=1e-9):
+  if abs(lift - best_lift) > TIE:
     return lift > best_lift
   if math.isnan(recovery) or math.isnan(best_recovery):
     return False
-  return recovery < best_recovery - 1e-9
+  return recovery < best_recovery - TIE
 
 
 class Selection:

@@ -30,7 +30,7 @@ import json
 import pathlib
 
 from agents.cli import reports_bad_input, stop_on_signals
-from agents.evaluation.behaviour import MEASURES
+from agents.evaluation.behaviour import MEASURES, mean_measures
 from agents.evaluation.capabilities import CAPABILITIES, capability_rates, marks
 from agents.experiments.recipe import train_run
 
@@ -101,8 +101,7 @@ def table(results):
     seed_rates = {}
     for seed, records in by_seed.items():
       rates = capability_rates(records)
-      static = [r["behaviour"] for r in records if r["row"] == "static"]
-      behaviour = {name: _mean([b[name] for b in static]) for name in MEASURES}
+      behaviour = mean_measures([r["behaviour"] for r in records if r["row"] == "static"])
       seed_rates[seed] = rates
       rows.append((variant, seed, rates, marks(rates), behaviour))
     mean = {name: _mean([rates[name] for rates in seed_rates.values()]) for name in CAPABILITIES}

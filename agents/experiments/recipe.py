@@ -66,11 +66,10 @@ def train_run(run, config_path, overrides, progress=True):
   start = time.perf_counter()
   try:
     summary = train(config, resume=True, progress=progress)  # returns at once when done
+    record.update(frames=summary["frames"], best_iteration=summary.get("best_iteration"))
   finally:  # a stopped stretch's time counts too
     record["train_seconds"] = record.get("train_seconds", 0.0) + time.perf_counter() - start
     (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
-  record.update(frames=summary["frames"], best_iteration=summary.get("best_iteration"))
-  (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
   return run
 
 

@@ -25,11 +25,11 @@ import math
 import pathlib
 import shutil
 
+from agents.evaluation.protocol import REGRASP_ROWS
 from graspsuite.tasks.scenarios import TABLE_I_ROWS, TESTS
 
 REPORTING_SEED = 1000  # seeds from here on report, never select
 CRITERIA = ("mean_lift",)
-REGRASP_ROWS = ("close_finger_regrasp", "shallow_regrasp", "dynamic_regrasp")
 NO_RECOVERY_SECONDS = 10.0  # a re-grasp row with no recovered trial, for the tie-break
 BEST_NAME = "best.pt"
 TABLE_NAME = "selection.csv"

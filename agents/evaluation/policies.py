@@ -11,12 +11,10 @@ import pathlib
 
 import numpy as np
 import torch
-from tensordict import TensorDict
-from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from agents.evaluation.scripted import ScriptedGrasper
 from agents.training.checkpoint import CheckpointError, load_checkpoint
-from agents.training.networks import build_networks
+from agents.training.networks import DeterministicAction, build_networks
 from graspsuite.tasks.grasp import flat_policy_observation
 from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
@@ -49,6 +47,7 @@ class TrainedPolicy:
                             f"config names (hidden {network['hidden']}): "
                             f"{str(error).splitlines()[0]}") from None
     self.actor.eval()
+    self._act = DeterministicAction(self.actor)
     self.iteration = state["iteration"]
     self.frames = state["frames"]
     self.checkpoint = str(checkpoint)
@@ -57,10 +56,13 @@ class TrainedPolicy:
     pass
 
   def __call__(self, observation):
-    flat = flat_policy_observation(observation).astype(np.float32)
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-      td = self.actor(TensorDict({"observation": torch.from_numpy(flat)}, batch_size=()))
-    return td["action"].numpy().astype(np.float64)
+    return self.act_flat(flat_policy_observation(observation))
+
+  def act_flat(self, flat):
+    """The action for one flat policy observation (17,), the layout
+    ``flat_policy_observation`` gives (a batched world's observation row)."""
+    flat = np.asarray(flat).astype(np.float32)
+    return self._act(torch.from_numpy(flat)).numpy().astype(np.float64)
 
 
 class ScriptedPolicy(ScriptedGrasper):

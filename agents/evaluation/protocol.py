@@ -32,8 +32,9 @@ import numpy as np
 from tqdm import tqdm
 
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
-from agents.evaluation.behaviour import grasp_phase_measures, mean_measures
-from graspsuite.tasks.episode_state import stable_grasp_start, stable_runs
+from agents.evaluation.behaviour import mean_measures
+from agents.evaluation.records import BEHAVIOUR_INPUTS, evaluation_kwargs, trial_record
+from graspsuite.tasks.episode_state import stable_grasp_start
 from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_BREAK_STEPS, STABLE_SPEED_FRAMES
 from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
 from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
@@ -61,10 +62,6 @@ ROW_TITLES = {
 }
 
 _WORKER = {}
-# The privileged observables a trial records each grasp-phase step, in the
-# order grasp_phase_measures takes them.
-BEHAVIOUR_INPUTS = ("palm_position", "object_position", "object_velocity", "finger_angles",
-                    "contact_counts", "reward_terms")
 
 
 def _worker_init(policy_kind, checkpoint, task_kwargs):
@@ -73,23 +70,22 @@ def _worker_init(policy_kind, checkpoint, task_kwargs):
   import torch  # pylint: disable=import-outside-toplevel
   torch.set_num_threads(1)
   from agents.evaluation.policies import make_policy  # pylint: disable=import-outside-toplevel
-  _WORKER.update(policy=make_policy(policy_kind, checkpoint), task_kwargs=task_kwargs, envs={})
+  _WORKER.update(policy=make_policy(policy_kind, checkpoint), task_kwargs=task_kwargs, envs={},
+                 batches={}, physics_threads=1)
 
 
 def _env_for(row, prop):
   from graspsuite import suite  # pylint: disable=import-outside-toplevel
   key = (row, prop)
   if key not in _WORKER["envs"]:
-    kwargs = dict({"test": "lift_and_shake"}, **_WORKER["task_kwargs"], privileged_observables=True)
-    if prop is not None:
-      kwargs["prop"] = prop
-    _WORKER["envs"][key] = suite.load("grasp", row, seed=0, task_kwargs=kwargs)
+    _WORKER["envs"][key] = suite.load("grasp", row, seed=0,
+                                      task_kwargs=evaluation_kwargs(_WORKER["task_kwargs"], prop))
   return _WORKER["envs"][key]
 
 
 def run_trial(row, seed, prop=None, record_actions=False):
   """One trial of ``row`` (lift and shake unless the evaluation's task kwargs
-  name another test); returns its record."""
+  name another test) on one composer environment; returns its record."""
   env = _env_for(row, prop)
   policy = _WORKER["policy"]
   env.random_state.seed(seed)
@@ -106,23 +102,22 @@ def run_trial(row, seed, prop=None, record_actions=False):
       stable_tests.append(env.task.stable_grasp_measured(env.physics))
       states.append([np.array(timestep.observation[f"privileged/{key}"], dtype=float)
                      for key in BEHAVIOUR_INPUTS])
-  metrics = env.task.episode_metrics
-  actions = np.array(actions)
-  peaks = np.abs(actions).max(axis=0)
-  record = {"row": row, "prop": prop, "seed": seed,
-            "lift": bool(metrics["lift"]), "shake_12": bool(metrics["shake_12"]),
-            "shake_15": bool(metrics["shake_15"]), "recovery_time": metrics["recovery_time"],
-            "terminated_by": metrics["terminated_by"], "initial_state": metrics["initial_state"],
-            "steps": metrics["steps"], "ended_in": env.task.phase,
-            "failure_event_time": metrics["failure_event_time"],
-            "stable_runs": stable_runs(stable_tests),
-            "peak_torques": peaks[3:].tolist(), "peak_velocities": peaks[:3].tolist(),
-            "behaviour": grasp_phase_measures(
-                *(np.array([state[k] for state in states]) for k in range(len(BEHAVIOUR_INPUTS))),
-                actions[:len(states)], stable_tests)}
+  record = trial_record(row, prop, seed, env.task, actions, stable_tests, states)
   if record_actions:
-    record["actions"] = actions.tolist()
+    record["actions"] = np.array(actions).tolist()
   return record
+
+
+def run_trials_batched(row, seeds, prop=None):
+  """The trials ``seeds`` of ``row`` on worlds stepped together
+  (:class:`~agents.evaluation.batched_trials.BatchedTrials`); their records,
+  each the one :func:`run_trial` gives for its seed."""
+  from agents.evaluation.batched_trials import BatchedTrials, worlds_for  # pylint: disable=import-outside-toplevel
+  key = (row, prop, worlds_for(len(seeds)))
+  if key not in _WORKER["batches"]:
+    _WORKER["batches"][key] = BatchedTrials(_WORKER["policy"], row, key[2], prop,
+                                            _WORKER["task_kwargs"], _WORKER["physics_threads"])
+  return _WORKER["batches"][key].run(seeds)
 
 
 # The stable-grasp tolerances every summary also reads the recovery time
@@ -146,8 +141,32 @@ def recovery_time_with_breaks(record, stable_breaks):
   return None if start is None else max(0.0, start - event)
 
 
+# How evaluate() steps its trials' worlds: batched (many worlds of a row
+# stepped together, graspsuite.batched; trained policies) or composer (one
+# environment a trial; any policy). Each trial's record is the same either way.
+BACKENDS = ("batched", "composer")
+
+
 def _run(job):
-  return run_trial(*job)
+  """The records of a job: (row, seeds, prop, record_actions, batched)."""
+  row, seeds, prop, record_actions, batched = job
+  if batched:
+    return run_trials_batched(row, seeds, prop)
+  return [run_trial(row, seed, prop, record_actions) for seed in seeds]
+
+
+def _jobs(groups, trials, seed, batched, workers):
+  """Jobs for ``trials`` trials from ``seed`` of each (row, prop) of
+  ``groups``: one trial a job on the composer backend; on the batched one a
+  job a group (split so that every worker has one where groups are fewer
+  than workers)."""
+  seeds = tuple(range(seed, seed + trials))
+  if not batched:
+    return [(row, (s,), prop, False, False) for row, prop in groups for s in seeds]
+  pieces = min(trials, -(-workers // max(1, len(groups))))
+  size = -(-trials // pieces)
+  return [(row, seeds[k:k + size], prop, False, True)
+          for row, prop in groups for k in range(0, trials, size)]
 
 
 class EvaluationError(RuntimeError):
@@ -168,26 +187,28 @@ def _run_in_workers(jobs, workers, init, progress):
   try:
     futures = {executor.submit(_run, job): k for k, job in enumerate(jobs)}
     lost = []
-    with tqdm(total=len(jobs), disable=not progress, desc="trials", dynamic_ncols=True) as bar:
+    with tqdm(total=sum(len(job[1]) for job in jobs), disable=not progress, desc="trials",
+              dynamic_ncols=True) as bar:
       for future in concurrent.futures.as_completed(futures):
         k = futures[future]
         try:
           records[k] = future.result()
         except BrokenProcessPool:
           lost.append(k)
-        bar.update(1)
+        bar.update(len(jobs[k][1]))
     if lost:
-      first = ", ".join(f"{jobs[k][0]} seed {jobs[k][1]}" + (f" ({jobs[k][2]})" if jobs[k][2] else "")
+      total = sum(len(job[1]) for job in jobs)
+      first = ", ".join(f"{jobs[k][0]} seed {jobs[k][1][0]}" + (f" ({jobs[k][2]})" if jobs[k][2] else "")
                         for k in sorted(lost)[:workers])
-      raise EvaluationError(f"an evaluation worker died: {len(lost)} of {len(jobs)} trials did not "
-                            f"finish (first: {first}); no table written")
+      raise EvaluationError(f"an evaluation worker died: {sum(len(jobs[k][1]) for k in lost)} of "
+                            f"{total} trials did not finish (first: {first}); no table written")
   finally:
     # Ends the workers at once on an error or a stop signal (they would finish their trials).
     for process in list(getattr(executor, "_processes", {}).values()):
       if process.is_alive() and any(r is None for r in records):
         process.terminate()
     executor.shutdown(wait=True, cancel_futures=True)
-  return records
+  return [record for job_records in records for record in job_records]
 
 
 def summarize(records):
@@ -337,19 +358,34 @@ def plot_recovery(records, rows, path, grasp_seconds=GRASP_STEPS * 0.02):
 
 
 def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, rows=TABLE_I_ROWS,
-             props=False, task_kwargs=None, output="outputs/evaluation", plot=True, progress=True):
-  """Runs the evaluation; returns the summary dict (also written to ``output``)."""
+             props=False, task_kwargs=None, output="outputs/evaluation", plot=True, progress=True,
+             backend=None):
+  """Runs the evaluation; returns the summary dict (also written to ``output``).
+
+  ``backend``: how the trials' worlds are stepped (:data:`BACKENDS`; default
+  batched for a trained policy, composer otherwise: the scripted baseline
+  reads privileged observations, the random policy draws in trial order and
+  the breakaway clutch acts between physics substeps)."""
   task_kwargs = dict(task_kwargs or {})
+  if backend is None:
+    backend = ("batched" if policy == "trained" and not task_kwargs.get("breakaway")
+               else "composer")
+  if backend not in BACKENDS:
+    raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+  if backend == "batched" and policy != "trained":
+    raise ValueError(f"the batched backend runs trained policies; use backend='composer' for "
+                     f"the {policy} policy")
   output = writable_folder(output)
   # Load and check the policy (and its checkpoint) once here, before any
   # worker starts: a bad file is one clear error, not a pool of failing workers.
   from agents.evaluation.policies import make_policy  # pylint: disable=import-outside-toplevel
   checked_policy = make_policy(policy, checkpoint)
-  jobs = [(row, seed + k, None, False) for row in rows for k in range(trials)]
+  groups = [(row, None) for row in rows]
   if props:
-    jobs += [("static", seed + k, prop, False) for prop in UNSEEN_PROPS for k in range(trials)]
-  if plot:
-    jobs.append(("static", seed, None, True))
+    groups += [("static", prop) for prop in UNSEEN_PROPS]
+  jobs = _jobs(groups, trials, seed, backend == "batched", workers)
+  if plot:  # the action figure's trial, recording its actions
+    jobs.append(("static", (seed,), None, True, False))
   start = time.perf_counter()
   init = (policy, checkpoint, task_kwargs)
   if workers > 1:
@@ -359,8 +395,13 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
     # (_worker_init would make this process ignore SIGINT, as a worker does).
     import torch  # pylint: disable=import-outside-toplevel
     torch.set_num_threads(1)
-    _WORKER.update(policy=checked_policy, task_kwargs=task_kwargs, envs={})
-    records = [_run(job) for job in tqdm(jobs, disable=not progress, desc="trials")]
+    _WORKER.update(policy=checked_policy, task_kwargs=task_kwargs, envs={}, batches={},
+                   physics_threads=None)
+    records = []
+    with tqdm(total=sum(len(job[1]) for job in jobs), disable=not progress, desc="trials") as bar:
+      for job in jobs:
+        records += _run(job)
+        bar.update(len(job[1]))
   canonical = None
   if plot:
     canonical = records.pop()
@@ -402,9 +443,15 @@ def main(argv=None):
                       help="control steps in a row that the stable-grasp test may fail without "
                            f"ending the stable grasp (the recovery time; default "
                            f"{STABLE_BREAK_STEPS}; 0: the first failed step ends it)")
+  parser.add_argument("--backend", default=None, choices=BACKENDS,
+                      help="how trials are stepped: batched (many worlds of a row together; "
+                           "the default for a trained policy) or composer (one environment a "
+                           "trial; the default otherwise). The records are the same")
   parser.add_argument("--no-plot", action="store_true")
   parser.add_argument("--output", default="outputs/evaluation")
   args = parser.parse_args(argv)
+  if args.backend == "batched" and args.policy != "trained":
+    parser.error(f"--backend batched runs trained policies, not {args.policy}")
   if args.trials < 1:
     parser.error("--trials must be at least 1")
   if args.stable_break_steps < 0:
@@ -419,7 +466,8 @@ def main(argv=None):
   try:
     with stop_on_signals():
       summary = evaluate(args.policy, args.checkpoint, args.trials, args.seed, args.workers,
-                         tuple(args.rows), args.props, task_kwargs, args.output, not args.no_plot)
+                         tuple(args.rows), args.props, task_kwargs, args.output, not args.no_plot,
+                         backend=args.backend)
   except EvaluationError as error:
     print(f"python -m agents.evaluate: error: {error}", file=sys.stderr)
     return 1

@@ -115,3 +115,33 @@ def build_networks(observation_size, action_spec, hidden=(64, 64), activation="t
           activation_class=act))
   critic = ValueOperator(value_net, in_keys=["observation"])
   return actor, critic, normalizer
+
+
+class DeterministicAction:
+  """The action an actor of :func:`build_networks` takes in its deterministic
+  mode (the squashed mean), without TorchRL's per-call distribution: the
+  normaliser and MLP, then TanhNormal's deterministic sample written out
+  (its safe tanh, ``tanh(x)`` clamped to 1 - float32 resolution, then the
+  affine map onto the action bounds), op for op, so the same float32 result
+  bit for bit (``tests/test_networks.py``) at a fraction of the time: the
+  distribution's construction, its log-probability and the autograd
+  function around its tanh dominate an actor call.
+
+  ``action = DeterministicAction(actor)(observation)``, observation a
+  float32 tensor of the actor's input size (or a batch of them)."""
+
+  def __init__(self, actor):
+    policy_net = actor.module[0].module  # Sequential(normaliser, MLP, scale)
+    self._loc = nn.Sequential(policy_net[0], policy_net[1])
+    probabilistic = actor.module[1]
+    if probabilistic.distribution_class is not TanhNormal:
+      raise TypeError(f"a TanhNormal actor is needed, got {probabilistic.distribution_class}")
+    low = probabilistic.distribution_kwargs["low"]
+    high = probabilistic.distribution_kwargs["high"]
+    self._centre, self._half_range = (high + low) / 2, (high - low) / 2
+    self._limit = 1.0 - torch.finfo(torch.float32).resolution
+
+  def __call__(self, observation):
+    with torch.no_grad():
+      squashed = self._loc(observation).tanh().clamp(-self._limit, self._limit)
+      return self._centre + self._half_range * squashed

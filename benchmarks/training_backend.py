@@ -80,14 +80,19 @@ def record_states(config, actor, steps, worlds=16):
   return model, np.array(states)
 
 
-def raw_rate(model, states, substeps=10):
-  """Control steps/s of raw MuJoCo replaying ``states`` on one core."""
+def raw_rate(model, states, substeps=10, repeats=3):
+  """Control steps/s of raw MuJoCo replaying ``states`` on one core: the
+  fastest of ``repeats`` replays (a replay of the same states varies by
+  about 10 % on a shared machine; the fastest is the machine's own rate)."""
   data = mujoco.MjData(model)
-  start = time.perf_counter()
-  for state in states:
-    mujoco.mj_setState(model, data, state, _STATE)
-    mujoco.mj_step(model, data, substeps)
-  return len(states) / (time.perf_counter() - start)
+  best = float("inf")
+  for _ in range(repeats):
+    start = time.perf_counter()
+    for state in states:
+      mujoco.mj_setState(model, data, state, _STATE)
+      mujoco.mj_step(model, data, substeps)
+    best = min(best, time.perf_counter() - start)
+  return len(states) / best
 
 
 def collection_rate(config, actor, batches):

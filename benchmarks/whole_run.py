@@ -15,8 +15,9 @@ target is a ratio over the whole run. Here:
    seconds of its iterations (``progress.csv``), and its limit: the physics
    states that the policies at both its ends visit (stochastic, 16 worlds of
    the task and mount of the stretch's curriculum stage, ``--record-steps``
-   control steps each), replayed on one core with raw MuJoCo (ten 2 ms steps
-   from each state) and times the cores, as ``training_backend.py`` does.
+   control steps each, a whole grasp phase by default), replayed on one core
+   with raw MuJoCo (ten 2 ms steps from each state; the fastest of three
+   replays) and times the cores, as ``training_backend.py`` does.
 3. The whole run's limit is its frames over the time its stretches would
    take at their limits; the ratio is the run's rate over it.
 
@@ -120,7 +121,8 @@ def main():
   parser.add_argument("--frames", type=int, default=960_000)
   parser.add_argument("--seed", type=int, default=4)
   parser.add_argument("--snapshot-every", type=int, default=30, help="iterations")
-  parser.add_argument("--record-steps", type=int, default=150)
+  parser.add_argument("--record-steps", type=int, default=400,
+                      help="control steps of each recording (400: a whole grasp phase)")
   parser.add_argument("--output", default=None,
                       help="keep the run and its snapshots in this folder (default: a temporary one)")
   parser.add_argument("--run", default=None,

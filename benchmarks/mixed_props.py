@@ -5,7 +5,7 @@ Two sets of ``--worlds`` worlds of the ``train`` task on the arm (as the
 shipped policy's fine-tunes train), one physics thread, stepped by the
 shipped policy (deterministic, so the hands reach and grasp): every world
 with the cube, and the props of ``--props`` cycled over the worlds (the
-``env.props`` of ``agents/configs/ppo_grasp_mixed_props.yaml`` by default).
+``env.props`` of the default config, ``agents/configs/ppo_grasp.yaml``, by default).
 The two run alternately, twice each. Prints, per world and control step,
 the time of each part of ``BatchedGraspEnvironment.step`` and the ratio of
 mixed to cube-only: the physics of other objects, and the reads in one

@@ -16,16 +16,16 @@ def _stages(variant, frames=3_000_000):
 
 def test_every_variant_is_the_recipe_scaled_to_the_budget_with_one_removal():
   full = _stages("full")
-  # The recipe's 0.48 / 4.8 / 7.0 / 9.4 / 11.0 M frames scaled to 3 M, in whole batches.
-  assert [stage.end for stage in full] == [132000, 1308000, 1908000, 2564000, 3000000]
-  assert [task_kwargs_of(s)["mount"] for s in full] == ["floating"] * 2 + ["arm"] * 3
-  assert [s.config.selection.every for s in full] == [0, 0, 0, 100, 100]
+  # The recipe's 0.48 / 4.8 / 7.0 / 9.4 M frames scaled to 3 M, in whole batches.
+  assert [stage.end for stage in full] == [152000, 1532000, 2236000, 3000000]
+  assert [task_kwargs_of(s)["mount"] for s in full] == ["floating"] * 2 + ["arm"] * 2
+  assert [s.config.selection.every for s in full] == [0, 0, 0, 100]
   no_speed = _stages("no_obj_vel")  # every stage sets p_objVel: every stage loses it
-  assert [task_kwargs_of(s)["reward_weights"]["obj_vel"] for s in no_speed] == [0.0] * 5
+  assert [task_kwargs_of(s)["reward_weights"]["obj_vel"] for s in no_speed] == [0.0] * 4
   no_topology = _stages("no_topology")
   assert all(task_kwargs_of(s)["reward_weights"]["topology"] == 0.0 for s in no_topology)
   assert [task_kwargs_of(s)["reward_weights"]["obj_vel"] for s in no_topology] == [
-      -2.0, -10.0, -10.0, -30.0, -60.0]  # the rest is the recipe's
+      -2.0, -10.0, -10.0, -30.0]  # the rest is the recipe's
   assert all(task_kwargs_of(s)["beta"] == 1.0 for s in _stages("no_initial_states"))
   assert all("beta" not in task_kwargs_of(s) or task_kwargs_of(s)["beta"] != 1.0 for s in full)
   with pytest.raises(ValueError, match="unknown variant"):

@@ -23,15 +23,16 @@ STAGE_ONE = ("curriculum=[{until_frames: 400, task_kwargs: {reward_weights: {obj
 def test_the_default_config_is_the_recipe_in_stages():
   recipe = stages(load_config())
   assert [(stage.name, stage.end) for stage in recipe] == [
-      ("contact", 480000), ("floating", 4800000), ("arm", 7000000), ("objvel30", 9400000),
-      ("final", 11000000)]
-  assert [task_kwargs_of(stage)["mount"] for stage in recipe] == ["floating"] * 2 + ["arm"] * 3
+      ("contact", 480000), ("floating", 4800000), ("arm", 7000000), ("final", 9400000)]
+  assert [task_kwargs_of(stage)["mount"] for stage in recipe] == ["floating"] * 2 + ["arm"] * 2
   assert [task_kwargs_of(stage)["reward_weights"]["obj_vel"] for stage in recipe] == [
-      -2.0, -10.0, -10.0, -30.0, -60.0]
-  assert [stage.config.ppo.lr for stage in recipe] == [3.0e-4] * 2 + [1.0e-4] * 3
-  assert [stage.config.selection.every for stage in recipe] == [0, 0, 0, 100, 100]
+      -2.0, -10.0, -10.0, -30.0]
+  assert [stage.config.ppo.lr for stage in recipe] == [3.0e-4] * 2 + [1.0e-4] * 2
+  assert [stage.config.selection.every for stage in recipe] == [0, 0, 0, 100]
   for stage in recipe:  # a stage changes its own keys only
     assert task_kwargs_of(stage)["lift_probability"] == 1.0
+    assert list(stage.config.env.props) == ["cube"] * 4 + [
+        "cylinder", "can", "mustard_bottle", "wood_block"]
     assert "curriculum" not in stage.config
 
 
@@ -44,14 +45,14 @@ def test_stages_merge_each_stage_onto_the_config():
   assert [stage.end for stage in stages(short)] == [1000]
   # No curriculum: one stage, the config itself.
   only, = stages(load_config(overrides=["curriculum=[]"]))
-  assert only.end == 11000000 and task_kwargs_of(only)["mount"] == "arm"
+  assert only.end == 9400000 and task_kwargs_of(only)["mount"] == "arm"
 
 
 def test_a_stage_changes_any_config_field():
   config = load_config(overrides=[
       "curriculum=[{until_frames: 1000, name: floating, env: {task_kwargs: {mount: floating}, "
       "props: [cube, can]}, ppo: {lr: 1.0e-3, epochs: 3}, collector: {frames_per_batch: 200}}]",
-      "env.task_kwargs.mount=arm"])
+      "env.task_kwargs.mount=arm", "env.props=null"])
   first, last = stages(config)
   assert (first.name, last.name) == ("floating", "final")
   assert task_kwargs_of(first)["mount"] == "floating" and task_kwargs_of(last)["mount"] == "arm"
@@ -104,7 +105,7 @@ def test_each_stage_trains_with_its_own_reward_weights(tmp_path):
         progress=False)
   rows = _rows(tmp_path)
   assert [int(row["frames"]) for row in rows] == [400, 800]
-  for row, obj_vel in zip(rows, (-2.0, -60.0)):
+  for row, obj_vel in zip(rows, (-2.0, -30.0)):
     terms = np.array([float(row[f"term_{name}"]) for name in TERM_NAMES])
     weights = RewardWeights.from_mapping({"obj_vel": obj_vel}).as_array()
     np.testing.assert_allclose(float(row["episode_return"]), weights @ terms, rtol=1e-4)

@@ -1,18 +1,21 @@
 # The recipe: PPO on grasp/train, the paper's training distribution, from
 # scratch to the policy it ships, in stages (agents/training/curriculum.py;
-# docs/training.md, "The recipe"):
+# docs/training.md, "The recipe"), on a mix of objects: half the worlds hold
+# the cube, one in eight each of the four YCB stand-ins (env.props):
 #   contact    0-0.48 M frames   floating mount, lr 3e-4, p_objVel -2 (the paper's)
 #   floating   to 4.8 M          floating mount, lr 3e-4, p_objVel -10
 #   arm        to 7.0 M          the arm, lr 1e-4, p_objVel -10
-#   objvel30   to 9.4 M          p_objVel -30; choosing among snapshots begins
-#   objvel60   to 11.0 M         p_objVel -60 (the fields below, which every stage
-#                                starts from)
+#   final      to 9.4 M          p_objVel -30 (the fields below, which every stage
+#                                starts from); choosing among snapshots
 # Every episode goes on into the lift and a 5 s hold. From 7.0 M frames on the
-# run evaluates its policy every 100 iterations on selection seeds 500-519 and
-# keeps the best as best.pt (selection.csv beside progress.csv).
-# ppo_grasp_paper.yaml is the paper's literal set-up. Every field can be
-# overridden from the command line, e.g.
+# run evaluates its policy every 100 iterations on selection seeds 500-519
+# (the six rows and the four stand-ins) and keeps the best as best.pt
+# (selection.csv beside progress.csv). Trained on the cube alone the recipe
+# lost the tall objects (runs/recipe_cube_s0: wood block 4 %, mustard bottle
+# 15 %). ppo_grasp_paper.yaml is the paper's literal set-up. Every field can
+# be overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
+#   python -m agents.train env.props=null       # the cube alone
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
 init_from: null             # a checkpoint to fine-tune from (weights and normaliser; new run)
@@ -27,18 +30,18 @@ env:
     lift_probability: 1.0   # share of episodes that go on into the lift (paper: 0)
     train_hold_steps: 250   # 5 s of hold after the 1 s lift
     reward_weights:
-      obj_vel: -60.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
-  props: null              # a mixed training distribution: prop names cycled over all workers' worlds
-                            # (world j gets props[j % len]), e.g. [cube, cube, cylinder, can];
-                            # null: every world has task_kwargs.prop
+      obj_vel: -30.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
+  # The training distribution's objects: prop names cycled over all workers'
+  # worlds (world j gets props[j % len]); null: every world has task_kwargs.prop.
+  props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]
 
 # The stages before the last (which is the config itself). Contact first:
 # p_objVel at the paper's -2 until the hand has learned to touch the cube;
 # with -10 from the start two of four seeds never touched it in 960 k frames,
 # with this stage all four lifted (docs/log.md, "How much the seed matters").
-# The object speed then dearer in steps: -30 halved the recovery times and
-# taught the hand to settle on a tipped bottle, -60 steadied the held cube
-# (docs/log.md). A fine-tune (init_from) sets curriculum=[].
+# The object speed then dearer: -30 halved the recovery times and taught the
+# hand to settle on a tipped bottle (docs/log.md). A fine-tune (init_from)
+# sets curriculum=[].
 curriculum:
   - {until_frames: 480000, name: contact, task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0}},
      ppo: {lr: 3.0e-4}, selection: {every: 0}}
@@ -46,7 +49,6 @@ curriculum:
      ppo: {lr: 3.0e-4}, selection: {every: 0}}
   - {until_frames: 7000000, name: arm, task_kwargs: {reward_weights: {obj_vel: -10.0}},
      selection: {every: 0}}
-  - {until_frames: 9400000, name: objvel30, task_kwargs: {reward_weights: {obj_vel: -30.0}}}
 
 collector:
   kind: lean                # lean (agents/training/lean_collector.py: multisync's batches bit for bit with draw=torch, faster) | multisync (TorchRL's, the reference) | single (one process: debugging) | ray (a cluster)
@@ -56,7 +58,7 @@ collector:
   draw: compiled            # lean only: the workers' action draw: compiled (agents/training/compiled_draw.py, float32 round-off from the actor's) | torch (bit for bit multisync's)
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   restart_every: 100        # iterations: a fresh collector (and a checkpoint) every so many, so that a run resumed there repeats the unstopped run bit for bit (0: only at stage starts)
-  total_frames: 11000000   # the last stage, objvel60, ends here
+  total_frames: 9400000    # the last stage, final, ends here
 
 normalization:
   kind: physical            # physical (agents/training/observation_scales.py) | random_steps
@@ -94,7 +96,7 @@ selection:
   rows: [static, dynamic_5n, dynamic_8n, close_finger_regrasp, shallow_regrasp, dynamic_regrasp]
   trials: 20
   seed: 500                 # selection seeds 500-519
-  props: false              # also the unseen stand-ins (static)
+  props: true               # also the four stand-ins (static)
   test: lift                # each trial's test: lift (half the time of lift_and_shake) | lift_and_shake
   criterion: mean_lift      # the mean lift over rows (and props); ties: the shorter mean recovery
   workers: 2

@@ -59,40 +59,52 @@ _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 def record_states(config, actor, steps, worlds=16):
-  """(model, states): physics states of a stochastic rollout of ``actor``."""
+  """[(model, states)], one pair a world: the physics states of a stochastic
+  rollout of ``actor`` on ``worlds`` worlds of the config's task, with its
+  ``env.props`` cycled over them as training cycles them."""
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
-  env = BatchedGraspEnvironment(config.env.task, worlds, seed=123, task_kwargs=kwargs)
+  props = config.env.get("props")
+  world_props = [str(props[i % len(props)]) for i in range(worlds)] if props else None
+  env = BatchedGraspEnvironment(config.env.task, worlds, seed=123, task_kwargs=kwargs,
+                                props=world_props)
   observation = env.reset()
-  model = env.environments[0].physics.model.ptr
-  states = []
+  per_world = [[] for _ in range(worlds)]
   policy = SamplingPolicy(actor)
   with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
     for _ in range(steps):
       td = TensorDict({"observation": torch.as_tensor(observation, dtype=torch.float32)},
                       batch_size=[worlds])
       out = env.step(policy(td)["action"].numpy().astype(np.float64))
-      for world in env.environments:
-        data = world.physics.data.ptr
+      for states, world in zip(per_world, env.environments):
+        model, data = world.physics.model.ptr, world.physics.data.ptr
         state = np.empty(mujoco.mj_stateSize(model, _STATE))
         mujoco.mj_getState(model, data, state, _STATE)
         states.append(state)
       observation = env.reset(out.last) if out.last.any() else out.observation
-  return model, np.array(states)
+  return [(world.physics.model.ptr, np.array(states))
+          for world, states in zip(env.environments, per_world)]
 
 
-def raw_rate(model, states, substeps=10, repeats=3):
-  """Control steps/s of raw MuJoCo replaying ``states`` on one core: the
-  fastest of ``repeats`` replays (a replay of the same states varies by
-  about 10 % on a shared machine; the fastest is the machine's own rate)."""
-  data = mujoco.MjData(model)
+def recorded_states(recording):
+  """How many states a :func:`record_states` recording holds."""
+  return sum(len(states) for _, states in recording)
+
+
+def raw_rate(recording, substeps=10, repeats=3):
+  """Control steps/s of raw MuJoCo replaying a :func:`record_states`
+  recording on one core, each state on its world's model: the fastest of
+  ``repeats`` replays (a replay of the same states varies by about 10 % on a
+  shared machine; the fastest is the machine's own rate)."""
+  pairs = [(model, mujoco.MjData(model), states) for model, states in recording]
   best = float("inf")
   for _ in range(repeats):
     start = time.perf_counter()
-    for state in states:
-      mujoco.mj_setState(model, data, state, _STATE)
-      mujoco.mj_step(model, data, substeps)
+    for model, data, states in pairs:
+      for state in states:
+        mujoco.mj_setState(model, data, state, _STATE)
+        mujoco.mj_step(model, data, substeps)
     best = min(best, time.perf_counter() - start)
-  return len(states) / best
+  return recorded_states(recording) / best
 
 
 def collection_rate(config, actor, batches):
@@ -143,10 +155,10 @@ def main():
   cores = os.cpu_count()
   config = load_config()
   actor, _ = make_agent(config, SHIPPED_CHECKPOINT if args.weights == "shipped" else None)
-  model, states = record_states(config, actor, args.record_steps)
-  raws = [raw_rate(model, states)]
+  recording = record_states(config, actor, args.record_steps)
+  raws = [raw_rate(recording)]
   print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.weights} weights, "
-        f"{len(states)} recorded states, "
+        f"{recorded_states(recording)} recorded states, "
         f"{cores} cores; default config: {config.collector.kind}, "
         f"{config.collector.workers} workers x {config.collector.envs_per_worker} worlds, "
         f"{config.collector.frames_per_batch} frames a batch")
@@ -166,7 +178,7 @@ def main():
     for name, overrides in variants.items():
       rates.setdefault(name, []).append(
           collection_rate(load_config(overrides=overrides), actor, args.batches))
-    raws.append(raw_rate(model, states))
+    raws.append(raw_rate(recording))
   shipped = args.weights == "shipped"
   compiled = "collector.draw=compiled"
   setups = {
@@ -191,7 +203,7 @@ def main():
     if named == default:
       name += " (default config)"
     trainings[name] = training_rate(args.iterations, overrides, shipped)
-  raws.append(raw_rate(model, states))
+  raws.append(raw_rate(recording))
   limit = cores * float(np.mean(raws))
   print(f"raw MuJoCo, one core: {' '.join(f'{r:.0f}' for r in raws)} control steps/s; "
         f"limit {limit:.0f} frames/s")

@@ -14,7 +14,7 @@ target is a ratio over the whole run. Here:
    weights) has its training rate, frames over the collection and update
    seconds of its iterations (``progress.csv``), and its limit: the physics
    states that the policies at both its ends visit (stochastic, 16 worlds of
-   the task and mount of the stretch's curriculum stage, ``--record-steps``
+   the task, mount and objects of the stretch's curriculum stage, ``--record-steps``
    control steps each, a whole grasp phase by default), replayed on one core
    with raw MuJoCo (ten 2 ms steps from each state; the fastest of three
    replays) and times the cores, as ``training_backend.py`` does.
@@ -85,8 +85,8 @@ def analyse(run, config, record_steps, cores):
     if key not in seconds_per_state:
       if iteration not in actors:
         actors[iteration] = make_agent(config, str(snapshots[iteration]))[0]
-      model, states = record_states(stage.config, actors[iteration], record_steps)
-      seconds_per_state[key] = 1.0 / raw_rate(model, states)
+      recording = record_states(stage.config, actors[iteration], record_steps)
+      seconds_per_state[key] = 1.0 / raw_rate(recording)
     return seconds_per_state[key]
 
   mounts = " -> ".join(dict.fromkeys(

@@ -1,8 +1,9 @@
 """Where a collector worker's control step goes, with the batched backend.
 
 One process as a training worker runs it: ``--worlds`` worlds of the
-default config's task, one physics thread, the default network's policy
-(fresh weights, stochastic: calm states). Prints, per world and control
+default config's task and objects (its first worker's), one physics
+thread, the default network's policy (stochastic; fresh weights, the calm
+states of a run's start, or ``--checkpoint``'s). Prints, per world and control
 step, the time of each part measured in place (the policy's call and the
 parts of ``BatchedGraspEnvironment.step``: the before-step half, the physics
 call, the measurements, the after-step half with the read-outs, the policy
@@ -14,7 +15,7 @@ per step of all worlds a plain loop (policy + worlds) against TorchRL's
 collectors use it) and against the lean collector's worker loop with each
 draw.
 
-    python benchmarks/worker_profile.py [--worlds 8] [--steps 600] [--mount arm|floating]
+    python benchmarks/worker_profile.py [--worlds 8] [--steps 600] [--mount arm|floating] [--checkpoint PATH] [key=value ...]
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from torchrl.collectors import Collector
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from agents.training.agent import make_agent
+from agents.training.collectors import training_props, worker_props
 from agents.training.config import load_config
 from agents.training.lean_collector import DRAWS, _WorkerLoop, empty_batch, make_draw
 from agents.training.sampling_policy import SamplingPolicy
@@ -42,8 +44,8 @@ import benchmark_machine  # noqa: E402  (this folder's; the script's own directo
 PARTS = ("policy",) + STEP_PARTS
 
 
-def _policy(config):
-  return SamplingPolicy(make_agent(config)[0])
+def _policy(config, checkpoint=None):
+  return SamplingPolicy(make_agent(config, checkpoint)[0])
 
 
 def _act(draw, observation):
@@ -120,17 +122,23 @@ def main():
   parser.add_argument("--steps", type=int, default=600)
   parser.add_argument("--mount", choices=("arm", "floating"), default=None,
                       help="the mount (default: the default config's)")
+  parser.add_argument("--checkpoint", default=None,
+                      help="the policy's weights (default: fresh ones, the calm states of a "
+                           "run's start)")
+  parser.add_argument("overrides", nargs="*", help="config overrides (key=value), e.g. env.props=null")
   args = parser.parse_args()
   torch.set_num_threads(1)
   torch.manual_seed(0)
-  config = load_config()
+  config = load_config(overrides=args.overrides)
   if args.mount is not None:
     config.env.task_kwargs.mount = args.mount
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
-  policy = _policy(config)
+  policy = _policy(config, args.checkpoint)
   draws = {kind: make_draw(policy, kind) for kind in DRAWS}
+  # The first worker's worlds, with the config's objects as training gives them.
+  props = worker_props(training_props(config), 0, args.worlds)
   env_kwargs = dict(task=config.env.task, seed=0, task_kwargs=kwargs, num_envs=args.worlds,
-                    backend="batched", physics_threads=1)
+                    backend="batched", physics_threads=1, props=props)
   env = make_grasp_env(**env_kwargs)
   parts, plain, alone, lean = {}, {}, {}, {}
   with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
@@ -144,8 +152,10 @@ def main():
   for _ in range(2):
     for kind, draw in draws.items():
       lean.setdefault(kind, []).append(lean_loop(env_kwargs, draw, args.steps, args.worlds))
-  print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.worlds} worlds, one physics "
-        f"thread, fresh stochastic policy, {args.steps} control steps; default draw "
+  weights = args.checkpoint or "fresh"
+  print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.worlds} worlds "
+        f"({' '.join(props) if props else kwargs.get('prop', 'cube')}), one physics thread, "
+        f"stochastic policy ({weights} weights), {args.steps} control steps; default draw "
         f"{config.collector.get('draw', 'compiled')}")
   header = "".join(f"  {kind + ' draw, 2 runs':>24s}" for kind in DRAWS)
   print(f"part, us per world-step{header}")

@@ -93,7 +93,7 @@ selection:
   criterion: mean_lift
   workers: 2
 logging:
-  output_dir: runs/recipe_s0
+  output_dir: runs/recipe_cube_s0
   checkpoint_every: 5
   snapshot_every: 0
   tensorboard: false

@@ -46,7 +46,7 @@ def test_the_reader_gives_each_worlds_own_state_over_scripted_grasps(counting, c
     rebuilds = tasks[1].hull_test.rebuilds
     reader.measure()
     observation = reader.perceive()
-    if step == 150:  # the stale world was left to its task, which found new faces
+    if step == 150:  # the reader found the stale world's faces anew, as its task would
       assert tasks[1].hull_test.rebuilds == rebuilds + 1
     for i, (task, world) in enumerate(zip(tasks, physics)):
       measured = task._measurements(world)[1:]  # pylint: disable=protected-access

@@ -107,7 +107,7 @@ def test_hull_test_skips_the_hull_when_no_point_is_in_its_bounding_box():
 
 
 def test_hull_faces_of_a_cube_are_its_six_faces_and_a_flat_set_has_none():
-  facets = rewards._supporting_facets(UNIT_CUBE_HULL, 1e-9)  # pylint: disable=protected-access
+  facets = rewards.supporting_facets(UNIT_CUBE_HULL, 1e-9)
   # Each square face holds four vertex triples; no other triple supports the cube.
   assert facets.shape == (24, 3)
   centre = UNIT_CUBE_HULL.mean(axis=0)
@@ -118,7 +118,7 @@ def test_hull_faces_of_a_cube_are_its_six_faces_and_a_flat_set_has_none():
     assert normal @ (a - centre) > 0  # ordered outward
   flat = UNIT_CUBE_HULL.copy()
   flat[:, 2] = 0.0
-  assert rewards._supporting_facets(flat, 1e-9).shape == (0, 3)  # pylint: disable=protected-access
+  assert rewards.supporting_facets(flat, 1e-9).shape == (0, 3)
 
 
 def test_reward_terms_find_stale_faces_anew_and_match_the_term_functions():

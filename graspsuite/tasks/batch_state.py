@@ -30,7 +30,7 @@ from numba import typed
 
 from graspsuite.geometry import NUM_KEY_POINTS
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE, STABLE_SPEED
-from graspsuite.tasks.rewards import TERM_NAMES
+from graspsuite.tasks.rewards import TERM_NAMES, supporting_facets
 from graspsuite.tasks.robot_safety import safety_flags
 from graspsuite.tasks.step_state import measure_state, perceive
 
@@ -41,20 +41,33 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, g
                     velocity_adr, palm_site, palm_velocity_adr, speed_in_hand, prop_mask,
                     inner_mask, outer_mask, count_regions, bbox_offset, half_extents, facets,
                     tolerance, stable_speed, check_safety, qpos_adr, lower,
-                    upper, robot_mask, key_points, counts, terms, done, stable, safety, centre):
+                    upper, robot_mask, key_points, counts, terms, rebuilt, stable, safety, centre):
   """:func:`measure_state` of every world ``i`` (its arrays at index ``i``, its
   contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``),
-  where ``check_safety`` its :func:`safety_flags`, and its object's centre."""
+  where ``check_safety`` its :func:`safety_flags`, and its object's centre.
+  Where a world's hull ``facets`` went stale, finds them anew from its hull
+  sites (:func:`supporting_facets`, as its task's
+  :class:`~graspsuite.tasks.rewards.ConvexHullTest` would), stores them at
+  ``facets[i]``, sets ``rebuilt[i]`` and measures with them."""
+  hull = np.empty((hull_sites.shape[0], 3))
   for i in range(len(site_xpos)):
     start, end = contact_start[i], contact_start[i + 1]
     for axis in range(3):
       centre[i, axis] = site_xpos[i][centre_site, axis]
-    done[i], stable[i] = measure_state(
-        site_xpos[i], site_xmat[i], xpos[i], xmat[i], sensordata[i], geom1[start:end],
-        geom2[start:end], grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
-        velocity_adr, palm_site, palm_velocity_adr, speed_in_hand, prop_mask, inner_mask,
-        outer_mask, count_regions, bbox_offset, half_extents, facets[i], False, tolerance,
-        stable_speed, key_points[i], counts[i], terms[i])
+    for fresh in (False, True):
+      done, stable[i] = measure_state(
+          site_xpos[i], site_xmat[i], xpos[i], xmat[i], sensordata[i], geom1[start:end],
+          geom2[start:end], grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
+          velocity_adr, palm_site, palm_velocity_adr, speed_in_hand, prop_mask, inner_mask,
+          outer_mask, count_regions, bbox_offset, half_extents, facets[i], fresh, tolerance,
+          stable_speed, key_points[i], counts[i], terms[i])
+      rebuilt[i] = fresh
+      if done or fresh:  # with fresh faces the result stands (stale ones: a flat hull)
+        break
+      for k in range(hull_sites.shape[0]):
+        for axis in range(3):
+          hull[k, axis] = site_xpos[i][hull_sites[k], axis]
+      facets[i] = supporting_facets(hull, tolerance)
     if check_safety:
       safety[i, 0], safety[i, 1] = safety_flags(qpos[i], geom1[start:end], geom2[start:end],
                                                 qpos_adr, lower, upper, robot_mask)
@@ -186,23 +199,20 @@ class BatchStateReader:
         self._facets[i] = hull.facets
     key_points = np.empty((n, NUM_KEY_POINTS, 3))
     counts, terms = np.empty((n, 2)), np.empty((n, len(TERM_NAMES)))
-    done, stable = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    rebuilt, stable = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     safety = np.zeros((n, 2), dtype=np.bool_)
     centre = np.empty((n, 3))
     _measure_worlds(self._site_xpos, self._site_xmat, self._xpos, self._xmat, self._sensordata,
                     self._qpos, np.concatenate(geom1), np.concatenate(geom2), start,
                     *self._shared, self._facets, self._tolerance, STABLE_SPEED,
-                    self._check_safety, *self._safety_constants, key_points, counts, terms, done,
-                    stable, safety, centre)
+                    self._check_safety, *self._safety_constants, key_points, counts, terms,
+                    rebuilt, stable, safety, centre)
     for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
-      if done[i]:
-        task.store_measurements(world, key_points[i], counts[i], terms[i], stable[i],
-                                safety[i] if self._check_safety else None)
-      else:  # its hull's faces went stale: the task finds them anew
-        terms[i] = task.reward_term_values(world)
-        stable[i] = task.stable_grasp_measured(world)
-        if self._check_safety:
-          safety[i] = task.robot_safety(world)
+      if rebuilt[i]:  # its hull's faces went stale and the call found them anew
+        self._facets_seen[i] = self._facets[i]
+        self._hulls[i].adopt(self._facets_seen[i])
+      task.store_measurements(world, key_points[i], counts[i], terms[i], stable[i],
+                              safety[i] if self._check_safety else None)
     return WorldMeasurements(terms, stable, safety, centre, key_points)
 
   def perceive(self, key_points=None):

@@ -147,7 +147,7 @@ def _facet_test(points, vertices, facets, tolerance, inside):
 
 
 @numba.njit(cache=True)
-def _supporting_facets(vertices, tolerance):
+def supporting_facets(vertices, tolerance):
   """Every vertex triple whose plane supports the set (all vertices on one side,
   within ``tolerance``), ordered so that its normal points out: (k, 3).
 
@@ -198,7 +198,7 @@ class ConvexHullTest:
   checks that every vertex still lies inside all of them: planes through
   vertex triples that all support the vertex set, and that include every
   face, bound exactly the set's convex hull. When the check fails the faces
-  are found again (:func:`_supporting_facets`, compiled). A flat (degenerate)
+  are found again (:func:`supporting_facets`, compiled). A flat (degenerate)
   hull contains nothing. Points outside the vertices' bounding box are
   rejected first, so nothing else runs while the hand is away from the object.
   """
@@ -242,9 +242,13 @@ class ConvexHullTest:
 
   def refresh(self, vertices):
     """Finds the faces of ``vertices`` anew (after a test found them stale)."""
-    self._facets = _supporting_facets(np.ascontiguousarray(vertices, dtype=float),
-                                      self._tolerance)
-    if self._facets.shape[0]:
+    self.adopt(supporting_facets(np.ascontiguousarray(vertices, dtype=float), self._tolerance))
+
+  def adopt(self, facets):
+    """Takes faces that :func:`supporting_facets` found elsewhere (a batch
+    kernel that found this test's faces stale), as :meth:`refresh` would."""
+    self._facets = facets
+    if facets.shape[0]:
       self.rebuilds += 1
 
 

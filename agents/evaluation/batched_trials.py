@@ -41,16 +41,20 @@ def worlds_for(trials, most=MAX_WORLDS):
 
 
 class _Trial:
-  """What one world records of its current trial."""
+  """What one world records of its current trial: trial ``index`` of the
+  run's seeds, seeded ``seed``; its privileged readers are bound once the
+  world has been reset for it."""
 
-  def __init__(self, seed, world, env):
-    self.seed = seed
+  def __init__(self, index, seed):
+    self.index, self.seed = index, seed
     self.actions, self.stable_tests, self.states = [], [], []
-    physics, random_state = env.physics, env.random_state
+    self.read = None
+
+  def bind(self, env):
     observables = env.task.observables
-    self.read = [observables[f"privileged/{key}"].observation_callable(physics, random_state)
+    self.read = [observables[f"privileged/{key}"].observation_callable(env.physics,
+                                                                        env.random_state)
                  for key in BEHAVIOUR_INPUTS]
-    self.world = world
 
 
 class BatchedTrials:
@@ -73,10 +77,6 @@ class BatchedTrials:
                                         task_kwargs=evaluation_kwargs(task_kwargs, prop),
                                         physics_threads=physics_threads)
 
-  @property
-  def num_worlds(self):
-    return self._env.num_worlds
-
   def run(self, seeds):
     """The records of the trials ``seeds`` (in their order), as ``run_trial``'s."""
     seeds = [int(s) for s in seeds]
@@ -85,24 +85,28 @@ class BatchedTrials:
     n = env.num_worlds
     queue = list(reversed(range(len(seeds))))  # indices into seeds, popped from the end
     records = [None] * len(seeds)
-    running = [None] * n  # (index into seeds, _Trial) or None for a padding episode
+    trials = [None] * n  # each world's _Trial, or None for a padding episode
 
     def start(i):
+      """Seeds world ``i`` for the next trial (before its reset), if any is left."""
+      trials[i] = None
       if queue:
         k = queue.pop()
         composers[i].random_state.seed(seeds[k])
-        running[i] = k
-      else:
-        running[i] = None
+        trials[i] = _Trial(k, seeds[k])
       self._policy.reset()
+
+    def bind(worlds):
+      for i in worlds:
+        if trials[i] is not None:
+          trials[i].bind(composers[i])
 
     for i in range(n):
       start(i)
     observation = env.reset()
-    trials = [_Trial(seeds[k], i, composers[i]) if k is not None else None
-              for i, k in enumerate(running)]
+    bind(range(n))
     actions = np.zeros((n, 6))
-    while any(k is not None for k in running):
+    while any(trial is not None for trial in trials):
       in_grasp = np.zeros(n, dtype=bool)
       for i in range(n):
         trial = trials[i]
@@ -123,14 +127,10 @@ class BatchedTrials:
         ended = np.flatnonzero(step.last)
         for i in ended:
           if trials[i] is not None:
-            records[running[i]] = self._record(trials[i], composers[i])
+            records[trials[i].index] = self._record(trials[i], composers[i])
           start(i)
         observation = env.reset(step.last)
-        for i in ended:
-          trials[i] = (_Trial(seeds[running[i]], i, composers[i])
-                       if running[i] is not None else None)
-        if not queue and all(k is None for k in running):
-          break
+        bind(ended)
     return records
 
   def _record(self, trial, composer):

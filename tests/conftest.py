@@ -5,6 +5,10 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pathlib  # noqa: E402
+import re  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
@@ -12,7 +16,39 @@ from dm_control import composer  # noqa: E402
 
 from graspsuite.tasks.grasp_world import GraspWorld  # noqa: E402
 
-SHARED_YCB = pathlib.Path(__file__).resolve().parents[2] / "shared" / "ycb"
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SHARED_YCB = ROOT.parent / "shared" / "ycb"
+_KERNEL = re.compile(r"^@numba\.njit\(.*cache=True.*\)\ndef (\w+)", re.MULTILINE)
+
+
+def _uncached_kernels():
+  """The cached numba kernels of graspsuite/ and agents/ that have no cache
+  entry for their current place in their file (module.function-line)."""
+  missing = []
+  for source in sorted([*ROOT.glob("graspsuite/**/*.py"), *ROOT.glob("agents/**/*.py")]):
+    text = source.read_text()
+    for match in _KERNEL.finditer(text):
+      line = text.count("\n", 0, match.start()) + 1
+      name = f"{source.stem}.{match.group(1)}-{line}"
+      if not any((source.parent / "__pycache__").glob(f"{name}.py*.nbi")):
+        missing.append(name)
+  return missing
+
+
+def pytest_configure(config):
+  """Before any test process starts (in the xdist controller, or the one
+  process), compiles the numba kernels once if their cache lacks any
+  (tests/kernel_warmup.py), one process per mount side by side."""
+  if hasattr(config, "workerinput") or not _uncached_kernels():
+    return
+  from tests.kernel_warmup import MOUNTS  # pylint: disable=import-outside-toplevel
+  processes = [subprocess.Popen([sys.executable, "-m", "tests.kernel_warmup", mount], cwd=ROOT,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+               for mount in MOUNTS]
+  for mount, process in zip(MOUNTS, processes):
+    _, stderr = process.communicate()
+    if process.returncode:  # the tests that need the kernels will say what is wrong
+      warnings.warn(f"compiling the kernels on the {mount} mount failed: {stderr[-2000:]}")
 
 
 def make_world(mount="floating", **kwargs):

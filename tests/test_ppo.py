@@ -176,6 +176,42 @@ def test_a_checkpoint_of_another_network_says_what_differs(tiny_run, tmp_path):
     train(config, progress=False)
 
 
+def test_ray_workers_are_set_up_to_give_the_weight_sync_ten_minutes(monkeypatch):
+  # Without starting Ray (a minute to minutes here): the setup hook that every
+  # Ray worker runs is the function that lengthens the rendezvous's timeout.
+  import importlib  # pylint: disable=import-outside-toplevel
+  from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
+  from agents.training.collectors import RAY_WEIGHT_SYNC_TIMEOUT, ray_init_config  # pylint: disable=import-outside-toplevel
+  config = load_config(overrides=TINY + ["collector.kind=ray", "collector.workers=2"])
+  init = ray_init_config(config, workers=2)
+  assert init["num_cpus"] == 2 and init["address"] is None
+  module, _, name = init["runtime_env"]["worker_process_setup_hook"].rpartition(".")
+  monkeypatch.setattr(_ray, "_DIST_TIMEOUT", _ray._DIST_TIMEOUT)  # pylint: disable=protected-access
+  getattr(importlib.import_module(module), name)()
+  assert _ray._DIST_TIMEOUT == RAY_WEIGHT_SYNC_TIMEOUT  # pylint: disable=protected-access
+
+
+# Long: Ray's start alone took 60-144 s here beside a training run, and the
+# rendezvous up to its ten minutes (612 s beside a training run).
+@pytest.mark.long
+def test_ray_workers_give_the_weight_sync_ten_minutes(monkeypatch):
+  pytest.importorskip("ray")
+  monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+  config = load_config(overrides=TINY + ["collector.kind=ray", "collector.workers=2"])
+  import ray  # pylint: disable=import-outside-toplevel
+  from agents.training.collectors import RAY_WEIGHT_SYNC_TIMEOUT, ray_init_config  # pylint: disable=import-outside-toplevel
+  ray.init(**ray_init_config(config, workers=2))  # the instance training would start
+  try:
+    @ray.remote(num_cpus=0)
+    def rendezvous_timeout():
+      from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
+      return _ray._DIST_TIMEOUT  # pylint: disable=protected-access
+    assert ray.get(rendezvous_timeout.remote()) == RAY_WEIGHT_SYNC_TIMEOUT
+  finally:
+    ray.shutdown()
+
+
+@pytest.mark.long
 def test_two_ray_iterations_on_a_local_instance_with_two_workers(tmp_path, monkeypatch):
   pytest.importorskip("ray")
   monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
@@ -186,13 +222,6 @@ def test_two_ray_iterations_on_a_local_instance_with_two_workers(tmp_path, monke
   from agents.training.collectors import RAY_WEIGHT_SYNC_TIMEOUT, ray_init_config  # pylint: disable=import-outside-toplevel
   ray.init(**ray_init_config(config, workers=2))  # the instance training would start
   try:
-    # The weight-sync rendezvous waits ten minutes, not TorchRL's 60 s, on the
-    # Ray workers (a loaded machine starts them slowly) and on the learner.
-    @ray.remote(num_cpus=0)
-    def rendezvous_timeout():
-      from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
-      return _ray._DIST_TIMEOUT  # pylint: disable=protected-access
-    assert ray.get(rendezvous_timeout.remote()) == RAY_WEIGHT_SYNC_TIMEOUT
     summary = train(config, progress=False)
     from torchrl.weight_update import _ray  # pylint: disable=import-outside-toplevel
     assert _ray._DIST_TIMEOUT == RAY_WEIGHT_SYNC_TIMEOUT  # pylint: disable=protected-access

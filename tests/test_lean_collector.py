@@ -116,6 +116,9 @@ def _trained_actor(tmp_path, kind, *extra):
   return load_checkpoint(out / "checkpoint.pt")["actor"]
 
 
+# Long (40 s): the batches above are multisync's across weight updates, and
+# both collectors feed the same update.
+@pytest.mark.long
 def test_training_with_it_gives_multisyncs_weights(tmp_path):
   multisync = _trained_actor(tmp_path, "multisync")
   lean = _trained_actor(tmp_path, "lean", "collector.draw=torch")

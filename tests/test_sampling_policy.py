@@ -67,6 +67,10 @@ def test_collector_batches_are_identical_with_the_sampler():
     torch.testing.assert_close(with_sampler, with_actor, rtol=0, atol=0)
 
 
+# Long (20 s): TorchRL's multisync collector; the lean collector's batches
+# follow the actor's weights as multisync's do, bit for bit across updates
+# (tests/test_lean_collector.py).
+@pytest.mark.long
 def test_worker_samplers_follow_the_actor_weights():
   actor = _actor()
   collector = MultiSyncCollector(

@@ -89,7 +89,8 @@ def _wait_for_workers(process, count, timeout=90):
   return _workers(process.pid)
 
 
-@pytest.mark.parametrize("kind", ["multisync", "lean"])
+# The multisync case is long (36 s): TorchRL's collector, not the default.
+@pytest.mark.parametrize("kind", [pytest.param("multisync", marks=pytest.mark.long), "lean"])
 def test_sigterm_stops_training_and_its_workers_with_the_checkpoint_intact(tmp_path, kind):
   process = _start("agents.train", *TINY_TRAIN, "collector.total_frames=1000000",
                    f"collector.kind={kind}",

@@ -13,7 +13,9 @@ the dynamic rows' push acts), ``stable_speed_frame`` (hand, world: against
 what the stable-grasp test of the recovery time measures the object's
 speed), ``stable_break_steps`` (control steps in a row that test may fail
 without ending a stable grasp), ``breakaway`` (bool),
-``privileged_observables`` (bool).
+``privileged_observables`` (bool), ``randomization`` (factors of the world
+drawn every episode: ``{"object_mass": [0.5, 2.0], ...}``,
+:mod:`graspsuite.tasks.randomization`).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task i
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
                "beta", "contact_count", "lift_probability", "train_hold_steps",
                "test_hand_motion", "push_time", "stable_speed_frame", "stable_break_steps",
-               "breakaway", "privileged_observables")
+               "breakaway", "privileged_observables", "randomization")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

@@ -24,6 +24,7 @@ unstable (``terminated_by="physics"``); the time limit is a truncation
 from __future__ import annotations
 
 import collections
+import dataclasses
 
 import numpy as np
 from dm_control.composer.observation import observable
@@ -39,6 +40,7 @@ from graspsuite.tasks.episode_state import (FAILURE, FAILURE_EVENT_TIME, FAILURE
                                             weighted_reward)
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM, GraspWorld
 from graspsuite.tasks.perception import PerceptionSettings, draw_noise
+from graspsuite.tasks.randomization import Randomization
 from graspsuite.tasks.step_state import measure_state, perceive
 
 GRASP_STEPS = 400  # 8 s at 50 Hz (paper: 400 time steps per learning path)
@@ -148,6 +150,9 @@ class GraspTask(GraspWorld):
     stable_break_steps: control steps in a row that the stable-grasp test
       may fail without ending the stable grasp (default
       :data:`STABLE_BREAK_STEPS`; 0: its first failure ends it).
+    randomization: factors of the world drawn every episode, a mapping of
+      factor to ``[low, high]`` or a distribution, or a
+      :class:`~graspsuite.tasks.randomization.Randomization` (default: none).
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
   """
 
@@ -156,7 +161,7 @@ class GraspTask(GraspWorld):
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
                stable_speed_frame: str = "hand", stable_break_steps: int = STABLE_BREAK_STEPS,
-               **world_kwargs):
+               randomization=None, **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -198,6 +203,11 @@ class GraspTask(GraspWorld):
                                   ("hold", int(train_hold_steps), 0.0)]
     self._phases = self._grasp_only_phases
     self._perception = perception or PerceptionSettings()
+    self._episode_perception = self._perception  # with the episode's noise where randomised
+    self._randomization = (randomization if isinstance(randomization, Randomization)
+                           else Randomization(randomization))
+    self._randomization.bind(self.prop.root_body, self.root_entity.mjcf_model.find_all("geom"),
+                             self.hand.actuators)
     if isinstance(reward_weights, rewards.RewardWeights):
       self._weights = reward_weights
     else:
@@ -279,6 +289,12 @@ class GraspTask(GraspWorld):
   @property
   def perception(self):
     return self._perception
+
+  @property
+  def randomization(self):
+    """The :class:`~graspsuite.tasks.randomization.Randomization` of this task;
+    its ``values`` are the current episode's draws."""
+    return self._randomization
 
   @property
   def reward_weights(self):
@@ -397,6 +413,11 @@ class GraspTask(GraspWorld):
   def initialize_episode(self, physics, random_state):
     self._random = random_state
     self._episode += 1
+    if self._randomization:  # first, so that the placement settles the varied object
+      self._randomization.apply(physics, random_state)
+      self._episode_perception = dataclasses.replace(
+          self._perception, noise_std=self._randomization.value("key_point_noise",
+                                                                self._perception.noise_std))
     self._perceived = self._measured = self._safety = None
     self._phases = self._grasp_only_phases
     if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:
@@ -420,15 +441,16 @@ class GraspTask(GraspWorld):
 
   def _plan_disturbances(self, random_state):
     kind = self._scenario.disturbance
+    scale = self._randomization.value("push_force", 1.0)
     first_half = (0.0, 0.5 * GRASP_STEPS * self.control_timestep)  # the paper's training pushes
     if kind == scenarios.TRAINING_PUSH:
       start = random_state.uniform(*first_half)
-      force = random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * _LATERAL_DIRECTIONS[
+      force = scale * random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * _LATERAL_DIRECTIONS[
           random_state.randint(4)]
       self._add_push(start, scenarios.PUSH_DURATION, force)
     elif kind == scenarios.INITIAL_PUSH:
       angle = random_state.uniform(-np.pi, np.pi)
-      force = self._scenario.push_force * np.array([np.cos(angle), np.sin(angle), 0.0])
+      force = scale * self._scenario.push_force * np.array([np.cos(angle), np.sin(angle), 0.0])
       start = 0.0
       if self._push_time == scenarios.PUSH_AS_TRAINING:
         start = random_state.uniform(*first_half)
@@ -517,7 +539,8 @@ class GraspTask(GraspWorld):
     normal = physics.bind(self.hand.palm_site).xmat.reshape(3, 3)[:, 2]
     heading = np.arctan2(normal[1], normal[0]) + self._random.uniform(
         -scenarios.MOVE_OUT_HALF_ANGLE, scenarios.MOVE_OUT_HALF_ANGLE)
-    force = scenarios.MOVE_OUT_FORCE * np.array([np.cos(heading), np.sin(heading), 0.0])
+    force = (self._randomization.value("push_force", 1.0) * scenarios.MOVE_OUT_FORCE
+             * np.array([np.cos(heading), np.sin(heading), 0.0]))
     self._add_push(time, scenarios.PUSH_DURATION, force)
     self._moved_out = True
     self._times[FAILURE_EVENT_TIME] = time
@@ -607,7 +630,7 @@ class GraspTask(GraspWorld):
     key = (self._episode, physics.time())
     if self._perceived is None or self._perceived[0] != key:
       index, data = self._indices(physics), physics.data
-      settings = self._perception
+      settings = self._episode_perception
       noise, noisy = draw_noise(settings, self._random)
       self._perceived = (key,) + perceive(
           self.key_points(physics), data.site_xpos[index["palm_site"]],
@@ -641,7 +664,7 @@ class GraspTask(GraspWorld):
 
   def draw_perception_noise(self):
     """(noise, noisy) of the current step's view, from this task's random state."""
-    return draw_noise(self._perception, self._random)
+    return draw_noise(self._episode_perception, self._random)
 
   def store_perception(self, physics, observed, centre, distances, state):
     """Takes the current step's :func:`perceive` results, computed elsewhere on

@@ -1,0 +1,127 @@
+"""Domain randomisation: factors of the world drawn anew every episode.
+
+A :class:`Randomization` holds a distribution per factor and draws every
+factor once per episode from the task's random state, in :data:`FACTORS`'
+order, before the episode's own draws (placement, pushes), so that a world
+seeded alike gives the same episode on either backend. Without factors it
+draws nothing and the episodes are those of the unrandomised task.
+
+The factors that live in the compiled model are applied by dm_control's
+``composer.variation.PhysicsVariator`` (no recompile), each attribute as its
+nominal value times the episode's draw (``noises.Multiplicative``):
+
+- ``object_mass``: the object's mass and rotational inertia, ×draw (one draw
+  for both: a uniformly denser or lighter object);
+- ``friction``: the friction coefficients of every geom, ×draw. MuJoCo takes
+  the larger of two touching geoms' coefficients, so scaling one surface
+  alone (the object) leaves its contacts with rougher ones unchanged; scaling
+  all scales every contact's coefficient by the draw;
+- ``finger_torque``: the finger motors' gear and force limit, ×draw (a weaker
+  or stronger hand for the same command; the 2 N·m bound becomes 2×draw).
+
+The others the task reads from :attr:`Randomization.values`:
+
+- ``push_force``: the scenario's disturbance pushes (the training pushes, the
+  dynamic rows' push, the dynamic re-grasp's move-out push), ×draw; the test phases' shake pushes keep their 12 N
+  and 15 N, the protocol's;
+- ``key_point_noise``: the key-point noise σ in metres (absolute).
+
+Each factor is given as ``[low, high]`` (uniform; ``low == high`` is a
+fixed value) or as a ``composer.variation`` distribution, e.g.
+``distributions.LogNormal(0.0, 0.3, single_sample=True)``.
+"""
+
+from __future__ import annotations
+
+import collections.abc
+
+from dm_control.composer.variation import PhysicsVariator, base, distributions, noises
+from dm_control.composer.variation.variation_values import evaluate
+
+FACTORS = ("object_mass", "friction", "finger_torque", "push_force", "key_point_noise")
+# The factors that scale a nominal value (the others are absolute).
+SCALE_FACTORS = ("object_mass", "friction", "finger_torque", "push_force")
+
+
+class _EpisodeDraw(base.Variation):
+  """A factor's value for the current episode: drawn once by :meth:`draw`, then
+  the same for every attribute bound to it."""
+
+  def __init__(self, distribution):
+    self._distribution = distribution
+    self.value = None
+
+  def draw(self, random_state):
+    self.value = float(evaluate(self._distribution, random_state=random_state))
+    return self.value
+
+  def __call__(self, initial_value=None, current_value=None, random_state=None):
+    return self.value
+
+
+def _distribution(name, spec):
+  if isinstance(spec, base.Variation):
+    return spec
+  if (not isinstance(spec, collections.abc.Sequence) or isinstance(spec, str)
+      or len(spec) != 2):
+    raise ValueError(f"randomization.{name} must be [low, high] or a composer.variation "
+                     f"distribution, got {spec!r}")
+  low, high = (float(value) for value in spec)
+  if not 0.0 <= low <= high:
+    raise ValueError(f"randomization.{name} must have 0 <= low <= high, got {spec!r}")
+  if name in SCALE_FACTORS and low == 0.0:
+    raise ValueError(f"randomization.{name} is a scale: low must be above 0, got {spec!r}")
+  return distributions.Uniform(low, high, single_sample=True)
+
+
+class Randomization:
+  """Per-episode draws of the factors named in ``factors`` (a mapping of
+  factor name to its distribution; see the module docstring)."""
+
+  def __init__(self, factors=None):
+    factors = dict(factors or {})
+    unknown = sorted(set(factors) - set(FACTORS))
+    if unknown:
+      raise ValueError(f"unknown randomization factors {unknown}; valid: {', '.join(FACTORS)}")
+    self._draws = {name: _EpisodeDraw(_distribution(name, factors[name]))
+                   for name in FACTORS if factors.get(name) is not None}
+    self._variator = PhysicsVariator()
+
+  def __bool__(self):
+    return bool(self._draws)
+
+  @property
+  def factors(self):
+    """The names of the randomised factors, in drawing order."""
+    return tuple(self._draws)
+
+  def bind(self, prop_body, geoms, finger_actuators):
+    """Binds the model factors to the MJCF elements they vary: the object's
+    body, every geom of the world and the finger motors."""
+    model_bindings = (("object_mass", [prop_body], ("mass", "inertia")),
+                      ("friction", geoms, ("friction",)),
+                      ("finger_torque", finger_actuators, ("gear", "forcerange")))
+    for name, elements, attributes in model_bindings:
+      if name in self._draws:
+        scaled = noises.Multiplicative(self._draws[name])
+        for element in elements:
+          self._variator.bind_attributes(element, **{attribute: scaled
+                                                     for attribute in attributes})
+
+  def apply(self, physics, random_state):
+    """Draws every factor for a new episode and sets the model factors on
+    ``physics``; the episode's values (:attr:`values`)."""
+    for draw in self._draws.values():
+      draw.draw(random_state)
+    self._variator.apply_variations(physics, random_state)
+    return self.values
+
+  @property
+  def values(self):
+    """{factor: this episode's value} of the randomised factors."""
+    return {name: draw.value for name, draw in self._draws.items()}
+
+  def value(self, name, default):
+    """This episode's value of ``name``, or ``default`` where it is not randomised."""
+    draw = self._draws.get(name)
+    return default if draw is None or draw.value is None else draw.value

@@ -171,7 +171,7 @@ def test_randomised_worlds_match_composer_bit_for_bit():
 def test_a_training_config_sets_them_in_its_task_kwargs():
   from omegaconf import OmegaConf  # pylint: disable=import-outside-toplevel
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
-  config = load_config(overrides=["env.task_kwargs.randomization={object_mass:[0.5,2.0]}",
+  config = load_config(overrides=["env.task_kwargs.randomization={object_mass: [0.5, 2.0]}",
                                   "env.task_kwargs.mount=floating"])
   task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
   env = _reset(suite.load("grasp", config.env.task, seed=0, task_kwargs=task_kwargs))

@@ -1,0 +1,168 @@
+"""The robustness sweep: lift rates as one factor of the world moves away from nominal.
+
+  python -m agents.experiments.robustness                       # the shipped policy and the scripted baseline
+  python -m agents.experiments.robustness --policy randomised=runs/x/best.pt --factors object_mass
+
+For each factor alone (:data:`SWEEP`: ranges wider than training's), at
+each of its values, every policy runs the static and dynamic re-grasp rows
+with the lift test, ``--trials`` trials each on the reporting seeds
+(``--seed`` 1000 on), the factor fixed at that value
+(``task_kwargs={"randomization": {factor: [v, v]}}``,
+:mod:`graspsuite.tasks.randomization`). It writes ``robustness.csv`` (one
+line a policy, factor, value and row) and ``robustness.png`` (a panel a
+factor: lift rate against the value, a line a policy and row) to
+``--output``. A point already in the CSV is not run again, so a killed sweep
+goes on where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import pathlib
+import tempfile
+
+from agents.cli import reports_bad_input, stop_on_signals
+
+# The factors and their values: from below to above training's ranges
+# (mass 0.3-2.2 kg of the 0.926 kg cube, friction x0.3-2.5, sigma 0-6 cm,
+# finger torque x0.6-1).
+SWEEP = {
+  "object_mass": (0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.4),
+  "friction": (0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5),
+  "key_point_noise": (0.0, 0.01, 0.02, 0.04, 0.06),
+  "finger_torque": (0.6, 0.7, 0.8, 0.9, 1.0),
+  "push_force": (0.5, 1.0, 1.5, 2.0),
+}
+# What the x axis reads for each factor.
+UNITS = {"object_mass": "× 0.926 kg", "friction": "× nominal", "key_point_noise": "σ [m]",
+         "finger_torque": "× 2 N·m", "push_force": "× nominal (the move-out push)"}
+ROWS = ("static", "dynamic_regrasp")
+FIELDS = ("policy", "factor", "value", "row", "trials", "seed", "lift")
+
+
+def read_points(path):
+  """{(policy, factor, value, row): row of the CSV} already measured."""
+  if not path.exists():
+    return {}
+  with path.open() as stream:
+    return {(r["policy"], r["factor"], float(r["value"]), r["row"]): r
+            for r in csv.DictReader(stream)}
+
+
+def _append(path, rows):
+  new = not path.exists()
+  with path.open("a", newline="") as stream:
+    writer = csv.DictWriter(stream, fieldnames=FIELDS)
+    if new:
+      writer.writeheader()
+    writer.writerows(rows)
+
+
+def sweep(policies, factors, trials, seed, output, workers=2, mount="arm", progress=True):
+  """Runs every (policy, factor, value) point not yet in ``output/robustness.csv``;
+  the CSV's rows. ``policies``: {label: (policy kind, checkpoint or None)}."""
+  from agents.evaluation.protocol import evaluate  # pylint: disable=import-outside-toplevel
+  output = pathlib.Path(output)
+  output.mkdir(parents=True, exist_ok=True)
+  path = output / "robustness.csv"
+  done = read_points(path)
+  for label, (kind, checkpoint) in policies.items():
+    for factor in factors:
+      for value in SWEEP[factor]:
+        if all((label, factor, float(value), row) in done for row in ROWS):
+          continue
+        task_kwargs = {"mount": mount, "test": "lift",
+                       "randomization": {factor: [value, value]}}
+        with tempfile.TemporaryDirectory() as scratch:
+          summary = evaluate(kind, checkpoint, trials, seed, workers, ROWS,
+                             task_kwargs=task_kwargs, output=scratch, plot=False,
+                             progress=progress)
+        rows = [{"policy": label, "factor": factor, "value": value, "row": row,
+                 "trials": trials, "seed": seed, "lift": summary["rows"][row]["lift"]}
+                for row in ROWS]
+        _append(path, rows)
+        print(f"{label} {factor}={value}: " + ", ".join(
+            f"{r['row']} {float(r['lift']):.0%}" for r in rows), flush=True)
+  plot(path, output / "robustness.png")
+  return list(read_points(path).values())
+
+
+def plot(csv_path, figure_path):
+  """One panel a factor: lift rate against its value, a line a policy and row."""
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  points = list(read_points(csv_path).values())
+  factors = [f for f in SWEEP if any(p["factor"] == f for p in points)]
+  figure, axes = plt.subplots(1, len(factors), figsize=(3.6 * len(factors), 3.2),
+                              squeeze=False)
+  for axis, factor in zip(axes[0], factors):
+    for label in dict.fromkeys(p["policy"] for p in points):
+      for row, style in zip(ROWS, ("-", "--")):
+        line = sorted((float(p["value"]), float(p["lift"])) for p in points
+                      if p["policy"] == label and p["factor"] == factor and p["row"] == row)
+        if line:
+          axis.plot(*zip(*line), style, marker="o", markersize=3,
+                    label=f"{label}, {row.replace('_', ' ')}")
+    nominal = 0.02 if factor == "key_point_noise" else 1.0
+    axis.axvline(nominal, color="0.7", linewidth=0.8)
+    axis.set_title(factor.replace("_", " "))
+    axis.set_xlabel(UNITS[factor])
+    axis.set_ylim(-0.03, 1.03)
+  axes[0][0].set_ylabel("lift rate")
+  axes[0][-1].legend(fontsize=7, loc="lower left")
+  figure.tight_layout()
+  figure.savefig(figure_path, dpi=110)
+  plt.close(figure)
+
+
+def parse_policy(text):
+  """``label=checkpoint`` (a trained policy), ``shipped`` or ``scripted``."""
+  if text == "shipped":
+    return "shipped", ("trained", None)
+  if text == "scripted":
+    return "scripted", ("scripted", None)
+  label, separator, checkpoint = text.partition("=")
+  if not separator or not label or not checkpoint:
+    raise argparse.ArgumentTypeError(
+        f"a policy is shipped, scripted or label=checkpoint, got {text!r}")
+  return label, ("trained", checkpoint)
+
+
+def parse_args(argv=None):
+  parser = argparse.ArgumentParser(prog="python -m agents.experiments.robustness",
+                                   description=__doc__.splitlines()[0])
+  parser.add_argument("--policy", dest="policies", type=parse_policy, nargs="+",
+                      default=[parse_policy("shipped"), parse_policy("scripted")],
+                      help="shipped, scripted or label=checkpoint (default: shipped scripted)")
+  parser.add_argument("--factors", nargs="+", default=list(SWEEP), choices=list(SWEEP))
+  parser.add_argument("--trials", type=int, default=50)
+  parser.add_argument("--seed", type=int, default=1000)
+  parser.add_argument("--workers", type=int, default=2)
+  parser.add_argument("--mount", default="arm", choices=("arm", "floating"))
+  parser.add_argument("--output", default="docs/robustness")
+  parser.add_argument("--no-progress", action="store_true")
+  args = parser.parse_args(argv)
+  if args.trials < 1:
+    parser.error("--trials must be at least 1")
+  if args.seed < 1000:
+    parser.error("--seed must be 1000 or more: seeds below are for selection")
+  labels = [label for label, _ in args.policies]
+  if len(set(labels)) != len(labels):
+    parser.error(f"two policies share a label: {labels}")
+  return args
+
+
+@reports_bad_input("python -m agents.experiments.robustness")
+def main(argv=None):
+  args = parse_args(argv)
+  with stop_on_signals():
+    sweep(dict(args.policies), args.factors, args.trials, args.seed, args.output,
+          args.workers, args.mount, progress=not args.no_progress)
+  print(f"wrote {pathlib.Path(args.output) / 'robustness.csv'} and robustness.png")
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

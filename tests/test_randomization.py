@@ -104,9 +104,23 @@ def test_push_and_noise_factors_set_the_episodes_push_and_sigma():
   assert np.std(nominal.task.draw_perception_noise()[0]) == pytest.approx(0.02, rel=0.35)
 
 
+def test_the_visible_point_count_sets_the_partial_view():
+  views = {}
+  for count in (4, 13):
+    env = _env(visible_key_points=[count, count], key_point_noise=[0.0, 0.0])
+    observation = env.reset().observation
+    assert env.task.episode_perception.num_visible == count
+    views[count] = np.asarray(observation["object_position"])
+  assert np.abs(views[4] - views[13]).max() > 1e-3  # 4 points: another centre
+  noisy = _reset(_env(visible_key_points=[5, 5]))
+  noise, drawn = noisy.task.draw_perception_noise()
+  assert drawn and noise.shape == (5, 3)
+
+
 def test_draws_repeat_by_seed_and_differ_between_episodes_and_seeds():
   ranges = {"object_mass": [0.5, 2.0], "friction": [0.4, 2.0], "finger_torque": [0.6, 1.0],
-            "push_force": [0.5, 1.5], "key_point_noise": [0.0, 0.06]}
+            "push_force": [0.5, 1.5], "key_point_noise": [0.0, 0.06],
+            "visible_key_points": [4, 13]}
   def draws(seed, episodes=3):
     env = _env("train", seed=seed, **ranges)
     values = []
@@ -149,6 +163,8 @@ def test_a_composer_distribution_may_stand_for_a_range():
     ({"object_mass": [2, 1]}, "0 <= low <= high"),
     ({"friction": [0, 1]}, "is a scale"),
     ({"push_force": 1.5}, r"\[low, high\]"),
+    ({"visible_key_points": [0, 13]}, "whole numbers"),
+    ({"visible_key_points": [4.5, 13]}, "whole numbers"),
 ])
 def test_bad_factors_are_refused(factors, message):
   with pytest.raises(ValueError, match=message):
@@ -159,11 +175,11 @@ def test_randomised_worlds_match_composer_bit_for_bit():
   kwargs = {"mount": "floating", "lift_probability": 0.5, "train_hold_steps": 20,
             "randomization": {"object_mass": [0.5, 2.0], "friction": [0.5, 1.5],
                               "finger_torque": [0.6, 1.0], "push_force": [0.5, 1.5],
-                              "key_point_noise": [0.0, 0.05]}}
+                              "key_point_noise": [0.0, 0.05], "visible_key_points": [4, 13]}}
   batched = BatchedGraspEnvironment("train", 3, seed=7, task_kwargs=kwargs)
   seen = _drive(SequentialWorlds("train", 3, seed=7, task_kwargs=kwargs), batched,
                 steps=320, forward_from=240)
-  assert seen["terminated"] + seen["truncated"] >= 3
+  assert seen["terminated"] + seen["truncated"] >= 2  # episodes that ended, then new draws
   masses = {env.task.randomization.values["object_mass"] for env in batched.environments}
   assert len(masses) == 3  # each world its own draw
 

@@ -26,17 +26,21 @@ from agents.cli import reports_bad_input, stop_on_signals
 
 # The factors and their values: from below to above training's ranges
 # (mass 0.3-2.2 kg of the 0.926 kg cube, friction x0.3-2.5, sigma 0-6 cm,
-# finger torque x0.6-1).
+# finger torque x0.6-1, visible key points 13 down to 4).
 SWEEP = {
   "object_mass": (0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.4),
   "friction": (0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5),
   "key_point_noise": (0.0, 0.01, 0.02, 0.04, 0.06),
   "finger_torque": (0.6, 0.7, 0.8, 0.9, 1.0),
   "push_force": (0.5, 1.0, 1.5, 2.0),
+  "visible_key_points": (4, 6, 9, 13),
 }
 # What the x axis reads for each factor.
 UNITS = {"object_mass": "× 0.926 kg", "friction": "× nominal", "key_point_noise": "σ [m]",
-         "finger_torque": "× 2 N·m", "push_force": "× nominal (the move-out push)"}
+         "finger_torque": "× 2 N·m", "push_force": "× nominal (the move-out push)",
+         "visible_key_points": "visible key points of 27"}
+# Each factor's value in the unvaried task (the figure marks it).
+NOMINAL = {"key_point_noise": 0.02, "visible_key_points": 13}
 ROWS = ("static", "dynamic_regrasp")
 FIELDS = ("policy", "factor", "value", "row", "trials", "seed", "lift")
 
@@ -105,8 +109,7 @@ def plot(csv_path, figure_path):
         if line:
           axis.plot(*zip(*line), style, marker="o", markersize=3,
                     label=f"{label}, {row.replace('_', ' ')}")
-    nominal = 0.02 if factor == "key_point_noise" else 1.0
-    axis.axvline(nominal, color="0.7", linewidth=0.8)
+    axis.axvline(NOMINAL.get(factor, 1.0), color="0.7", linewidth=0.8)
     axis.set_title(factor.replace("_", " "))
     axis.set_xlabel(UNITS[factor])
     axis.set_ylim(-0.03, 1.03)

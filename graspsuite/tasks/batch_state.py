@@ -77,17 +77,21 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, g
 def _perceive_worlds(key_points, site_xpos, site_xmat, palm_site, tip_sites, noise, noisy,
                      partial, num_visible, qpos, finger_adr, sensordata, inner_adr, observed,
                      centre, distances, state):
-  """:func:`perceive` of every world ``i``, from its key points and noise draw."""
+  """:func:`perceive` of every world ``i``, from its key points, its noise draw
+  (``noise[i, :k]`` where ``noisy[i]``) and its count of visible points
+  ``num_visible[i]``; its observed points go to ``observed[i, :k]`` (k: that
+  count where ``partial``, else all)."""
   tips = np.empty((tip_sites.shape[0], 3))
   for i in range(len(site_xpos)):
     positions = site_xpos[i]
     for k in range(tip_sites.shape[0]):
       for axis in range(3):
         tips[k, axis] = positions[tip_sites[k], axis]
+    k = num_visible[i] if partial else key_points.shape[1]
     seen, c, d, s = perceive(key_points[i], positions[palm_site], site_xmat[i][palm_site], tips,
-                             noise[i], noisy, partial, num_visible, qpos[i], finger_adr,
-                             sensordata[i], inner_adr)
-    observed[i] = seen
+                             noise[i, :k], noisy[i], partial, num_visible[i], qpos[i],
+                             finger_adr, sensordata[i], inner_adr)
+    observed[i, :k] = seen
     centre[i] = c
     distances[i] = d
     state[i] = s
@@ -161,9 +165,7 @@ class BatchStateReader:
     self._safety_constants = tasks[0].safety_constants(physics[0])
     self._palm_site, self._tip_sites = index["palm_site"], index["tip_sites"]
     self._finger_adr, self._inner_adr = index["finger_qpos"], index["inner_sensors"]
-    settings = tasks[0].perception
-    self._view = (settings.partial_view, settings.num_visible)
-    self._visible = settings.num_visible if settings.partial_view else NUM_KEY_POINTS
+    self._partial = tasks[0].perception.partial_view
     self._site_xpos = typed.List([d.site_xpos for d in self._datas])
     self._site_xmat = typed.List([d.site_xmat for d in self._datas])
     self._xpos = typed.List([d.xpos for d in self._datas])
@@ -221,26 +223,30 @@ class BatchStateReader:
     of this state where the caller has them (:meth:`measure`'s), else each
     task's."""
     n = len(self._tasks)
-    noise = np.empty((n, self._visible, 3))
-    noisy = False
     if key_points is None:
       key_points = np.empty((n, NUM_KEY_POINTS, 3))
       for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
         key_points[i] = task.key_points(world)
+    # Each world's own count of visible points and noise (both may be drawn
+    # per episode: graspsuite.tasks.randomization).
+    counts = np.array([task.episode_perception.num_visible for task in self._tasks],
+                      dtype=np.int64)
+    views = counts if self._partial else np.full(n, NUM_KEY_POINTS, dtype=np.int64)
+    noise = np.zeros((n, NUM_KEY_POINTS, 3))
+    noisy = np.zeros(n, dtype=np.bool_)
     for i, task in enumerate(self._tasks):
-      draw, noisy = task.draw_perception_noise()
-      if noisy:
-        noise[i] = draw
-    if not noisy:
-      noise = noise[:, :0]
-    observed = np.empty((n, self._visible, 3))
+      draw, noisy[i] = task.draw_perception_noise()
+      if noisy[i]:
+        noise[i, :views[i]] = draw
+    observed = np.empty((n, NUM_KEY_POINTS, 3))
     centre, distances = np.empty((n, 3)), np.empty((n, len(self._tip_sites)))
     state = np.empty((n, POLICY_OBSERVATION_SIZE))
     _perceive_worlds(key_points, self._site_xpos, self._site_xmat, self._palm_site,
-                     self._tip_sites, noise, noisy, *self._view, self._qpos, self._finger_adr,
-                     self._sensordata, self._inner_adr, observed, centre, distances, state)
+                     self._tip_sites, noise, noisy, self._partial, counts, self._qpos,
+                     self._finger_adr, self._sensordata, self._inner_adr, observed, centre,
+                     distances, state)
     for i, (task, world) in enumerate(zip(self._tasks, self._physics)):
-      task.store_perception(world, observed[i], centre[i], distances[i], state[i])
+      task.store_perception(world, observed[i, :views[i]], centre[i], distances[i], state[i])
     return state.copy()
 
 

@@ -291,6 +291,12 @@ class GraspTask(GraspWorld):
     return self._perception
 
   @property
+  def episode_perception(self):
+    """The current episode's perception settings: :attr:`perception`, with the
+    key-point noise and the count of visible points drawn where randomised."""
+    return self._episode_perception
+
+  @property
   def randomization(self):
     """The :class:`~graspsuite.tasks.randomization.Randomization` of this task;
     its ``values`` are the current episode's draws."""
@@ -416,8 +422,10 @@ class GraspTask(GraspWorld):
     if self._randomization:  # first, so that the placement settles the varied object
       self._randomization.apply(physics, random_state)
       self._episode_perception = dataclasses.replace(
-          self._perception, noise_std=self._randomization.value("key_point_noise",
-                                                                self._perception.noise_std))
+          self._perception,
+          noise_std=self._randomization.value("key_point_noise", self._perception.noise_std),
+          num_visible=int(self._randomization.value("visible_key_points",
+                                                    self._perception.num_visible)))
     self._perceived = self._measured = self._safety = None
     self._phases = self._grasp_only_phases
     if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:

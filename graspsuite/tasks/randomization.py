@@ -24,7 +24,9 @@ The others the task reads from :attr:`Randomization.values`:
 - ``push_force``: the scenario's disturbance pushes (the training pushes, the
   dynamic rows' push, the dynamic re-grasp's move-out push), ×draw; the test phases' shake pushes keep their 12 N
   and 15 N, the protocol's;
-- ``key_point_noise``: the key-point noise σ in metres (absolute).
+- ``key_point_noise``: the key-point noise σ in metres (absolute);
+- ``visible_key_points``: how many of the 27 key points the partial view
+  holds (absolute, a whole number; the paper's 13).
 
 Each factor is given as ``[low, high]`` (uniform; ``low == high`` is a
 fixed value) or as a ``composer.variation`` distribution, e.g.
@@ -38,7 +40,10 @@ import collections.abc
 from dm_control.composer.variation import PhysicsVariator, base, distributions, noises
 from dm_control.composer.variation.variation_values import evaluate
 
-FACTORS = ("object_mass", "friction", "finger_torque", "push_force", "key_point_noise")
+from graspsuite.geometry import NUM_KEY_POINTS
+
+FACTORS = ("object_mass", "friction", "finger_torque", "push_force", "key_point_noise",
+           "visible_key_points")
 # The factors that scale a nominal value (the others are absolute).
 SCALE_FACTORS = ("object_mass", "friction", "finger_torque", "push_force")
 
@@ -67,6 +72,11 @@ def _distribution(name, spec):
     raise ValueError(f"randomization.{name} must be [low, high] or a composer.variation "
                      f"distribution, got {spec!r}")
   low, high = (float(value) for value in spec)
+  if name == "visible_key_points":
+    if low != int(low) or high != int(high) or not 1 <= low <= high <= NUM_KEY_POINTS:
+      raise ValueError(f"randomization.{name} must be whole numbers 1 <= low <= high <= "
+                       f"{NUM_KEY_POINTS}, got {spec!r}")
+    return distributions.UniformInteger(int(low), int(high) + 1, single_sample=True)
   if not 0.0 <= low <= high:
     raise ValueError(f"randomization.{name} must have 0 <= low <= high, got {spec!r}")
   if name in SCALE_FACTORS and low == 0.0:

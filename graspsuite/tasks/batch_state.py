@@ -77,21 +77,21 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, g
 def _perceive_worlds(key_points, site_xpos, site_xmat, palm_site, tip_sites, noise, noisy,
                      partial, num_visible, qpos, finger_adr, sensordata, inner_adr, observed,
                      centre, distances, state):
-  """:func:`perceive` of every world ``i``, from its key points, its noise draw
-  (``noise[i, :k]`` where ``noisy[i]``) and its count of visible points
-  ``num_visible[i]``; its observed points go to ``observed[i, :k]`` (k: that
-  count where ``partial``, else all)."""
+  """:func:`perceive` of every world ``i``, from its key points, the number of
+  points in its view ``k = num_visible[i]`` (all of them unless ``partial``)
+  and its noise draw ``noise[i, :k]`` where ``noisy[i]``; its observed points
+  go to ``observed[i, :k]``."""
   tips = np.empty((tip_sites.shape[0], 3))
   for i in range(len(site_xpos)):
     positions = site_xpos[i]
     for k in range(tip_sites.shape[0]):
       for axis in range(3):
         tips[k, axis] = positions[tip_sites[k], axis]
-    k = num_visible[i] if partial else key_points.shape[1]
+    count = num_visible[i]
     seen, c, d, s = perceive(key_points[i], positions[palm_site], site_xmat[i][palm_site], tips,
-                             noise[i, :k], noisy[i], partial, num_visible[i], qpos[i],
-                             finger_adr, sensordata[i], inner_adr)
-    observed[i, :k] = seen
+                             noise[i, :count], noisy[i], partial, count, qpos[i], finger_adr,
+                             sensordata[i], inner_adr)
+    observed[i, :count] = seen
     centre[i] = c
     distances[i] = d
     state[i] = s
@@ -229,9 +229,8 @@ class BatchStateReader:
         key_points[i] = task.key_points(world)
     # Each world's own count of visible points and noise (both may be drawn
     # per episode: graspsuite.tasks.randomization).
-    counts = np.array([task.episode_perception.num_visible for task in self._tasks],
-                      dtype=np.int64)
-    views = counts if self._partial else np.full(n, NUM_KEY_POINTS, dtype=np.int64)
+    views = np.array([task.episode_perception.num_visible if self._partial else NUM_KEY_POINTS
+                      for task in self._tasks], dtype=np.int64)
     noise = np.zeros((n, NUM_KEY_POINTS, 3))
     noisy = np.zeros(n, dtype=np.bool_)
     for i, task in enumerate(self._tasks):
@@ -242,7 +241,7 @@ class BatchStateReader:
     centre, distances = np.empty((n, 3)), np.empty((n, len(self._tip_sites)))
     state = np.empty((n, POLICY_OBSERVATION_SIZE))
     _perceive_worlds(key_points, self._site_xpos, self._site_xmat, self._palm_site,
-                     self._tip_sites, noise, noisy, self._partial, counts, self._qpos,
+                     self._tip_sites, noise, noisy, self._partial, views, self._qpos,
                      self._finger_adr, self._sensordata, self._inner_adr, observed, centre,
                      distances, state)
     for i, (task, world) in enumerate(zip(self._tasks, self._physics)):

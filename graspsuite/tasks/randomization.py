@@ -22,8 +22,8 @@ nominal value times the episode's draw (``noises.Multiplicative``):
 The others the task reads from :attr:`Randomization.values`:
 
 - ``push_force``: the scenario's disturbance pushes (the training pushes, the
-  dynamic rows' push, the dynamic re-grasp's move-out push), ×draw; the test phases' shake pushes keep their 12 N
-  and 15 N, the protocol's;
+  dynamic rows' push, the dynamic re-grasp's move-out push), ×draw; the test
+  phases' shake pushes keep their 12 N and 15 N, the protocol's;
 - ``key_point_noise``: the key-point noise σ in metres (absolute);
 - ``visible_key_points``: how many of the 27 key points the partial view
   holds (absolute, a whole number; the paper's 13).

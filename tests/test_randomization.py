@@ -8,6 +8,7 @@ from graspsuite import suite
 from graspsuite.batched import BatchedGraspEnvironment, SequentialWorlds
 from graspsuite.entities import props
 from graspsuite.entities.barrett_constants import MAX_FINGER_TORQUE
+from graspsuite.tasks.grasp import flat_policy_observation
 from graspsuite.tasks.randomization import FACTORS, Randomization
 from tests.test_batched import _drive
 
@@ -117,10 +118,44 @@ def test_the_visible_point_count_sets_the_partial_view():
   assert drawn and noise.shape == (5, 3)
 
 
+def _run(env, actions):
+  """The flat policy observations of ``env`` from its reset through ``actions``."""
+  seen = [flat_policy_observation(env.reset().observation)]
+  for action in actions:
+    seen.append(flat_policy_observation(env.step(action).observation))
+  return np.array(seen)
+
+
+def _hand_closing_actions(steps=25):
+  """Drive forward and close the fingers, then turn: commands that change every step."""
+  t = np.arange(steps)[:, None]
+  return np.hstack([np.full((steps, 1), 0.1), 0.05 * np.sin(t), 0.3 * np.cos(t),
+                    np.tile([1.5, 1.0, 0.5], (steps, 1))])
+
+
+def test_action_latency_carries_out_each_command_that_many_steps_late():
+  commands = _hand_closing_actions()
+  late = _run(_env(action_latency=[3, 3]), commands)
+  # The same world carrying out, at once, the neutral action three times, then the commands.
+  at_once = _run(_env(action_latency=[0, 0]), np.vstack([np.zeros((3, 6)), commands[:-3]]))
+  np.testing.assert_array_equal(late, at_once)
+  assert np.abs(late - _run(_env(action_latency=[0, 0]), commands)).max() > 0.05
+
+
+def test_observation_latency_shows_the_state_of_that_many_steps_before():
+  commands = _hand_closing_actions()
+  late = _run(_env(observation_latency=[3, 3]), commands)
+  now = _run(_env(observation_latency=[0, 0]), commands)  # the same world, the same draws
+  np.testing.assert_array_equal(late[3:], now[:-3])
+  np.testing.assert_array_equal(late[:4], np.tile(now[0], (4, 1)))  # the first state at first
+  assert np.abs(late - now).max() > 0.05
+
+
 def test_draws_repeat_by_seed_and_differ_between_episodes_and_seeds():
   ranges = {"object_mass": [0.5, 2.0], "friction": [0.4, 2.0], "finger_torque": [0.6, 1.0],
             "push_force": [0.5, 1.5], "key_point_noise": [0.0, 0.06],
-            "visible_key_points": [4, 13]}
+            "visible_key_points": [4, 13], "action_latency": [0, 3],
+            "observation_latency": [0, 3]}
   def draws(seed, episodes=3):
     env = _env("train", seed=seed, **ranges)
     values = []
@@ -165,6 +200,8 @@ def test_a_composer_distribution_may_stand_for_a_range():
     ({"push_force": 1.5}, r"\[low, high\]"),
     ({"visible_key_points": [0, 13]}, "whole numbers"),
     ({"visible_key_points": [4.5, 13]}, "whole numbers"),
+    ({"action_latency": [0, 11]}, "whole numbers 0 <= low <= high <= 10"),
+    ({"observation_latency": [0.5, 2]}, "whole numbers"),
 ])
 def test_bad_factors_are_refused(factors, message):
   with pytest.raises(ValueError, match=message):
@@ -175,13 +212,18 @@ def test_randomised_worlds_match_composer_bit_for_bit():
   kwargs = {"mount": "floating", "lift_probability": 0.5, "train_hold_steps": 20,
             "randomization": {"object_mass": [0.5, 2.0], "friction": [0.5, 1.5],
                               "finger_torque": [0.6, 1.0], "push_force": [0.5, 1.5],
-                              "key_point_noise": [0.0, 0.05], "visible_key_points": [4, 13]}}
+                              "key_point_noise": [0.0, 0.05], "visible_key_points": [4, 13],
+                              "action_latency": [0, 3], "observation_latency": [0, 3]}}
   batched = BatchedGraspEnvironment("train", 3, seed=7, task_kwargs=kwargs)
   seen = _drive(SequentialWorlds("train", 3, seed=7, task_kwargs=kwargs), batched,
                 steps=320, forward_from=240)
   assert seen["terminated"] + seen["truncated"] >= 2  # episodes that ended, then new draws
   masses = {env.task.randomization.values["object_mass"] for env in batched.environments}
   assert len(masses) == 3  # each world its own draw
+  delays = {(env.task.randomization.values["action_latency"],
+             env.task.randomization.values["observation_latency"])
+            for env in batched.environments}
+  assert delays != {(0, 0)}  # some world was late
 
 
 def test_a_training_config_sets_them_in_its_task_kwargs():

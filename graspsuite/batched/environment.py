@@ -92,6 +92,8 @@ class BatchedGraspEnvironment(ComposerWorlds):
     self._motion = None
     self._stepped_datas = None
     self._episodes = self._gather_episode_states()
+    self._late_views = [i for i, task in enumerate(self.tasks)
+                        if "observation_latency" in task.randomization.factors]
 
   def _gather_episode_states(self):
     """One :class:`EpisodeState` whose row ``i`` world ``i``'s task keeps, where
@@ -166,6 +168,8 @@ class BatchedGraspEnvironment(ComposerWorlds):
       self._end_steps_in_one_call(diverged, measured, out)
     clock.lap("after-step half")
     out.observation[:] = self._reader.perceive(measured.key_points)
+    for i in self._late_views:  # observation latency: the state each task's line gives back
+      out.observation[i] = envs[i].task.policy_observation(envs[i].physics)
     self._last_observation[:] = out.observation
     clock.lap("policy observation")
     return out

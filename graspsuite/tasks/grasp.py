@@ -39,6 +39,7 @@ from graspsuite.tasks.episode_state import (FAILURE, FAILURE_EVENT_TIME, FAILURE
                                             EpisodeState, advance_episodes, push_force,
                                             weighted_reward)
 from graspsuite.tasks.grasp_world import ACTION_MINIMUM, GraspWorld
+from graspsuite.tasks.latency import DelayLine
 from graspsuite.tasks.perception import PerceptionSettings, draw_noise
 from graspsuite.tasks.randomization import Randomization
 from graspsuite.tasks.step_state import measure_state, perceive
@@ -208,6 +209,14 @@ class GraspTask(GraspWorld):
                            else Randomization(randomization))
     self._randomization.bind(self.prop.root_body, self.root_entity.mjcf_model.find_all("geom"),
                              self.hand.actuators)
+    # Latency lines where latency is randomised (graspsuite.tasks.latency): the
+    # robot starts from the neutral action, the policy from the first state.
+    factors = self._randomization.factors
+    self._action_line = (DelayLine(len(ACTION_MINIMUM), initial=np.zeros(len(ACTION_MINIMUM)))
+                         if "action_latency" in factors else None)
+    self._state_line = (DelayLine(POLICY_OBSERVATION_SIZE)
+                        if "observation_latency" in factors else None)
+    self._seen = None  # (step key, the policy state as the policy sees it)
     if isinstance(reward_weights, rewards.RewardWeights):
       self._weights = reward_weights
     else:
@@ -240,14 +249,12 @@ class GraspTask(GraspWorld):
   def _add_policy_observables(self):
     # The paper's state S = {X_r, theta, q, d, F}, enabled by default.
     # Own instances: the entities' observables also serve the privileged set.
-    hand = self.hand
-    policy = collections.OrderedDict([
-        ("object_position", observable.Generic(self._object_position_in_hand_frame)),
-        ("hand_yaw", observable.Generic(hand.palm_yaw)),
-        ("finger_angles", observable.MJCFFeature("qpos", hand.proximal_joints)),
-        ("fingertip_distances", observable.Generic(self._fingertip_distances)),
-        ("contact_forces", observable.MJCFFeature("sensordata", hand.inner_touch_sensors)),
-    ])
+    # Each is its slice of the policy state as the policy sees it
+    # (_seen_state: the current one, or an older one under observation latency).
+    policy, start = collections.OrderedDict(), 0
+    for key, size in POLICY_OBSERVATION_LAYOUT:
+      policy[key] = observable.Generic(self._seen_slice(slice(start, start + size)))
+      start += size
     for item in policy.values():
       item.enabled = True
     privileged = collections.OrderedDict([
@@ -274,7 +281,23 @@ class GraspTask(GraspWorld):
     composer's observation holds under those keys (one view per step, so the
     same noise draw; ``tests/test_step_state.py``), for drivers that skip
     composer's observation buffers."""
-    return self._perception_of(physics)[4].copy()
+    return self._seen_state(physics).copy()
+
+  def _seen_slice(self, part):
+    def read(physics):
+      return self._seen_state(physics)[part].copy()
+    return read
+
+  def _seen_state(self, physics):
+    """The policy state (17,) as the policy sees it at the current step: the
+    current :func:`perceive` state, or under observation latency the one of
+    that many control steps before (the episode's first while it is younger)."""
+    key, _, _, _, state = self._perception_of(physics)
+    if self._state_line is None:
+      return state
+    if self._seen is None or self._seen[0] != key:
+      self._seen = (key, self._state_line.push(state))
+    return self._seen[1]
 
   # Accessors.
 
@@ -426,7 +449,11 @@ class GraspTask(GraspWorld):
           noise_std=self._randomization.value("key_point_noise", self._perception.noise_std),
           num_visible=int(self._randomization.value("visible_key_points",
                                                     self._perception.num_visible)))
-    self._perceived = self._measured = self._safety = None
+    if self._action_line is not None:
+      self._action_line.reset(self._randomization.value("action_latency", 0))
+    if self._state_line is not None:
+      self._state_line.reset(self._randomization.value("observation_latency", 0))
+    self._perceived = self._measured = self._safety = self._seen = None
     self._phases = self._grasp_only_phases
     if self._lift_probability > 0 and random_state.uniform() < self._lift_probability:
       self._phases = self._training_lift_phases
@@ -482,11 +509,16 @@ class GraspTask(GraspWorld):
   def prepare_action(self, action):
     """The first part of :meth:`before_step`: sets this step's lift speed
     (:attr:`lift_velocity`) and returns the action as the world then applies
-    it (in the test phases the robot holds the hand's planar pose unless
-    ``test_hand_motion="policy"``; the fingers act as commanded)."""
+    it: under action latency the command of that many steps before (the
+    neutral action while the episode is younger); in the test phases the
+    robot holds the hand's planar pose unless ``test_hand_motion="policy"``
+    (the fingers act as commanded)."""
     self.lift_velocity = LIFT_SPEED if self.phase == "lift" else 0.0
-    if (self._test_hand_motion == "robot" and self.phase != "grasp"
-        and np.shape(action) == ACTION_MINIMUM.shape):
+    if np.shape(action) != ACTION_MINIMUM.shape:
+      return action  # for the world's clip to refuse, showing it
+    if self._action_line is not None:
+      action = self._action_line.push(action)
+    if self._test_hand_motion == "robot" and self.phase != "grasp":
       action = np.array(action, dtype=float)
       action[_PLANAR] = 0.0
     return action
@@ -679,14 +711,6 @@ class GraspTask(GraspWorld):
     this world's arrays, this task's key points and its
     :meth:`draw_perception_noise`."""
     self._perceived = ((self._episode, physics.time()), observed, centre, distances, state)
-
-  def _object_position_in_hand_frame(self, physics):
-    """X_r: estimated object centre relative to the palm, in the hand's yaw frame."""
-    return self._perception_of(physics)[2]
-
-  def _fingertip_distances(self, physics):
-    """d: distance from each fingertip to its nearest observed key point."""
-    return self._perception_of(physics)[3]
 
   def _lookup_geom_masks(self, physics):
     """(prop, inner pads, outer hand parts, whole robot) geom masks."""

@@ -26,7 +26,11 @@ The others the task reads from :attr:`Randomization.values`:
   phases' shake pushes keep their 12 N and 15 N, the protocol's;
 - ``key_point_noise``: the key-point noise σ in metres (absolute);
 - ``visible_key_points``: how many of the 27 key points the partial view
-  holds (absolute, a whole number; the paper's 13).
+  holds (absolute, a whole number; the paper's 13);
+- ``action_latency``: control steps (0.02 s each) by which the robot carries
+  out each command late (absolute, a whole number; :mod:`graspsuite.tasks.latency`);
+- ``observation_latency``: control steps by which the policy's state is
+  late (absolute, a whole number).
 
 Each factor is given as ``[low, high]`` (uniform; ``low == high`` is a
 fixed value) or as a ``composer.variation`` distribution, e.g.
@@ -41,11 +45,18 @@ from dm_control.composer.variation import PhysicsVariator, base, distributions, 
 from dm_control.composer.variation.variation_values import evaluate
 
 from graspsuite.geometry import NUM_KEY_POINTS
+from graspsuite.tasks.latency import MAX_DELAY_STEPS
 
+# Drawn in this order (a factor added later goes last, so that the draws of
+# the earlier ones stay those of the same seed).
 FACTORS = ("object_mass", "friction", "finger_torque", "push_force", "key_point_noise",
-           "visible_key_points")
+           "visible_key_points", "action_latency", "observation_latency")
 # The factors that scale a nominal value (the others are absolute).
 SCALE_FACTORS = ("object_mass", "friction", "finger_torque", "push_force")
+# The factors that take whole numbers, with their bounds.
+WHOLE_FACTORS = {"visible_key_points": (1, NUM_KEY_POINTS),
+                 "action_latency": (0, MAX_DELAY_STEPS),
+                 "observation_latency": (0, MAX_DELAY_STEPS)}
 
 
 class _EpisodeDraw(base.Variation):
@@ -72,10 +83,11 @@ def _distribution(name, spec):
     raise ValueError(f"randomization.{name} must be [low, high] or a composer.variation "
                      f"distribution, got {spec!r}")
   low, high = (float(value) for value in spec)
-  if name == "visible_key_points":
-    if low != int(low) or high != int(high) or not 1 <= low <= high <= NUM_KEY_POINTS:
-      raise ValueError(f"randomization.{name} must be whole numbers 1 <= low <= high <= "
-                       f"{NUM_KEY_POINTS}, got {spec!r}")
+  if name in WHOLE_FACTORS:
+    least, most = WHOLE_FACTORS[name]
+    if low != int(low) or high != int(high) or not least <= low <= high <= most:
+      raise ValueError(f"randomization.{name} must be whole numbers {least} <= low <= high <= "
+                       f"{most}, got {spec!r}")
     return distributions.UniformInteger(int(low), int(high) + 1, single_sample=True)
   if not 0.0 <= low <= high:
     raise ValueError(f"randomization.{name} must have 0 <= low <= high, got {spec!r}")

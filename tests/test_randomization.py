@@ -80,6 +80,24 @@ def test_the_model_factors_scale_their_attributes_and_only_theirs():
   assert varied.physics.model.body_mass[body] == pytest.approx(1.5 * a.body_mass[body])
 
 
+def test_a_varied_model_has_the_constants_of_its_masses_and_gears():
+  nominal = _reset(_env())
+  heavy = _reset(_env(object_mass=[2.0, 2.0], finger_torque=[0.5, 0.5]))
+  a, b = nominal.physics.model, heavy.physics.model
+  body = nominal.physics.bind(nominal.task.prop.root_body).element_id
+  # A free body's translational inverse weight is one over its mass.
+  assert a.body_invweight0[body, 0] == pytest.approx(1.0 / a.body_mass[body], rel=1e-3)
+  assert b.body_invweight0[body, 0] == pytest.approx(1.0 / b.body_mass[body], rel=1e-3)
+  dofs = np.flatnonzero(a.dof_bodyid == body)
+  np.testing.assert_allclose(b.dof_invweight0[dofs[:3]], 0.5 * a.dof_invweight0[dofs[:3]], rtol=1e-3)
+  # The fingers' acceleration gains scale with their gears.
+  fingers = nominal.physics.bind(nominal.task.hand.actuators).element_id
+  np.testing.assert_allclose(b.actuator_acc0[fingers], 0.5 * a.actuator_acc0[fingers], rtol=1e-6)
+  # Recomputed on scratch data: the episode keeps its placement (mj_setConst
+  # on the world's own data would have put it back to qpos0).
+  assert np.abs(heavy.physics.data.qpos - b.qpos0).max() > 0.05
+
+
 def test_a_weaker_hand_squeezes_with_the_scaled_torque_limit():
   forces = {}
   for scale in (1.0, 0.5):
@@ -216,7 +234,7 @@ def test_randomised_worlds_match_composer_bit_for_bit():
                               "action_latency": [0, 3], "observation_latency": [0, 3]}}
   batched = BatchedGraspEnvironment("train", 3, seed=7, task_kwargs=kwargs)
   seen = _drive(SequentialWorlds("train", 3, seed=7, task_kwargs=kwargs), batched,
-                steps=320, forward_from=240)
+                steps=420, forward_from=240)
   assert seen["terminated"] + seen["truncated"] >= 2  # episodes that ended, then new draws
   masses = {env.task.randomization.values["object_mass"] for env in batched.environments}
   assert len(masses) == 3  # each world its own draw

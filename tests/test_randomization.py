@@ -98,6 +98,45 @@ def test_a_varied_model_has_the_constants_of_its_masses_and_gears():
   assert np.abs(heavy.physics.data.qpos - b.qpos0).max() > 0.05
 
 
+def test_object_size_scales_the_geometry_at_the_same_mass():
+  nominal = _reset(_env())
+  varied = _reset(_env(object_size=[1.2, 1.2], object_mass=[1.5, 1.5]))
+  a, b = nominal.physics.model, varied.physics.model
+  geom = nominal.physics.bind(nominal.task.prop.geoms[0]).element_id
+  body = nominal.physics.bind(nominal.task.prop.root_body).element_id
+  np.testing.assert_allclose(b.geom_size[geom], 1.2 * a.geom_size[geom])
+  assert b.geom_rbound[geom] == pytest.approx(1.2 * a.geom_rbound[geom])
+  np.testing.assert_allclose(b.geom_aabb[geom], 1.2 * a.geom_aabb[geom])
+  assert b.body_mass[body] == pytest.approx(1.5 * a.body_mass[body])  # the mass factor's alone
+  np.testing.assert_allclose(b.body_inertia[body], 1.5 * 1.2 ** 2 * a.body_inertia[body])
+  others = np.arange(a.ngeom) != geom
+  np.testing.assert_array_equal(b.geom_size[others], a.geom_size[others])
+  np.testing.assert_allclose(varied.task.object_half_extents, 1.2 * np.array(props.CUBE.half_extents))
+
+
+@pytest.mark.parametrize("scale", [0.8, 1.2])
+def test_a_resized_cube_stands_on_the_floor_and_its_key_points_span_it(scale):
+  env = _reset(_env(object_size=[scale, scale]))
+  task, physics = env.task, env.physics
+  task.place_hand(physics, (0.2, -0.5), 0.0)
+  task.place_prop(physics, (0.5, 0.0), 0.0)
+  physics.forward()
+  body = physics.bind(task.prop.root_body)
+  for _ in range(25):  # half a second, hands off
+    env.step(np.zeros(6))
+  half = scale * props.CUBE_SIDE / 2
+  # Resting on its (resized) collision box: no sinking, no drop.
+  assert body.xpos[2] == pytest.approx(half, abs=1.5e-3)
+  points = task.key_points(physics)
+  np.testing.assert_allclose(points.max(axis=0) - points.min(axis=0), 2 * half, atol=1e-3)
+
+
+def test_object_size_is_refused_for_a_mesh_prop():
+  randomization = Randomization({"object_size": [0.9, 1.1]})
+  with pytest.raises(ValueError, match="needs a primitive prop"):
+    randomization.bind(None, [], [], [], prop_scalable=False)
+
+
 def test_a_weaker_hand_squeezes_with_the_scaled_torque_limit():
   forces = {}
   for scale in (1.0, 0.5):
@@ -173,7 +212,7 @@ def test_draws_repeat_by_seed_and_differ_between_episodes_and_seeds():
   ranges = {"object_mass": [0.5, 2.0], "friction": [0.4, 2.0], "finger_torque": [0.6, 1.0],
             "push_force": [0.5, 1.5], "key_point_noise": [0.0, 0.06],
             "visible_key_points": [4, 13], "action_latency": [0, 3],
-            "observation_latency": [0, 3]}
+            "observation_latency": [0, 3], "object_size": [0.8, 1.2]}
   def draws(seed, episodes=3):
     env = _env("train", seed=seed, **ranges)
     values = []
@@ -231,11 +270,13 @@ def test_randomised_worlds_match_composer_bit_for_bit():
             "randomization": {"object_mass": [0.5, 2.0], "friction": [0.5, 1.5],
                               "finger_torque": [0.6, 1.0], "push_force": [0.5, 1.5],
                               "key_point_noise": [0.0, 0.05], "visible_key_points": [4, 13],
-                              "action_latency": [0, 3], "observation_latency": [0, 3]}}
+                              "action_latency": [0, 3], "observation_latency": [0, 3],
+                              "object_size": [0.8, 1.2]}}
   batched = BatchedGraspEnvironment("train", 3, seed=7, task_kwargs=kwargs)
   seen = _drive(SequentialWorlds("train", 3, seed=7, task_kwargs=kwargs), batched,
-                steps=420, forward_from=240)
-  assert seen["terminated"] + seen["truncated"] >= 2  # episodes that ended, then new draws
+                steps=480, forward_from=240)
+  # Every episode ends by step 470 (400 of grasp, 50 of lift, 20 of hold): new draws after.
+  assert seen["terminated"] + seen["truncated"] >= 3
   masses = {env.task.randomization.values["object_mass"] for env in batched.environments}
   assert len(masses) == 3  # each world its own draw
   delays = {(env.task.randomization.values["action_latency"],

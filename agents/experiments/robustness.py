@@ -26,7 +26,7 @@ from agents.cli import reports_bad_input, stop_on_signals
 
 # The factors and their values: from below to above training's ranges
 # (mass 0.3-2.2 kg of the 0.926 kg cube, friction x0.3-2.5, sigma 0-6 cm,
-# finger torque x0.6-1, visible key points 13 down to 4, latency 0-60 ms).
+# finger torque x0.6-1, visible key points 13 down to 4, latency 0-60 ms, size x0.7-1.3).
 SWEEP = {
   "object_mass": (0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 2.4),
   "friction": (0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5),
@@ -36,12 +36,14 @@ SWEEP = {
   "visible_key_points": (4, 6, 9, 13),
   "action_latency": (0, 1, 2, 3),
   "observation_latency": (0, 1, 2, 3),
+  "object_size": (0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3),
 }
 # What the x axis reads for each factor.
 UNITS = {"object_mass": "× 0.926 kg", "friction": "× nominal", "key_point_noise": "σ [m]",
          "finger_torque": "× 2 N·m", "push_force": "× nominal (the move-out push)",
          "visible_key_points": "visible key points of 27",
-         "action_latency": "control steps of 20 ms", "observation_latency": "control steps of 20 ms"}
+         "action_latency": "control steps of 20 ms", "observation_latency": "control steps of 20 ms",
+         "object_size": "× nominal lengths"}
 # Each factor's value in the unvaried task (the figure marks it).
 NOMINAL = {"key_point_noise": 0.02, "visible_key_points": 13, "action_latency": 0,
            "observation_latency": 0}

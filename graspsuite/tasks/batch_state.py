@@ -44,7 +44,8 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, g
                     upper, robot_mask, key_points, counts, terms, rebuilt, stable, safety, centre):
   """:func:`measure_state` of every world ``i`` (its arrays at index ``i``, its
   contacts ``contact_start[i]:contact_start[i + 1]`` of ``geom1``/``geom2``),
-  where ``check_safety`` its :func:`safety_flags`, and its object's centre.
+  where ``check_safety`` its :func:`safety_flags`, and its object's centre;
+  its object's box is ``bbox_offset[i]``, ``half_extents[i]``.
   Where a world's hull ``facets`` went stale, finds them anew from its hull
   sites (:func:`supporting_facets`, as its task's
   :class:`~graspsuite.tasks.rewards.ConvexHullTest` would), stores them at
@@ -59,7 +60,7 @@ def _measure_worlds(site_xpos, site_xmat, xpos, xmat, sensordata, qpos, geom1, g
           site_xpos[i], site_xmat[i], xpos[i], xmat[i], sensordata[i], geom1[start:end],
           geom2[start:end], grasp_sites, hull_sites, centre_site, prop_body, inner_adr,
           velocity_adr, palm_site, palm_velocity_adr, speed_in_hand, prop_mask, inner_mask,
-          outer_mask, count_regions, bbox_offset, half_extents, facets[i], fresh, tolerance,
+          outer_mask, count_regions, bbox_offset[i], half_extents[i], facets[i], fresh, tolerance,
           stable_speed, key_points[i], counts[i], terms[i])
       rebuilt[i] = fresh
       if done or fresh:  # with fresh faces the result stands (stale ones: a flat hull)
@@ -160,6 +161,10 @@ class BatchStateReader:
     self._datas = [world.data.ptr for world in physics]
     index = layout[0]
     self._shared = tasks[0].measurement_constants(physics[0])
+    # Each world's object box: the group's prop's, times the world's
+    # object_scale of the episode (graspsuite.tasks.randomization).
+    self._box = tuple(np.ascontiguousarray(np.tile(index[key], (len(tasks), 1)))
+                      for key in ("bbox_offset", "half_extents"))
     # The arm's safety checks, in the same call (a floating mount has none).
     self._check_safety = tasks[0].mount_kind == "arm"
     self._safety_constants = tasks[0].safety_constants(physics[0])
@@ -204,9 +209,13 @@ class BatchStateReader:
     rebuilt, stable = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     safety = np.zeros((n, 2), dtype=np.bool_)
     centre = np.empty((n, 3))
+    scales = np.array([task.object_scale for task in self._tasks])
+    box = self._box
+    if (scales != 1.0).any():
+      box = tuple(part * scales[:, None] for part in box)
     _measure_worlds(self._site_xpos, self._site_xmat, self._xpos, self._xmat, self._sensordata,
                     self._qpos, np.concatenate(geom1), np.concatenate(geom2), start,
-                    *self._shared, self._facets, self._tolerance, STABLE_SPEED,
+                    *self._shared, *box, self._facets, self._tolerance, STABLE_SPEED,
                     self._check_safety, *self._safety_constants, key_points, counts, terms,
                     rebuilt, stable, safety, centre)
     for i, (task, world) in enumerate(zip(self._tasks, self._physics)):

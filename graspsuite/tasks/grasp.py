@@ -29,6 +29,7 @@ import dataclasses
 import numpy as np
 from dm_control.composer.observation import observable
 
+from graspsuite.entities.props import PrimitiveProp
 from graspsuite.geometry import NUM_KEY_POINTS
 from graspsuite.per_model import PerModel
 from graspsuite.tasks import episode_state, initial_states, rewards, scenarios
@@ -207,8 +208,9 @@ class GraspTask(GraspWorld):
     self._episode_perception = self._perception  # with the episode's noise where randomised
     self._randomization = (randomization if isinstance(randomization, Randomization)
                            else Randomization(randomization))
-    self._randomization.bind(self.prop.root_body, self.root_entity.mjcf_model.find_all("geom"),
-                             self.hand.actuators)
+    self._randomization.bind(self.prop.root_body, self.prop.geoms,
+                             self.root_entity.mjcf_model.find_all("geom"), self.hand.actuators,
+                             prop_scalable=isinstance(self.prop, PrimitiveProp))
     # Latency lines where latency is randomised (graspsuite.tasks.latency): the
     # robot starts from the neutral action, the policy from the first state.
     factors = self._randomization.factors
@@ -449,6 +451,7 @@ class GraspTask(GraspWorld):
           noise_std=self._randomization.value("key_point_noise", self._perception.noise_std),
           num_visible=int(self._randomization.value("visible_key_points",
                                                     self._perception.num_visible)))
+    self.object_scale = self._randomization.value("object_size", 1.0)
     if self._action_line is not None:
       self._action_line.reset(self._randomization.value("action_latency", 0))
     if self._state_line is not None:
@@ -467,8 +470,8 @@ class GraspTask(GraspWorld):
                else random_state.choice([scenarios.CLOSE_FINGER, scenarios.SHALLOW]))
     initial_states.PLACERS[state](self, physics, random_state)
     self._metrics["initial_state"] = state
-    self._episode_state.resting_centre[self._episode_row] = (self.prop.resting_height
-                                                             + self.prop.bbox_offset[2])
+    self._episode_state.resting_centre[self._episode_row] = self.object_scale * (
+        self.prop.resting_height + self.prop.bbox_offset[2])
     self._plan_disturbances(random_state)
     if self._scenario.recovery_from == "start" or (
         self._scenario.initial_state == scenarios.TRAINING_MIX and state != "random"):
@@ -648,17 +651,32 @@ class GraspTask(GraspWorld):
     data = physics.data
     contact = data.ptr.contact
     return [data.site_xpos, data.site_xmat, data.xpos, data.xmat, data.sensordata,
-            contact.geom1, contact.geom2, *self.measurement_constants(physics)]
+            contact.geom1, contact.geom2, *self.measurement_constants(physics),
+            *self.object_box(physics)]
 
   def measurement_constants(self, physics):
     """The ids, masks and settings :func:`measure_state` reads after the
-    contacts, in its order: fixed by the compiled model and the task."""
+    contacts, in its order, up to the object's box: fixed by the compiled
+    model and the task."""
     index = self._indices(physics)
     prop, inner, outer, _ = self._geom_masks(physics)
     return (index["grasp_sites"], index["hull_sites"], index["centre_site"], index["prop_body"],
             index["inner_sensors"], index["velocity"][0], index["palm_site"],
             index["palm_velocity"], self._stable_speed_frame == "hand", prop, inner, outer,
-            self._contact_count == "regions", index["bbox_offset"], index["half_extents"])
+            self._contact_count == "regions")
+
+  def object_box(self, physics):
+    """(centre offset, half extents) of the object's box in its body frame
+    this episode: its prop's, times :attr:`object_scale`."""
+    index = self._indices(physics)
+    if self.object_scale == 1.0:
+      return index["bbox_offset"], index["half_extents"]
+    return self.object_scale * index["bbox_offset"], self.object_scale * index["half_extents"]
+
+  @property
+  def object_half_extents(self):
+    """Half sizes of the object's box along its body axes this episode, m."""
+    return self.object_scale * self.prop.half_extents
 
   def key_points(self, physics):
     """(27, 3) the object's true key points at the current step (computed once per step)."""

@@ -99,6 +99,9 @@ class GraspWorld(composer.Task):
     self._prop = prop if isinstance(prop, Prop) else make_prop(prop, ycb_root=ycb_root)
     self._arena.add_free_entity(self._prop)
     self._hand_height = float(hand_height)
+    # The object's lengths against its prop's (a task may vary its size per
+    # episode: graspsuite.tasks.randomization); placements stand it by them.
+    self.object_scale = 1.0
     self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics_timestep)
     self._controller = HandMotionController(
         self._mount, self._hand.palm_site, control_timestep,
@@ -253,6 +256,7 @@ class GraspWorld(composer.Task):
   def place_prop(self, physics, xy, yaw):
     """Stands the prop upright on the ground at ``xy`` turned by ``yaw``."""
     quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-    self._prop.set_pose(physics, position=(xy[0], xy[1], self._prop.resting_height),
+    self._prop.set_pose(physics, position=(xy[0], xy[1],
+                                           self.object_scale * self._prop.resting_height),
                         quaternion=quat)
     self._prop.set_velocity(physics, velocity=np.zeros(3), angular_velocity=np.zeros(3))

@@ -76,7 +76,7 @@ def place_close_finger(task, physics, random_state):
   physics.forward()
   # The fingers' front: the farthest hull point along the palm normal.
   front = _depth_of_sites(physics, task.hand.hull_sites, palm_xy, normal).max()
-  depth = front + task.prop.half_extents[0] + random_state.uniform(*CLOSE_FINGER_GAP)
+  depth = front + task.object_half_extents[0] + random_state.uniform(*CLOSE_FINGER_GAP)
   offset = random_state.uniform(-LATERAL_OFFSET, LATERAL_OFFSET)
   _place_clear_of_robot(task, physics, palm_xy + depth * normal + offset * lateral, yaw, normal)
 
@@ -98,13 +98,13 @@ def shallow_finger_angle(task, physics, separation):
 
 def place_shallow(task, physics, random_state):
   palm_xy, yaw, normal, lateral = _random_hand_pose(task, physics, random_state)
-  width = 2 * task.prop.half_extents[1]  # across the palm (prop turned with the hand)
+  width = 2 * task.object_half_extents[1]  # across the palm (prop turned with the hand)
   angle = shallow_finger_angle(task, physics, width + 2 * SHALLOW_TIP_CLEARANCE)
   task.hand.set_finger_angles(physics, np.full(3, angle))
   physics.forward()
   tip_depth = _depth_of_sites(physics, task.hand.fingertip_sites, palm_xy, normal).mean()
   # The tips reach the object's sides between its middle and its near face.
-  depth = tip_depth + random_state.uniform(0.0, 0.5) * task.prop.half_extents[0]
+  depth = tip_depth + random_state.uniform(0.0, 0.5) * task.object_half_extents[0]
   tips_xy = physics.bind(task.hand.fingertip_sites).xpos[:, :2]
   centre_lateral = float(((tips_xy[0] + tips_xy[2]) / 2 - palm_xy) @ lateral)
   _place_clear_of_robot(task, physics, palm_xy + depth * normal + centre_lateral * lateral, yaw,

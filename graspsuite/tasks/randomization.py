@@ -17,7 +17,13 @@ nominal value times the episode's draw (``noises.Multiplicative``):
   alone (the object) leaves its contacts with rougher ones unchanged; scaling
   all scales every contact's coefficient by the draw;
 - ``finger_torque``: the finger motors' gear and force limit, ×draw (a weaker
-  or stronger hand for the same command; the 2 N·m bound becomes 2×draw).
+  or stronger hand for the same command; the 2 N·m bound becomes 2×draw);
+- ``object_size``: the object's every length, ×draw, at the same mass: its
+  geom's size and bounding radius and box, and its rotational inertia
+  ×draw² (×draw² times the ``object_mass`` draw where both vary). The task
+  scales the box its key points, placements and initial states come from
+  (``GraspTask.object_scale``). Primitive props only: a mesh's scale is
+  fixed when the model compiles.
 
 The others the task reads from :attr:`Randomization.values`:
 
@@ -61,16 +67,32 @@ from graspsuite.tasks.latency import MAX_DELAY_STEPS
 # Drawn in this order (a factor added later goes last, so that the draws of
 # the earlier ones stay those of the same seed).
 FACTORS = ("object_mass", "friction", "finger_torque", "push_force", "key_point_noise",
-           "visible_key_points", "action_latency", "observation_latency")
+           "visible_key_points", "action_latency", "observation_latency", "object_size")
 # The factors that scale a nominal value (the others are absolute).
-SCALE_FACTORS = ("object_mass", "friction", "finger_torque", "push_force")
+SCALE_FACTORS = ("object_mass", "friction", "finger_torque", "push_force", "object_size")
 # The model factors that change constants MuJoCo derives at compile time
-# (inverse weights from masses, acceleration gains from actuator gears).
-CONSTANT_FACTORS = ("object_mass", "finger_torque")
+# (inverse weights from masses and inertias, acceleration gains from gears).
+CONSTANT_FACTORS = ("object_mass", "finger_torque", "object_size")
+# The geom fields that are lengths (a box's half sizes, a cylinder's radius
+# and half height; the bounding sphere; the bounding box's centre and half sizes).
+_GEOM_LENGTHS = ("size", "rbound", "aabb", "pos")
 # The factors that take whole numbers, with their bounds.
 WHOLE_FACTORS = {"visible_key_points": (1, NUM_KEY_POINTS),
                  "action_latency": (0, MAX_DELAY_STEPS),
                  "observation_latency": (0, MAX_DELAY_STEPS)}
+
+
+class _Product(base.Variation):
+  """The product of episode draws, each to its power: ``[(draw, power)]``."""
+
+  def __init__(self, factors):
+    self._factors = tuple(factors)
+
+  def __call__(self, initial_value=None, current_value=None, random_state=None):
+    value = 1.0
+    for draw, power in self._factors:
+      value *= draw.value ** power
+    return value
 
 
 class _EpisodeDraw(base.Variation):
@@ -133,18 +155,34 @@ class Randomization:
     """The names of the randomised factors, in drawing order."""
     return tuple(self._draws)
 
-  def bind(self, prop_body, geoms, finger_actuators):
+  def bind(self, prop_body, prop_geoms, geoms, finger_actuators, prop_scalable=True):
     """Binds the model factors to the MJCF elements they vary: the object's
-    body, every geom of the world and the finger motors."""
-    model_bindings = (("object_mass", [prop_body], ("mass", "inertia")),
-                      ("friction", geoms, ("friction",)),
-                      ("finger_torque", finger_actuators, ("gear", "forcerange")))
-    for name, elements, attributes in model_bindings:
-      if name in self._draws:
-        scaled = noises.Multiplicative(self._draws[name])
+    body and geoms, every geom of the world and the finger motors.
+    ``prop_scalable``: whether the object's geoms may change size (a
+    primitive; a ValueError for ``object_size`` if not)."""
+    draws = self._draws
+    if "object_size" in draws and not prop_scalable:
+      raise ValueError("randomization.object_size needs a primitive prop: a mesh's scale is "
+                       "fixed when the model compiles (leave out ycb_root)")
+    model_bindings = [("friction", geoms, {"friction": 1}),
+                      ("finger_torque", finger_actuators, {"gear": 1, "forcerange": 1}),
+                      ("object_size", prop_geoms, dict.fromkeys(_GEOM_LENGTHS, 1))]
+    for name, elements, powers in model_bindings:
+      if name in draws:
         for element in elements:
-          self._variator.bind_attributes(element, **{attribute: scaled
-                                                     for attribute in attributes})
+          self._variator.bind_attributes(element, **{
+              attribute: noises.Multiplicative(_Product([(draws[name], power)]))
+              for attribute, power in powers.items()})
+    # The body: mass with the mass draw, inertia with mass x size^2 (one binding).
+    body = {}
+    if "object_mass" in draws:
+      body["mass"] = noises.Multiplicative(_Product([(draws["object_mass"], 1)]))
+    inertia = [(draws[name], power) for name, power in (("object_mass", 1), ("object_size", 2))
+               if name in draws]
+    if inertia:
+      body["inertia"] = noises.Multiplicative(_Product(inertia))
+    if body:
+      self._variator.bind_attributes(prop_body, **body)
 
   def apply(self, physics, random_state):
     """Draws every factor for a new episode and sets the model factors on

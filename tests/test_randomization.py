@@ -294,3 +294,26 @@ def test_a_training_config_sets_them_in_its_task_kwargs():
   env = _reset(suite.load("grasp", config.env.task, seed=0, task_kwargs=task_kwargs))
   assert env.task.randomization.factors == ("object_mass",)
   assert 0.5 <= env.task.randomization.values["object_mass"] <= 2.0
+
+
+def test_the_randomised_recipe_draws_every_factor_in_every_stage():
+  from omegaconf import OmegaConf  # pylint: disable=import-outside-toplevel
+  from agents.training.config import DEFAULT_CONFIG, load_config  # pylint: disable=import-outside-toplevel
+  from agents.training.curriculum import stages  # pylint: disable=import-outside-toplevel
+  config = load_config(DEFAULT_CONFIG.with_name("ppo_grasp_randomised.yaml"))
+  ranges = OmegaConf.to_container(config.env.task_kwargs.randomization)
+  assert set(ranges) == set(FACTORS)
+  mounts = set()
+  for stage in stages(config):
+    task_kwargs = OmegaConf.to_container(stage.config.env.task_kwargs)
+    assert task_kwargs["randomization"] == ranges, stage.name
+    mounts.add(task_kwargs["mount"])
+  assert mounts == {"floating", "arm"}
+  # The recipe's own settings stay (the stages' mounts and weights, the lift).
+  plain = load_config()
+  assert [(s.name, s.end) for s in stages(config)] == [(s.name, s.end) for s in stages(plain)]
+  env = _reset(suite.load("grasp", config.env.task, seed=0,
+                          task_kwargs=dict(task_kwargs, prop="mustard_bottle")))
+  values = env.task.randomization.values
+  for name, (low, high) in ranges.items():
+    assert low <= values[name] <= high, name

@@ -85,7 +85,7 @@ def main():
   base = results["TorchRL actor call, composer"][0]
   steps = sum(r["steps"] for r in results["DeterministicAction, batched"][1])
   reference = results["TorchRL actor call, composer"][1]
-  print(f"way                                seconds   us a step   x faster   same records")
+  print("way                                seconds   us a step   x faster   same records")
   for name, (seconds, records) in results.items():
     print(f"{name:34s} {seconds:8.1f} {seconds / steps * 1e6:10.0f} {base / seconds:9.2f}   "
           f"{records == reference}")

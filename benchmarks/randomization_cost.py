@@ -80,7 +80,8 @@ def main():
   parser.add_argument("--block", type=int, default=400, help="control steps a block (an episode)")
   parser.add_argument("--repeats", type=int, default=5)
   args = parser.parse_args()
-  envs = {"nominal": environment(args.mount, None), "machinery": environment(args.mount, AT_NOMINAL),
+  envs = {"nominal": environment(args.mount, None),
+          "machinery": environment(args.mount, AT_NOMINAL),
           "randomised": environment(args.mount, FACTORS)}
   rng = np.random.default_rng(0)
   for env in envs.values():  # warm-up: kernels, caches

@@ -89,7 +89,8 @@ def test_a_varied_model_has_the_constants_of_its_masses_and_gears():
   assert a.body_invweight0[body, 0] == pytest.approx(1.0 / a.body_mass[body], rel=1e-3)
   assert b.body_invweight0[body, 0] == pytest.approx(1.0 / b.body_mass[body], rel=1e-3)
   dofs = np.flatnonzero(a.dof_bodyid == body)
-  np.testing.assert_allclose(b.dof_invweight0[dofs[:3]], 0.5 * a.dof_invweight0[dofs[:3]], rtol=1e-3)
+  np.testing.assert_allclose(b.dof_invweight0[dofs[:3]], 0.5 * a.dof_invweight0[dofs[:3]],
+                             rtol=1e-3)
   # The fingers' acceleration gains scale with their gears.
   fingers = nominal.physics.bind(nominal.task.hand.actuators).element_id
   np.testing.assert_allclose(b.actuator_acc0[fingers], 0.5 * a.actuator_acc0[fingers], rtol=1e-6)
@@ -111,7 +112,8 @@ def test_object_size_scales_the_geometry_at_the_same_mass():
   np.testing.assert_allclose(b.body_inertia[body], 1.5 * 1.2 ** 2 * a.body_inertia[body])
   others = np.arange(a.ngeom) != geom
   np.testing.assert_array_equal(b.geom_size[others], a.geom_size[others])
-  np.testing.assert_allclose(varied.task.object_half_extents, 1.2 * np.array(props.CUBE.half_extents))
+  np.testing.assert_allclose(varied.task.object_half_extents,
+                             1.2 * np.array(props.CUBE.half_extents))
 
 
 @pytest.mark.parametrize("scale", [0.8, 1.2])

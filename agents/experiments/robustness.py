@@ -42,7 +42,8 @@ SWEEP = {
 UNITS = {"object_mass": "× 0.926 kg", "friction": "× nominal", "key_point_noise": "σ [m]",
          "finger_torque": "× 2 N·m", "push_force": "× nominal (the move-out push)",
          "visible_key_points": "visible key points of 27",
-         "action_latency": "control steps of 20 ms", "observation_latency": "control steps of 20 ms",
+         "action_latency": "control steps of 20 ms",
+         "observation_latency": "control steps of 20 ms",
          "object_size": "× nominal lengths"}
 # Each factor's value in the unvaried task (the figure marks it).
 NOMINAL = {"key_point_noise": 0.02, "visible_key_points": 13, "action_latency": 0,

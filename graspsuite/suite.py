@@ -15,7 +15,8 @@ speed), ``stable_break_steps`` (control steps in a row that test may fail
 without ending a stable grasp), ``breakaway`` (bool),
 ``privileged_observables`` (bool), ``randomization`` (factors of the world
 drawn every episode: ``{"object_mass": [0.5, 2.0], ...}``,
-:mod:`graspsuite.tasks.randomization`).
+:mod:`graspsuite.tasks.randomization`), ``floating_yaw_range`` (the floating
+hand's yaw stop, ``(-2.5, 2.5)`` as the Panda wrist; default none).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task i
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
                "beta", "contact_count", "lift_probability", "train_hold_steps",
                "test_hand_motion", "push_time", "stable_speed_frame", "stable_break_steps",
-               "breakaway", "privileged_observables", "randomization")
+               "breakaway", "privileged_observables", "randomization", "floating_yaw_range")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

@@ -218,3 +218,53 @@ def test_many_hands_in_one_call_command_as_each_controller_does(mount):
   with pytest.raises(ValueError, match="all be on floating mounts or all on arms"):
     MotionBatch([batched[0][1].controller, other.controller], physics[:1] + [physics[0]],
                 batched[0][1].hand.finger_actuator_ids(physics[0]))
+
+
+def test_a_floating_yaw_stop_holds_the_hand_there_and_lets_it_turn_back():
+  from graspsuite.entities.floating_mount import WRIST_YAW_RANGE  # pylint: disable=import-outside-toplevel
+  stopped_env, stopped = make_world("floating", floating_yaw_range=WRIST_YAW_RANGE)
+  free_env, free = make_world("floating")
+  # Four seconds at the full yaw rate from the home heading.
+  _, turn, _, _, _ = _run(free_env, free, (0.5, 0.0), 0.0, (0, 0, 1.0, 0, 0, 0), 200)
+  assert abs(turn) == pytest.approx(np.pi - (4.0 - np.pi), abs=0.1)  # 4 rad, wrapped
+  _, turn, drift, tilt, _ = _run(stopped_env, stopped, (0.5, 0.0), 0.0, (0, 0, 1.0, 0, 0, 0), 200)
+  assert turn == pytest.approx(WRIST_YAW_RANGE[1], abs=0.02)
+  assert stopped.controller.joint_limit_held and stopped.controller.target_yaw == WRIST_YAW_RANGE[1]
+  assert drift < 0.005 and tilt < 2.0
+  # No wind-up past the stop: turning back at once turns it back.
+  physics = stopped_env.physics
+  yaw = physics.bind(stopped.mount.joints[3]).qpos[0]
+  for _ in range(25):
+    stopped_env.step(np.array([0, 0, -1.0, 0, 0, 0]))
+  assert physics.bind(stopped.mount.joints[3]).qpos[0] == pytest.approx(yaw - 0.5, abs=0.05)
+  assert not stopped.controller.joint_limit_held
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"mount": "floating", "floating_yaw_range": (0.5, 2.5)}, "around the home heading"),
+    ({"mount": "arm", "floating_yaw_range": (-2.5, 2.5)}, "floating mount's yaw stop"),
+])
+def test_bad_floating_yaw_ranges_are_refused(kwargs, message):
+  with pytest.raises(ValueError, match=message):
+    grasp_world.GraspWorld(**kwargs)
+
+
+def test_many_floating_hands_with_yaw_stops_command_as_each_controller_does():
+  from graspsuite.control.motion_batch import MotionBatch  # pylint: disable=import-outside-toplevel
+  worlds = [make_world("floating", floating_yaw_range=(-1.0, 1.0)) for _ in range(4)]
+  own, batched = worlds[:2], worlds[2:]
+  physics = [env.physics for env, _ in batched]
+  batch = MotionBatch([task.controller for _, task in batched], physics,
+                      batched[0][1].hand.finger_actuator_ids(physics[0]))
+  held = 0
+  for t in range(150):
+    commands = np.array([[0.0, 0.0, 1.0 if t < 100 else -1.0, 0.0], [0.0, 0.0, -1.0, 0.0]])
+    for (env, task), command in zip(own, commands):
+      task.controller.command(env.physics, *command[:3], vz=command[3])
+    batch.command(commands, np.zeros((2, 3)))
+    for (env_a, task_a), (env_b, task_b) in zip(own, batched):
+      np.testing.assert_array_equal(env_a.physics.data.act, env_b.physics.data.act)
+      np.testing.assert_array_equal(env_a.physics.data.ctrl, env_b.physics.data.ctrl)
+      assert task_a.controller.status == task_b.controller.status
+      held += task_b.controller.joint_limit_held
+  assert held > 100  # both hands sat at their stops

@@ -225,8 +225,9 @@ def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end
   form (:func:`~graspsuite.control.inverse_kinematics.floating_joints`) and
   writes the servos' set-point ramp from ``q_end`` to the new joints into
   ``act`` and ``ctrl`` (a ``mjData``'s arrays). An unreachable target (beyond
-  a rail) is not taken: the joints hold the last reachable one. ``flags``:
-  (a rail clipped a slide, speed limited (never here), target unreachable).
+  a rail) is not taken: the joints hold the last reachable one. A yaw past
+  the yaw's stop is held at the stop. ``flags``: (a rail clipped a slide or
+  the yaw, speed limited (never here), target unreachable).
   """
   x, y, z, yaw = _integrated_target(target, vx, vy, yaw_rate, vz, dt)
   q = np.empty(q_end.shape[0])
@@ -237,7 +238,7 @@ def floating_command(vx, vy, yaw_rate, vz, dt, act, ctrl, target, q_start, q_end
                               q)
     limited = limited or held
   else:
-    target[0], target[1], target[2], target[3] = x, y, z, yaw
+    target[0], target[1], target[2], target[3] = x, y, z, q[3]  # the yaw as far as its stop
   flags[0], flags[1], flags[2] = limited, False, unreachable
   _ramp_setpoints(q, q_start, q_end, dt, act, ctrl, act_ids, position_ids, velocity_ids)
 

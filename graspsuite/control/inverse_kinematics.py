@@ -289,7 +289,7 @@ class FloatingIK:
     self._offset = rot.T @ (physics.bind(palm_site).xpos - bound_yaw.xpos)
     self._origin = bound_yaw.xpos - physics.bind(joints).qpos[:3]
     self._limits = np.asarray(joint_limits, dtype=float)
-    self._rails = np.ascontiguousarray(self._limits[:3])
+    self._rails = np.ascontiguousarray(self._limits[:4])  # the slides' and the yaw's
 
   def solve(self, q_seed, target_pos, target_yaw, dt=None):
     del q_seed, dt  # Closed form; the servos bound the speed.
@@ -301,7 +301,7 @@ class FloatingIK:
 
   @property
   def geometry(self):
-    """(origin (3,), palm offset in the yaw body (3,), rails (3, 2)) of :func:`floating_joints`."""
+    """(origin (3,), palm offset in the yaw body (3,), rails (4, 2)) of :func:`floating_joints`."""
     return self._origin, self._offset, self._rails
 
 
@@ -309,17 +309,22 @@ class FloatingIK:
 def floating_joints(tx, ty, tz, yaw, origin, offset, rails, q):
   """The floating mount's joints (x, y, z slides, yaw) that put the palm at
   ``(tx, ty, tz)`` with heading ``yaw``: fills ``q`` (4,); returns (how far
-  the palm misses the target, m, whether a rail clipped a slide).
+  the palm misses the target, m, whether a rail clipped a slide or the yaw).
 
-  Slides = target - origin - R_z(yaw) offset, clipped to the ``rails``; the
+  The yaw is clipped to ``rails[3]`` (its stop; infinite where it has none);
+  slides = target - origin - R_z(yaw) offset, clipped to ``rails[:3]``; the
   palm then misses the target by exactly what the clip removed.
   """
+  limited = False
+  if yaw < rails[3, 0]:
+    yaw, limited = rails[3, 0], True
+  if yaw > rails[3, 1]:
+    yaw, limited = rails[3, 1], True
   c, s = math.cos(yaw), math.sin(yaw)
   ox, oy, oz = offset[0], offset[1], offset[2]
   wanted = (tx - origin[0] - (c * ox - s * oy), ty - origin[1] - (s * ox + c * oy),
             tz - origin[2] - oz)
   error = 0.0
-  limited = False
   for k in range(3):
     value = wanted[k]
     if rails[k, 0] > value:

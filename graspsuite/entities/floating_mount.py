@@ -31,10 +31,23 @@ _SPEED_LIMITS = (1.5, 1.5, 1.5, 2.61)
 _HAND_QUAT = (0.5, 0.5, 0.5, 0.5)
 
 
-class FloatingMount(ServoMount):
-  """A Cartesian x-y-z carriage with a yaw joint carrying the hand."""
+# A yaw stop like the Panda wrist's, rad from the hand's home heading: the
+# arm turns the hand by 3.73 rad either way with the palm near its base
+# (0.36 m out) before joint 7 (+-2.897 rad) stops it, and by about 2.7 rad
+# with the palm 0.75 m out (docs/physics.md); 2.5 rad stays inside both.
+WRIST_YAW_RANGE = (-2.5, 2.5)
 
-  def _build(self, name: str = "floating_mount"):
+
+class FloatingMount(ServoMount):
+  """A Cartesian x-y-z carriage with a yaw joint carrying the hand.
+
+  Args:
+    yaw_range: (low, high) rad that the yaw joint stops at (the controller
+      holds the hand there, as the arm's IK holds a joint at its limit), e.g.
+      :data:`WRIST_YAW_RANGE`; None: the hand turns without end.
+  """
+
+  def _build(self, name: str = "floating_mount", yaw_range=None):
     root = mjcf.RootElement(model=name)
     root.compiler.angle = "radian"
     self._mjcf_root = root
@@ -43,7 +56,10 @@ class FloatingMount(ServoMount):
     specs = [("x", "slide", (1, 0, 0), _SLIDE_RANGES[0]),
              ("y", "slide", (0, 1, 0), _SLIDE_RANGES[1]),
              ("z", "slide", (0, 0, 1), _SLIDE_RANGES[2]),
-             ("yaw", "hinge", (0, 0, 1), None)]
+             ("yaw", "hinge", (0, 0, 1), None if yaw_range is None else tuple(yaw_range))]
+    if yaw_range is not None and not (len(yaw_range) == 2 and yaw_range[0] < 0 < yaw_range[1]):
+      raise ValueError(f"yaw_range must be (low, high) around the home heading 0, got "
+                       f"{yaw_range!r}")
     for i, (axis_name, kind, axis, limits) in enumerate(specs):
       body = body.add("body", name=f"carriage_{axis_name}", gravcomp=1.0)
       joint_kwargs = dict(name=axis_name, type=kind, axis=axis, armature=0.01)
@@ -56,7 +72,7 @@ class FloatingMount(ServoMount):
         self._add_servo(joint, axis_name, _SLIDE_KP, _SLIDE_KV, _SPEED_LIMITS[i], limits,
                         force=_SLIDE_FORCE_LIMIT)
       else:
-        self._add_servo(joint, axis_name, _YAW_KP, _YAW_KV, _SPEED_LIMITS[i],
+        self._add_servo(joint, axis_name, _YAW_KP, _YAW_KV, _SPEED_LIMITS[i], limits,
                         force=_YAW_TORQUE_LIMIT)
     self._geoms = []  # No collision geometry: no self-collision possible.
     self._attachment_site = body.add("site", name="hand_mount", quat=_HAND_QUAT, size=(0.01,),

@@ -155,7 +155,8 @@ class GraspTask(GraspWorld):
     randomization: factors of the world drawn every episode, a mapping of
       factor to ``[low, high]`` or a distribution, or a
       :class:`~graspsuite.tasks.randomization.Randomization` (default: none).
-    **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables.
+    **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables,
+      floating_yaw_range.
   """
 
   def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,

@@ -83,17 +83,25 @@ class GraspWorld(composer.Task):
     privileged_observables: enable the true hand and prop state (palm
       position, hand yaw, finger angles, prop position and velocity), for
       scripted controllers and debugging.
+    floating_yaw_range: the floating mount's yaw stop, (low, high) rad from
+      the home heading, e.g. ``(-2.5, 2.5)``, the Panda wrist's
+      (:data:`~graspsuite.entities.floating_mount.WRIST_YAW_RANGE`); None
+      (default): the floating hand turns without end. Floating mount only.
   """
 
   def __init__(self, mount: str = "arm", prop="cube", ycb_root=None, breakaway: bool = False,
                hand_height: float = HAND_HEIGHT, control_timestep: float = CONTROL_TIMESTEP,
-               physics_timestep: float = PHYSICS_TIMESTEP, privileged_observables: bool = False):
+               physics_timestep: float = PHYSICS_TIMESTEP, privileged_observables: bool = False,
+               floating_yaw_range=None):
     if mount not in MOUNTS:
       raise ValueError(f"unknown mount {mount!r}; valid mounts: {', '.join(MOUNTS)}")
+    if floating_yaw_range is not None and mount != "floating":
+      raise ValueError("floating_yaw_range is the floating mount's yaw stop; the arm's wrist "
+                       "has its own (mount='floating' to set it)")
     self._arena = GraspArena()
     self._hand = BarrettHand(breakaway=breakaway)
     self._mount_kind = mount
-    self._mount = PandaArm() if mount == "arm" else FloatingMount()
+    self._mount = PandaArm() if mount == "arm" else FloatingMount(yaw_range=floating_yaw_range)
     self._mount.attach(self._hand, attach_site=self._mount.attachment_site)
     self._arena.attach(self._mount)
     self._prop = prop if isinstance(prop, Prop) else make_prop(prop, ycb_root=ycb_root)

@@ -33,6 +33,7 @@ from omegaconf import OmegaConf
 
 from agents.training.config import load_config
 from graspsuite.batched import BatchedGraspEnvironment
+from graspsuite.tasks.randomization import FACTORS as ALL_FACTORS
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
 
@@ -40,12 +41,15 @@ import benchmark_machine  # noqa: E402  (this folder's; the script's own directo
 FACTORS = {"object_mass": [0.5, 2.0], "friction": [0.5, 1.5], "finger_torque": [0.8, 1.0],
            "push_force": [0.5, 1.5], "key_point_noise": [0.01, 0.04],
            "visible_key_points": [9, 13], "action_latency": [0, 2],
-           "observation_latency": [0, 2]}
+           "observation_latency": [0, 2], "object_size": [0.85, 1.15]}
 # Every factor drawn at the value of the unvaried task.
 AT_NOMINAL = {"object_mass": [1.0, 1.0], "friction": [1.0, 1.0], "finger_torque": [1.0, 1.0],
               "push_force": [1.0, 1.0], "key_point_noise": [0.02, 0.02],
               "visible_key_points": [13, 13], "action_latency": [0, 0],
-              "observation_latency": [0, 0]}
+              "observation_latency": [0, 0], "object_size": [1.0, 1.0]}
+
+
+assert set(FACTORS) == set(AT_NOMINAL) == set(ALL_FACTORS), "a factor is left out"
 
 
 def environment(mount, randomization):

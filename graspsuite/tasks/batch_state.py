@@ -165,6 +165,7 @@ class BatchStateReader:
     # object_scale of the episode (graspsuite.tasks.randomization).
     self._box = tuple(np.ascontiguousarray(np.tile(index[key], (len(tasks), 1)))
                       for key in ("bbox_offset", "half_extents"))
+    self._resized = any("object_size" in task.randomization.factors for task in tasks)
     # The arm's safety checks, in the same call (a floating mount has none).
     self._check_safety = tasks[0].mount_kind == "arm"
     self._safety_constants = tasks[0].safety_constants(physics[0])
@@ -209,9 +210,9 @@ class BatchStateReader:
     rebuilt, stable = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     safety = np.zeros((n, 2), dtype=np.bool_)
     centre = np.empty((n, 3))
-    scales = np.array([task.object_scale for task in self._tasks])
     box = self._box
-    if (scales != 1.0).any():
+    if self._resized:  # each world's scale of this episode
+      scales = np.array([task.object_scale for task in self._tasks])
       box = tuple(part * scales[:, None] for part in box)
     _measure_worlds(self._site_xpos, self._site_xmat, self._xpos, self._xmat, self._sensordata,
                     self._qpos, np.concatenate(geom1), np.concatenate(geom2), start,

@@ -164,19 +164,19 @@ class Randomization:
     if "object_size" in draws and not prop_scalable:
       raise ValueError("randomization.object_size needs a primitive prop: a mesh's scale is "
                        "fixed when the model compiles (leave out ycb_root)")
-    model_bindings = [("friction", geoms, {"friction": 1}),
-                      ("finger_torque", finger_actuators, {"gear": 1, "forcerange": 1}),
-                      ("object_size", prop_geoms, dict.fromkeys(_GEOM_LENGTHS, 1))]
-    for name, elements, powers in model_bindings:
+    model_bindings = (("friction", geoms, ("friction",)),
+                      ("finger_torque", finger_actuators, ("gear", "forcerange")),
+                      ("object_size", prop_geoms, _GEOM_LENGTHS))
+    for name, elements, attributes in model_bindings:
       if name in draws:
+        scaled = noises.Multiplicative(draws[name])
         for element in elements:
-          self._variator.bind_attributes(element, **{
-              attribute: noises.Multiplicative(_Product([(draws[name], power)]))
-              for attribute, power in powers.items()})
+          self._variator.bind_attributes(element, **{attribute: scaled
+                                                     for attribute in attributes})
     # The body: mass with the mass draw, inertia with mass x size^2 (one binding).
     body = {}
     if "object_mass" in draws:
-      body["mass"] = noises.Multiplicative(_Product([(draws["object_mass"], 1)]))
+      body["mass"] = noises.Multiplicative(draws["object_mass"])
     inertia = [(draws[name], power) for name, power in (("object_mass", 1), ("object_size", 2))
                if name in draws]
     if inertia:

@@ -7,6 +7,8 @@ import itertools
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
+
 # The 27 geometry key points of a box in units of its half extents: every
 # combination of -1, 0, +1 per axis. Rows with no zero are the 8 vertices, one
 # zero the 12 edge centres, two zeros the 6 face centres, and (0, 0, 0) the centre.

@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from dm_control import composer  # noqa: E402
 
+from graspsuite.numba_cache import source_digest  # noqa: E402
 from graspsuite.tasks.grasp_world import GraspWorld  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -35,20 +36,35 @@ def _uncached_kernels():
   return missing
 
 
+def _warm_marker():
+  """A file that says the kernels were compiled for these exact sources: after
+  an edit anywhere in the package every kernel recompiles (graspsuite/numba_cache.py)."""
+  digest = source_digest(ROOT / "graspsuite")[:12] + source_digest(ROOT / "agents")[:12]
+  return ROOT / ".pytest_cache" / f"kernels-warm-{digest}"
+
+
 def pytest_configure(config):
   """Before any test process starts (in the xdist controller, or the one
-  process), compiles the numba kernels once if their cache lacks any
-  (tests/kernel_warmup.py), one process per mount side by side."""
-  if hasattr(config, "workerinput") or not _uncached_kernels():
+  process), compiles the numba kernels once if their cache lacks any or the
+  sources changed since (tests/kernel_warmup.py), one process per mount side by side."""
+  marker = _warm_marker()
+  if hasattr(config, "workerinput") or (marker.exists() and not _uncached_kernels()):
     return
   from tests.kernel_warmup import MOUNTS  # pylint: disable=import-outside-toplevel
   processes = [subprocess.Popen([sys.executable, "-m", "tests.kernel_warmup", mount], cwd=ROOT,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
                for mount in MOUNTS]
+  failed = False
   for mount, process in zip(MOUNTS, processes):
     _, stderr = process.communicate()
     if process.returncode:  # the tests that need the kernels will say what is wrong
+      failed = True
       warnings.warn(f"compiling the kernels on the {mount} mount failed: {stderr[-2000:]}")
+  if not failed:
+    for stale in marker.parent.glob("kernels-warm-*"):
+      stale.unlink()
+    marker.parent.mkdir(exist_ok=True)
+    marker.touch()
 
 
 def make_world(mount="floating", **kwargs):

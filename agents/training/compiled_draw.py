@@ -25,6 +25,8 @@ refused with the reason (TypeError).
 
 from __future__ import annotations
 
+import os
+
 import numba
 import numpy as np
 import torch
@@ -32,6 +34,10 @@ from torchrl.modules import MLP
 
 from agents.training.networks import CLIP, ObservationNormalizer, mlp_layers
 from agents.training.sampling_policy import LOG_SQRT_TWO_PI, LOG_TWO
+from graspsuite import numba_cache
+
+# The kernels here read constants of other agents/ modules: stamp them with all of agents/.
+numba_cache.stamp_package(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 _ACTIVATION_CODES = {"tanh": 0, None: 0, "relu": 1, "elu": 2}  # None: one layer, unused
 _CLIP = float(CLIP)

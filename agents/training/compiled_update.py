@@ -27,6 +27,7 @@ exp and tanh): the losses, gradients and a whole update's weights agree with
 from __future__ import annotations
 
 import collections
+import os
 
 import numba
 import numpy as np
@@ -36,6 +37,10 @@ from threadpoolctl import ThreadpoolController
 
 from agents.training.analytic_update import AnalyticUpdate
 from agents.training.sampling_policy import LOG_SQRT_TWO_PI
+from graspsuite import numba_cache
+
+# The kernels here read constants of other agents/ modules: stamp them with all of agents/.
+numba_cache.stamp_package(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 # numba's np.dot calls scipy's OpenBLAS, whose default pool of one thread per
 # core spins for about 0.1 s of CPU after each update (measured: 0.10 s of CPU

@@ -23,6 +23,7 @@ import numba
 import numpy as np
 from numba import typed
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.mujoco_functions import mj_step, mj_step1, mj_step2
 
 

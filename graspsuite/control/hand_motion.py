@@ -18,6 +18,7 @@ import typing
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.control.inverse_kinematics import (_REACH_TOLERANCE_POS, _REACH_TOLERANCE_ROT,
                                                    ArmIK, FloatingIK, arm_solve,
                                                    floating_joints)

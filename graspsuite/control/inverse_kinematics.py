@@ -17,6 +17,7 @@ import mujoco
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.mujoco_functions import mj_comPos, mj_jacSite, mj_kinematics
 
 # Damping of the least-squares solve (m): keeps steps bounded near singularities.

@@ -18,6 +18,7 @@ import numba
 import numpy as np
 from numba import typed
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.control.hand_motion import arm_command, floating_command
 
 # Which of HandMotionController.step_arrays' entries are each world's own

@@ -28,6 +28,7 @@ import numba
 import numpy as np
 from numba import typed
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.geometry import NUM_KEY_POINTS
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE, STABLE_SPEED
 from graspsuite.tasks.rewards import TERM_NAMES, supporting_facets

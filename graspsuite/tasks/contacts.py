@@ -14,6 +14,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
+
 
 @numba.njit(cache=True)
 def _count(geom1, geom2, mask_a, mask_b):

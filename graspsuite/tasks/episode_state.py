@@ -29,6 +29,8 @@ import math
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
+
 # The phases of an episode, by kind (GraspTask's phase names).
 PHASE_NAMES = ("grasp", "lift", "hold", "shake_12", "shake_15")
 GRASP, LIFT, HOLD, SHAKE_12, SHAKE_15 = range(len(PHASE_NAMES))

@@ -19,6 +19,7 @@ import math
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.geometry import NUM_KEY_POINTS
 
 KEY_POINT_NOISE_STD = 0.02  # m (paper)

@@ -18,6 +18,8 @@ import math
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
+
 TERM_NAMES = ("dist_tips", "vector", "contact", "topology", "collision", "obj_vel")
 
 

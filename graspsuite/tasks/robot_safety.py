@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numba
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.tasks.contacts import _count
 
 # A joint this close to its limit counts as at it, rad (0.57 deg): a joint the

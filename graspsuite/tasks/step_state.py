@@ -28,6 +28,7 @@ import math
 import numba
 import numpy as np
 
+from graspsuite import numba_cache  # noqa: F401  (first: the kernels' cache stamp)
 from graspsuite.geometry import offset_box_key_points
 from graspsuite.tasks.contacts import _count, _count_touching
 from graspsuite.tasks.perception import centre_in_hand_frame, noisy_view

@@ -68,6 +68,22 @@ def test_recovery_is_summarised_by_mean_median_and_tail():
   assert summarize([_record(None)])["recovery_time_median"] is None
 
 
+def test_the_failure_table_counts_how_the_trials_without_a_lift_ended():
+  lifted = _record(None)
+  stopped = dict(_record(None, lift=False), terminated_by="joint_limit")
+  timed_out = dict(_record(None, lift=False), terminated_by=None)  # no grasp, no early end
+  static = summarize([lifted] * 7 + [stopped] * 2 + [timed_out])
+  can = summarize([lifted, dict(_record(None, lift=False))])  # dropped
+  assert static["failures"]["joint_limit"] == 2 and static["failures"]["None"] == 1
+  assert sum(static["failures"].values()) == 3  # the lifted trials are not counted
+  table = markdown_tables({"rows": {"static": static}, "props": {"can": can}}, "test")
+  assert ("| | trials without a lift | arm joint limit | dropped | ran to the end |"
+          in table)  # the columns some trial ended by, nothing else
+  assert "| Static Target Grasp | 3 | 2 | 0 | 1 |" in table
+  assert "| can | 1 | 0 | 1 | 0 |" in table
+  assert "without a lift" not in markdown_tables({"rows": {"static": summarize([lifted])}}, "t")
+
+
 def test_recovery_curves_count_every_trial_of_a_row():
   records = [dict(_record(t), row="close_finger_regrasp", prop=None) for t in (0.5, 2.0, 0.25)]
   records += [dict(_record(None, lift=False), row="close_finger_regrasp", prop=None),

@@ -34,7 +34,7 @@ from tqdm import tqdm
 from agents.cli import ignore_stop_signals, reports_bad_input, stop_on_signals, writable_folder
 from agents.evaluation.behaviour import mean_measures
 from agents.evaluation.records import BEHAVIOUR_INPUTS, evaluation_kwargs, trial_record
-from graspsuite.tasks.episode_state import stable_grasp_start
+from graspsuite.tasks.episode_state import FAILURE_NAMES, stable_grasp_start
 from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_BREAK_STEPS, STABLE_SPEED_FRAMES
 from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
 from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
@@ -60,6 +60,10 @@ ROW_TITLES = {
     "dynamic_8n": "Dynamic Grasp (8N, 0.3s)", "close_finger_regrasp": "Close Fingers Re-grasp",
     "shallow_regrasp": "Shallow Grasp Re-grasp", "dynamic_regrasp": "Dynamic Re-grasp",
 }
+# The failure table's column of each early termination (graspsuite.tasks.episode_state).
+FAILURE_TITLES = {"joint_limit": "arm joint limit", "self_collision": "self-collision",
+                  "object_left_workspace": "object left the workspace", "dropped": "dropped",
+                  "physics": "unstable physics", "None": "ran to the end"}
 
 _WORKER = {}
 
@@ -232,6 +236,9 @@ def summarize(records):
           "peak_velocities": np.mean([r["peak_velocities"] for r in records], axis=0).tolist(),
           "terminations": {k: sum(str(r["terminated_by"]) == k for r in records)
                            for k in sorted({str(r["terminated_by"]) for r in records})},
+          # How the trials without a lift ended: an early termination's name, or None.
+          "failures": {str(k): sum(not r["lift"] and r["terminated_by"] == k for r in records)
+                       for k in FAILURE_NAMES},
           "behaviour": mean_measures([r.get("behaviour") for r in records])}
 
 
@@ -288,7 +295,30 @@ def markdown_tables(summary, label):
     for prop, result in summary["props"].items():
       lines.append(f"| {prop} | {_percent(result['lift'])} | {_percent(result['shake_12'])} | "
                    f"{_percent(result['shake_15'])} |")
+  lines += _failure_table(summary, label)
   return "\n".join(lines) + "\n"
+
+
+def _failure_table(summary, label):
+  """How each row's and object's trials without a lift ended: the early
+  termination that ended them, or none (the episode ran to its end)."""
+  results = [(ROW_TITLES.get(row, row), result) for row, result in summary["rows"].items()]
+  results += list(summary.get("props", {}).items())
+  results = [(name, result) for name, result in results if "failures" in result]
+  # The columns any trial ended by, in FAILURE_NAMES order; None (ran to the end) last.
+  names = [str(k) for k in (*FAILURE_NAMES[1:], None)
+           if any(result["failures"].get(str(k)) for _, result in results)]
+  if not names:
+    return []
+  titles = [FAILURE_TITLES.get(name, name) for name in names]
+  lines = ["", f"### How the trials without a lift ended: {label}", "",
+           "| | trials without a lift | " + " | ".join(titles) + " |",
+           "|---|---|" + "---|" * len(names)]
+  for name, result in results:
+    lost = sum(result["failures"].values())
+    lines.append(f"| {name} | {lost} | " + " | ".join(str(result["failures"].get(k, 0))
+                                                     for k in names) + " |")
+  return lines
 
 
 def plot_actions(actions, path, control_timestep=0.02):

@@ -9,12 +9,12 @@ from graspsuite.batched.physics import MultiWorldStepper
 from graspsuite.tasks.grasp import GRASP_STEPS
 
 
-def _drive(worlds_a, worlds_b, steps, seed=0, forward_from=None):
+def _drive(worlds_a, worlds_b, steps, seed=0, forward_from=None, yaw_rates=None):
   """Steps both with the same actions; returns what the episodes went through.
 
   From step ``forward_from`` on, every hand drives forward at full speed
   with closed fingers (it pushes the object out of the workspace: a
-  termination)."""
+  termination). ``yaw_rates``: each world's fixed yaw rate instead of a drawn one."""
   rng = np.random.default_rng(seed)
   n = worlds_a.num_worlds
   np.testing.assert_array_equal(worlds_a.reset(), worlds_b.reset())
@@ -22,6 +22,8 @@ def _drive(worlds_a, worlds_b, steps, seed=0, forward_from=None):
   length = np.zeros(n, dtype=int)
   for t in range(steps):
     actions = rng.uniform(worlds_a.action_minimum, worlds_a.action_maximum, size=(n, 6))
+    if yaw_rates is not None:
+      actions[:, 2] = yaw_rates
     if forward_from is not None and t >= forward_from:
       actions[:, :3] = (1.0, 0.0, 0.0)
       actions[:, 3:] = 2.0
@@ -55,6 +57,15 @@ def test_training_distribution_matches_composer_bit_for_bit():
   assert {"random", "close_finger", "shallow"} <= seen["initial_states"]
   assert seen["pushes"] >= seen["terminated"] + seen["truncated"]  # one push an episode
   assert seen["longest"] > GRASP_STEPS  # an episode went on into the lift
+
+
+def test_the_floating_yaw_stops_terminations_match_composer():
+  # Each world turns at its own rate into a narrow stop: joint-limit ends, world by world.
+  kwargs = {"mount": "floating", "floating_yaw_range": (-0.3, 0.3)}
+  seen = _drive(SequentialWorlds("train", 3, seed=5, task_kwargs=kwargs),
+                BatchedGraspEnvironment("train", 3, seed=5, task_kwargs=kwargs), steps=200,
+                yaw_rates=(1.0, -0.5, 0.2))
+  assert seen["terminated"] >= 8
 
 
 @pytest.mark.parametrize("task", ["dynamic_regrasp", "dynamic_8n"])

@@ -135,6 +135,22 @@ def test_arm_joint_limit_terminates_with_discount_zero():
   assert env.task.episode_metrics["terminated_by"] == "joint_limit"
 
 
+def test_a_floating_yaw_stop_ends_the_episode_as_the_wrist_does():
+  def turn(**kwargs):  # the full yaw rate, fingers open: steps until the episode ends
+    env = suite.load("grasp", "static", seed=0, task_kwargs={"mount": "floating", **kwargs})
+    timestep, steps = env.reset(), 0
+    while not timestep.last():
+      timestep = env.step(np.array([0, 0, 1.0, -1, -1, -1]))
+      steps += 1
+    return steps, timestep.discount, env.task.episode_metrics["terminated_by"]
+  # At 1 rad/s the hand's yaw servo reaches the stop at 1 rad after about 1 s.
+  steps, discount, reason = turn(floating_yaw_range=(-1.0, 1.0))
+  assert 50 <= steps <= 65 and discount == 0.0 and reason == "joint_limit"
+  steps, _, reason = turn(floating_yaw_range=(-2.5, 2.5))
+  assert 125 <= steps <= 140 and reason == "joint_limit"
+  assert turn() == (400, 1.0, None)  # a free floating hand turns through the grasp phase
+
+
 @pytest.mark.parametrize("name, force", [("dynamic_5n", 5.0), ("dynamic_8n", 8.0)])
 def test_dynamic_push_is_horizontal_and_lasts_0_3_s(name, force):
   env = suite.load("grasp", name, seed=2, task_kwargs={"mount": "floating"})

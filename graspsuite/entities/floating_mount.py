@@ -43,8 +43,10 @@ class FloatingMount(ServoMount):
 
   Args:
     yaw_range: (low, high) rad that the yaw joint stops at (the controller
-      holds the hand there, as the arm's IK holds a joint at its limit), e.g.
-      :data:`WRIST_YAW_RANGE`; None: the hand turns without end.
+      holds the hand there, as the arm's IK holds a joint at its limit) and,
+      as the arm's joints, where an episode ends with a joint-limit failure
+      (:attr:`stop_joints`), e.g. :data:`WRIST_YAW_RANGE`; None: the hand
+      turns without end.
   """
 
   def _build(self, name: str = "floating_mount", yaw_range=None):
@@ -73,7 +75,7 @@ class FloatingMount(ServoMount):
                         force=_SLIDE_FORCE_LIMIT)
       else:
         self._add_servo(joint, axis_name, _YAW_KP, _YAW_KV, _SPEED_LIMITS[i], limits,
-                        force=_YAW_TORQUE_LIMIT)
+                        force=_YAW_TORQUE_LIMIT, stop=limits is not None)
     self._geoms = []  # No collision geometry: no self-collision possible.
     self._attachment_site = body.add("site", name="hand_mount", quat=_HAND_QUAT, size=(0.01,),
                                      group=4)

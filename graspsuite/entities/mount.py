@@ -17,14 +17,16 @@ from dm_control.composer.observation import observable
 
 class ServoMount(composer.Entity):
   """Base class. Subclasses build ``self._mjcf_root``, call :meth:`_add_servo`
-  for every joint, and set ``self._attachment_site`` and ``self._geoms``."""
+  for every joint, and set ``self._attachment_site`` and ``self._geoms``; a
+  joint added with ``stop=True`` ends an episode at its limit (:attr:`stop_joints`)."""
 
   def _init_servos(self):
     self._joints, self._position_actuators, self._velocity_actuators = [], [], []
-    self._limits, self._speeds = [], []
+    self._limits, self._speeds, self._stops = [], [], []
 
-  def _add_servo(self, joint, name, kp, kv, speed, limits=None, force=None):
-    """PD servo on ``joint``; ``limits`` bound the set-point, ``force`` both actuators."""
+  def _add_servo(self, joint, name, kp, kv, speed, limits=None, force=None, stop=False):
+    """PD servo on ``joint``; ``limits`` bound the set-point, ``force`` both
+    actuators; ``stop``: reaching ``limits`` is a joint-limit failure."""
     force_kwargs = {} if force is None else dict(forcelimited=True, forcerange=(-force, force))
     servo = dict(kp=kp, ctrllimited=True, ctrlrange=(-speed, speed), **force_kwargs)
     if limits is not None:
@@ -38,6 +40,10 @@ class ServoMount(composer.Entity):
     self._joints.append(joint)
     self._limits.append(limits if limits is not None else (-np.inf, np.inf))
     self._speeds.append(speed)
+    if stop:
+      if limits is None:
+        raise ValueError(f"joint {name!r} has no limits to stop at")
+      self._stops.append(len(self._joints) - 1)
 
   def _build_observables(self):
     return ServoMountObservables(self)
@@ -75,6 +81,13 @@ class ServoMount(composer.Entity):
   def joint_limits(self):
     """(n, 2) joint ranges; infinite for unlimited joints."""
     return np.array(self._limits, dtype=float)
+
+  @property
+  def stop_joints(self):
+    """Indices into :attr:`joints` of the joints whose limits end an episode
+    when reached (the tasks' joint-limit failure): every joint of the arm, a
+    floating mount's yaw where it has a stop."""
+    return tuple(self._stops)
 
   @property
   def joint_speed_limits(self):

@@ -65,7 +65,7 @@ class PandaArm(ServoMount):
                                   mass=consts.LINK_MASSES[i]))
       # The joint torque limit applies to the sum of both servo actuators.
       self._add_servo(joint, f"joint{i + 1}", consts.JOINT_KP[i], consts.JOINT_KV[i],
-                      consts.JOINT_SPEED_LIMITS[i], limits=limits)
+                      consts.JOINT_SPEED_LIMITS[i], limits=limits, stop=True)
       self._links.append(link)
       parent = link
     # The base is welded to the world, so MuJoCo's parent-child filter does

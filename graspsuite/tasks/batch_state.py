@@ -115,7 +115,8 @@ def _readable_together(task_a, layout_a, task_b, world_b):
           and task_b.perception == task_a.perception
           and task_b.contact_count == task_a.contact_count
           and task_b.stable_speed_frame == task_a.stable_speed_frame
-          and task_b.mount_kind == task_a.mount_kind)
+          and task_b.mount_kind == task_a.mount_kind
+          and np.array_equal(task_b.stop_limits, task_a.stop_limits))
 
 
 class WorldMeasurements(NamedTuple):
@@ -167,8 +168,9 @@ class BatchStateReader:
     self._box = tuple(np.ascontiguousarray(np.tile(index[key], (len(tasks), 1)))
                       for key in ("bbox_offset", "half_extents"))
     self._resized = any("object_size" in task.randomization.factors for task in tasks)
-    # The arm's safety checks, in the same call (a floating mount has none).
-    self._check_safety = tasks[0].mount_kind == "arm"
+    # The robot's safety checks, in the same call (the arm's; a floating
+    # mount's yaw stop; a free floating hand has none).
+    self._check_safety = tasks[0].checks_robot_safety
     self._safety_constants = tasks[0].safety_constants(physics[0])
     self._palm_site, self._tip_sites = index["palm_site"], index["tip_sites"]
     self._finger_adr, self._inner_adr = index["finger_qpos"], index["inner_sensors"]

@@ -548,14 +548,14 @@ class GraspTask(GraspWorld):
     self.check_move_out(physics)
     stable, joint_limit, collision, centre, diverged, terms, weights, reward, discount, last = (
         self._step_inputs)  # terms and weights stay zero: the reward is get_reward's
-    if self.mount_kind == "arm":
+    if self.checks_robot_safety:
       joint_limit[0], collision[0] = self.robot_failures(physics)
     centre[0] = physics.data.site_xpos[self._indices(physics)["centre_site"]]
     # The state is measured where the grasp phase's stable-grasp test needs it;
     # the reward composer asks for with get_reward (the kernel's is not used).
     stable[0] = self.phase == "grasp" and self.stable_grasp_measured(physics)
     advance_episodes(*self._episode_rows, self.control_timestep, stable, self._stable_breaks,
-                     joint_limit, collision, self.mount_kind == "arm", centre, OBJECT_BOUNDS,
+                     joint_limit, collision, self.checks_robot_safety, centre, OBJECT_BOUNDS,
                      HELD_HEIGHT, diverged, terms, weights, reward, discount, last)
 
   @property

@@ -219,30 +219,44 @@ class GraspWorld(composer.Task):
     IK step had to hold a joint at its position or speed limit."""
     return self.robot_failures(physics)[0]
 
+  @property
+  def checks_robot_safety(self):
+    """True where episodes end on the robot's safety (the arm; a floating
+    mount with a yaw stop, at the stop); False for a free floating hand."""
+    return bool(self._mount.stop_joints)
+
+  @property
+  def stop_limits(self):
+    """(n, 2) limits of the mount's stop joints, rad (:attr:`ServoMount.stop_joints`)."""
+    return self._mount.joint_limits[list(self._mount.stop_joints)].reshape(-1, 2)
+
   def robot_failures(self, physics):
     """(:meth:`joint_limit_reached`, :meth:`self_collision`) of the current
-    state, from one :meth:`robot_safety` call."""
+    state, from one :meth:`robot_safety` call. On a floating mount only its
+    yaw stop counts: its controller's hold also flags a slide at its rail."""
     joint_outside, collision = self.robot_safety(physics)
-    return self._controller.joint_limit_held or joint_outside, collision
+    held = self._mount_kind == "arm" and self._controller.joint_limit_held
+    return held or joint_outside, collision
 
   def robot_safety(self, physics):
-    """(a mount joint within 0.01 rad of its limit, two robot parts touching)
+    """(a stop joint within 0.01 rad of its limit, two robot parts touching)
     of the current state, in one compiled call (:func:`safety_flags`)."""
     contact = physics.data.ptr.contact
     return safety_flags(physics.data.ptr.qpos, contact.geom1, contact.geom2,
                         *self._safety_constants(physics))
 
   def safety_constants(self, physics):
-    """What :func:`safety_flags` reads after the state: the mount joints' qpos
-    addresses, their bounds (0.01 rad inside the limits) and the robot's geom
-    mask; fixed by the compiled model."""
+    """What :func:`safety_flags` reads after the state: the stop joints' qpos
+    addresses (:attr:`ServoMount.stop_joints`), their bounds (0.01 rad inside
+    the limits) and the robot's geom mask; fixed by the compiled model."""
     return self._safety_constants(physics)
 
   def _lookup_safety_constants(self, physics):
-    limits = self._mount.joint_limits
-    return (np.array(physics.bind(self._mount.joints).qposadr, dtype=np.int64),
-            limits[:, 0] + JOINT_LIMIT_MARGIN, limits[:, 1] - JOINT_LIMIT_MARGIN,
-            self._lookup_robot_mask(physics))
+    limits = self.stop_limits
+    joints = [self._mount.joints[k] for k in self._mount.stop_joints]
+    qposadr = np.array(physics.bind(joints).qposadr if joints else [], dtype=np.int64)
+    return (qposadr.reshape(-1), limits[:, 0] + JOINT_LIMIT_MARGIN,
+            limits[:, 1] - JOINT_LIMIT_MARGIN, self._lookup_robot_mask(physics))
 
   def target_unreachable(self):
     """True if the last commanded hand pose was outside the mount's reach."""

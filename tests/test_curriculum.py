@@ -10,6 +10,7 @@ from agents.training.checkpoint import load_checkpoint
 from agents.training.config import load_config
 from agents.training.curriculum import stages, task_kwargs_of
 from agents.training.loop import train
+from graspsuite.entities.floating_mount import WRIST_YAW_RANGE
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
 from tests.test_ppo import TINY
 
@@ -29,10 +30,14 @@ def test_the_default_config_is_the_recipe_in_stages():
       -2.0, -10.0, -10.0, -30.0]
   assert [stage.config.ppo.lr for stage in recipe] == [3.0e-4] * 2 + [1.0e-4] * 2
   assert [stage.config.selection.every for stage in recipe] == [0, 0, 0, 100]
+  mix = ["cube"] * 4 + ["cylinder", "can", "mustard_bottle", "wood_block"]
+  # The mix and the wrist's yaw stop on the floating mount, the cube alone on the arm.
+  assert [stage.config.env.props and list(stage.config.env.props) for stage in recipe] == [
+      mix, mix, None, None]
+  assert [task_kwargs_of(stage).get("floating_yaw_range") for stage in recipe] == [
+      list(WRIST_YAW_RANGE)] * 2 + [None] * 2
   for stage in recipe:  # a stage changes its own keys only
     assert task_kwargs_of(stage)["lift_probability"] == 1.0
-    assert list(stage.config.env.props) == ["cube"] * 4 + [
-        "cylinder", "can", "mustard_bottle", "wood_block"]
     assert "curriculum" not in stage.config
 
 

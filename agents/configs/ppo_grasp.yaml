@@ -1,10 +1,12 @@
 # The recipe: PPO on grasp/train, the paper's training distribution, from
 # scratch to the policy it ships, in stages (agents/training/curriculum.py;
-# docs/training.md, "The recipe"), on a mix of objects: half the worlds hold
-# the cube, one in eight each of the four YCB stand-ins (env.props):
-#   contact    0-0.48 M frames   floating mount, lr 3e-4, p_objVel -2 (the paper's)
-#   floating   to 4.8 M          floating mount, lr 3e-4, p_objVel -10
-#   arm        to 7.0 M          the arm, lr 1e-4, p_objVel -10
+# docs/training.md, "The recipe"). On the floating mount a mix of objects
+# (half the worlds hold the cube, one in eight each of the four YCB
+# stand-ins) and a yaw stop where the Panda's wrist would stop the hand;
+# on the arm the cube alone:
+#   contact    0-0.48 M frames   floating mount, the mix, lr 3e-4, p_objVel -2 (the paper's)
+#   floating   to 4.8 M          floating mount, the mix, lr 3e-4, p_objVel -10
+#   arm        to 7.0 M          the arm, the cube, lr 1e-4, p_objVel -10
 #   final      to 9.4 M          p_objVel -30 (the fields below, which every stage
 #                                starts from); choosing among snapshots
 # Every episode goes on into the lift and a 5 s hold. From 7.0 M frames on the
@@ -12,10 +14,12 @@
 # (the six rows and the four stand-ins) and keeps the best as best.pt
 # (selection.csv beside progress.csv). Trained on the cube alone the recipe
 # lost the tall objects (runs/recipe_cube_s0: wood block 4 %, mustard bottle
-# 15 %). ppo_grasp_paper.yaml is the paper's literal set-up. Every field can
-# be overridden from the command line, e.g.
+# 15 %); with the mix in every stage it lost Table I (runs/recipe_mixed_s0);
+# without the stop, or with a stop that only held the hand, the arm's wrist
+# limit ended the trials (runs/recipe_floatmix_s0, runs/recipe_floatyaw_s0).
+# ppo_grasp_paper.yaml is the paper's literal set-up. Every field can be
+# overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
-#   python -m agents.train env.props=null       # the cube alone
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
 init_from: null             # a checkpoint to fine-tune from (weights and normaliser; new run)
@@ -33,7 +37,8 @@ env:
       obj_vel: -30.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
   # The training distribution's objects: prop names cycled over all workers'
   # worlds (world j gets props[j % len]); null: every world has task_kwargs.prop.
-  props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]
+  # The floating stages set the mix.
+  props: null
 
 # The stages before the last (which is the config itself). Contact first:
 # p_objVel at the paper's -2 until the hand has learned to touch the cube;
@@ -41,12 +46,18 @@ env:
 # with this stage all four lifted (docs/log.md, "How much the seed matters").
 # The object speed then dearer: -30 halved the recovery times and taught the
 # hand to settle on a tipped bottle (docs/log.md). A fine-tune (init_from)
-# sets curriculum=[].
+# sets curriculum=[]. The floating stages' yaw stop (+-2.5 rad, the wrist's:
+# graspsuite.entities.floating_mount.WRIST_YAW_RANGE) ends an episode as the
+# wrist's limit does on the arm.
 curriculum:
-  - {until_frames: 480000, name: contact, task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0}},
-     ppo: {lr: 3.0e-4}, selection: {every: 0}}
-  - {until_frames: 4800000, name: floating, task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0}},
-     ppo: {lr: 3.0e-4}, selection: {every: 0}}
+  - {until_frames: 480000, name: contact, task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0},
+                                                         floating_yaw_range: [-2.5, 2.5]},
+     ppo: {lr: 3.0e-4}, selection: {every: 0},
+     env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
+  - {until_frames: 4800000, name: floating, task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0},
+                                                           floating_yaw_range: [-2.5, 2.5]},
+     ppo: {lr: 3.0e-4}, selection: {every: 0},
+     env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
   - {until_frames: 7000000, name: arm, task_kwargs: {reward_weights: {obj_vel: -10.0}},
      selection: {every: 0}}
 

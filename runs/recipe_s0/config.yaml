@@ -12,15 +12,7 @@ env:
     train_hold_steps: 250
     reward_weights:
       obj_vel: -30.0
-  props:
-  - cube
-  - cube
-  - cube
-  - cube
-  - cylinder
-  - can
-  - mustard_bottle
-  - wood_block
+  props: null
 curriculum:
 - until_frames: 480000
   name: contact
@@ -28,20 +20,46 @@ curriculum:
     mount: floating
     reward_weights:
       obj_vel: -2.0
+    floating_yaw_range:
+    - -2.5
+    - 2.5
   ppo:
     lr: 0.0003
   selection:
     every: 0
+  env:
+    props:
+    - cube
+    - cube
+    - cube
+    - cube
+    - cylinder
+    - can
+    - mustard_bottle
+    - wood_block
 - until_frames: 4800000
   name: floating
   task_kwargs:
     mount: floating
     reward_weights:
       obj_vel: -10.0
+    floating_yaw_range:
+    - -2.5
+    - 2.5
   ppo:
     lr: 0.0003
   selection:
     every: 0
+  env:
+    props:
+    - cube
+    - cube
+    - cube
+    - cube
+    - cylinder
+    - can
+    - mustard_bottle
+    - wood_block
 - until_frames: 7000000
   name: arm
   task_kwargs:

@@ -254,11 +254,12 @@ def test_a_mixed_training_distribution_cycles_props_over_all_workers_worlds(tmp_
   assert worker_props(["cube", "cube", "can"], 0, 4) == ["cube", "cube", "can", "cube"]
   assert worker_props(["cube", "cube", "can"], 1, 4) == ["cube", "can", "cube", "cube"]
   assert worker_props(None, 1, 4) is None
-  # Worlds of different objects train alike on both backends.
-  props = ["env.props=[cube,cylinder]"]
+  # Worlds of different objects train alike on both backends (no stages:
+  # the default's floating stages set their own mix).
+  props = ["env.props=[cube,cylinder]", "curriculum=[]"]
   composer = _weights_after(tmp_path, "composer_props", props + ["env.backend=composer"])
   batched = _weights_after(tmp_path, "batched_props", props + ["env.backend=batched"])
-  cube = _weights_after(tmp_path, "cube_only", ["env.backend=batched"])
+  cube = _weights_after(tmp_path, "cube_only", ["env.backend=batched", "curriculum=[]"])
   for key in composer:
     torch.testing.assert_close(composer[key], batched[key], rtol=0, atol=0, msg=key)
   assert any(not torch.equal(batched[key], cube[key]) for key in cube)  # the cylinder mattered

@@ -114,7 +114,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
     self._stable_breaks = np.array([task.stable_break_steps for task in tasks], dtype=np.int64)
     self._control_timestep = tasks[0].control_timestep
     self._check_robot = tasks[0].checks_robot_safety
-    self._arm_holds = tasks[0].mount_kind == "arm"  # the IK's holds count (not the rails')
+    self._controller_holds = tasks[0].counts_controller_holds
     self._controllers = [task.controller for task in tasks]
     self._move_out_worlds = [i for i, task in enumerate(tasks)
                              if task.scenario.disturbance == scenarios.MOVE_OUT]
@@ -206,7 +206,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
       envs[i].task.check_move_out(envs[i].physics)
     safety = measured.safety
     joint_limit = safety[:, 0].copy()
-    if self._arm_holds:
+    if self._controller_holds:
       joint_limit |= np.array([c.joint_limit_held for c in self._controllers])
     advance_episodes(*self._episodes.fields(), self._control_timestep, measured.stable,
                      self._stable_breaks, joint_limit, safety[:, 1].copy(), self._check_robot,

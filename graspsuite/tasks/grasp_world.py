@@ -226,16 +226,22 @@ class GraspWorld(composer.Task):
     return bool(self._mount.stop_joints)
 
   @property
+  def counts_controller_holds(self):
+    """True where the controller's hold at a limit is a joint-limit failure:
+    the arm's IK holds; a floating controller's also flag a slide at its rail."""
+    return self._mount_kind == "arm"
+
+  @property
   def stop_limits(self):
     """(n, 2) limits of the mount's stop joints, rad (:attr:`ServoMount.stop_joints`)."""
-    return self._mount.joint_limits[list(self._mount.stop_joints)].reshape(-1, 2)
+    return self._mount.joint_limits[list(self._mount.stop_joints)]
 
   def robot_failures(self, physics):
     """(:meth:`joint_limit_reached`, :meth:`self_collision`) of the current
-    state, from one :meth:`robot_safety` call. On a floating mount only its
-    yaw stop counts: its controller's hold also flags a slide at its rail."""
+    state, from one :meth:`robot_safety` call; the controller's hold where
+    :attr:`counts_controller_holds`."""
     joint_outside, collision = self.robot_safety(physics)
-    held = self._mount_kind == "arm" and self._controller.joint_limit_held
+    held = self.counts_controller_holds and self._controller.joint_limit_held
     return held or joint_outside, collision
 
   def robot_safety(self, physics):
@@ -255,7 +261,7 @@ class GraspWorld(composer.Task):
     limits = self.stop_limits
     joints = [self._mount.joints[k] for k in self._mount.stop_joints]
     qposadr = np.array(physics.bind(joints).qposadr if joints else [], dtype=np.int64)
-    return (qposadr.reshape(-1), limits[:, 0] + JOINT_LIMIT_MARGIN,
+    return (qposadr, limits[:, 0] + JOINT_LIMIT_MARGIN,
             limits[:, 1] - JOINT_LIMIT_MARGIN, self._lookup_robot_mask(physics))
 
   def target_unreachable(self):

@@ -16,6 +16,7 @@ import sys
 
 from agents.cli import reports_bad_input, stop_on_signals
 from agents.training.config import DEFAULT_CONFIG, load_config
+from agents.training.curriculum import shadowed
 from agents.training.lean_collector import CollectorError
 from agents.training.loop import train
 
@@ -29,6 +30,8 @@ def main(argv=None):
   parser.add_argument("overrides", nargs="*", help="dotted overrides, e.g. ppo.lr=1e-4")
   args = parser.parse_args(argv)
   config = load_config(args.config, args.overrides)
+  for message in shadowed(config, args.overrides):  # an override the curriculum outvotes
+    print(f"python -m agents.train: warning: {message}", file=sys.stderr)
   try:
     with stop_on_signals():  # SIGTERM/SIGINT: workers shut down, checkpoint kept, exit 143/130
       summary = train(config, resume=args.resume, progress=not args.no_progress)

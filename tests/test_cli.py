@@ -92,6 +92,16 @@ def test_a_garbage_checkpoint_is_named_before_any_worker_starts(capsys, garbage_
   assert "Traceback" not in stderr
 
 
+def test_an_override_the_curriculum_outvotes_is_warned_of_before_training(capsys, tmp_path):
+  # The missing checkpoint stops the run before any worker starts.
+  status, stderr = _main(capsys, "agents.train", "env.props=[can]", "init_from=no/such.pt",
+                         f"logging.output_dir={tmp_path}")
+  warning, error = stderr.strip().splitlines()
+  assert warning.startswith("python -m agents.train: warning: env.props is also set by the "
+                            "curriculum's stages contact, floating")
+  assert status == 2 and "no checkpoint at" in error
+
+
 def test_an_output_folder_that_cannot_be_written_is_named(capsys, tmp_path):
   blocker = tmp_path / "a_file"
   blocker.write_text("")

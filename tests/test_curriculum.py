@@ -8,7 +8,7 @@ import torch
 
 from agents.training.checkpoint import load_checkpoint
 from agents.training.config import load_config
-from agents.training.curriculum import stages, task_kwargs_of
+from agents.training.curriculum import shadowed, stages, task_kwargs_of
 from agents.training.loop import train
 from graspsuite.entities.floating_mount import WRIST_YAW_RANGE
 from graspsuite.tasks.rewards import RewardWeights, TERM_NAMES
@@ -74,6 +74,23 @@ def test_the_command_line_reaches_into_a_stage():
   stage = stages(config)[0]
   assert stage.end == 240000
   assert task_kwargs_of(stage)["reward_weights"] == {"obj_vel": -2.0, "contact": 1.0}
+
+
+def test_an_override_that_a_stage_outvotes_is_named_with_the_overrides_that_reach_it():
+  overrides = ["env.props=[cube,can]", "env.task_kwargs.reward_weights.obj_vel=-5",
+               "ppo.epochs=3", "env.task_kwargs.prop=can"]
+  config = load_config(overrides=overrides)
+  props, obj_vel = shadowed(config, overrides)  # the epochs and the prop: no stage sets them
+  assert props.startswith("env.props is also set by the curriculum's stages contact, floating,")
+  assert props.endswith("curriculum.0.env.props=[cube,can] curriculum.1.env.props=[cube,can]")
+  # Every stage weighs p_objVel; the stages' own shorthand is what reaches them.
+  assert "stages contact, floating, arm," in obj_vel
+  assert obj_vel.endswith(" ".join(f"curriculum.{k}.task_kwargs.reward_weights.obj_vel=-5"
+                                   for k in range(3)))
+  reached = load_config(overrides=overrides + props.split("add ")[1].split())
+  assert [list(stage.config.env.props) for stage in stages(reached)] == [["cube", "can"]] * 4
+  assert shadowed(load_config(overrides=["curriculum=[]", "env.props=[can]"]),
+                  ["curriculum=[]", "env.props=[can]"]) == []
 
 
 @pytest.mark.parametrize("curriculum, match", [

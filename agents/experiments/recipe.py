@@ -27,6 +27,7 @@ import argparse
 import csv
 import json
 import pathlib
+import sys
 import time
 
 from omegaconf import OmegaConf
@@ -227,7 +228,11 @@ def parse_args(argv=None):
 
 @reports_bad_input("python -m agents.experiments.recipe")
 def main(argv=None):
+  from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
+  from agents.training.curriculum import shadowed  # pylint: disable=import-outside-toplevel
   args = parse_args(argv)
+  for message in shadowed(load_config(args.config, args.overrides), args.overrides):
+    print(f"python -m agents.experiments.recipe: warning: {message}", file=sys.stderr)
   progress = not args.no_progress
   seed_cells = {}
   with stop_on_signals():

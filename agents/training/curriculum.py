@@ -103,3 +103,45 @@ def _stage_config(base, stage, index):
   except Exception as error:  # omegaconf's ConfigKeyError and friends
     raise ValueError(f"curriculum[{index}]: {str(error).splitlines()[0]}") from None
   return merged
+
+
+def shadowed(config, overrides):
+  """A warning for each dotted override (``key=value``, outside ``curriculum``)
+  whose field a stage sets as well, so that the override holds only in the
+  stages that leave it alone: for example ``env.props=[cube]`` on the
+  default recipe, whose floating stages set their own props. Each names the
+  overrides that would change the stages too."""
+  messages = []
+  for override in overrides:
+    key, equals, value = override.partition("=")
+    if key.startswith("curriculum") or not equals:
+      continue
+    hits = []
+    for k, stage in enumerate(config.get("curriculum") or ()):
+      field = _field_set(stage, key) if OmegaConf.is_dict(stage) else None
+      if field is not None:
+        hits.append((str(stage.get("name") or f"stage {k}"), f"curriculum.{k}.{field}"))
+    if hits:
+      names = ", ".join(name for name, _field in hits)
+      also = " ".join(f"{field}={value}" for _name, field in hits)
+      messages.append(f"{key} is also set by the curriculum's stages {names}, which keep "
+                      f"their own; to change it there too, add {also}")
+  return messages
+
+
+def _field_set(stage, key):
+  """The stage's own name for the dotted ``key`` where it sets it (or a field
+  above or below it), else None; ``task_kwargs`` is short for
+  ``env.task_kwargs`` and wins over it."""
+  keys = [key]
+  if key.startswith("env.task_kwargs."):
+    keys.insert(0, key[len("env."):])
+  for candidate in keys:
+    parts = candidate.split(".")
+    for end in range(len(parts), 0, -1):
+      node = OmegaConf.select(stage, ".".join(parts[:end]), default=None)
+      if node is not None:
+        if end == len(parts) or not OmegaConf.is_dict(node):
+          return candidate
+        break  # the stage has the section but not the field
+  return None

@@ -51,11 +51,11 @@ def test_worlds_spread_the_trials_over_as_few_rounds_as_can_be():
 
 
 def test_batched_trials_give_the_composer_trials_records(policy):
-  # Four trials of 24-950 steps on two worlds: one world runs seeds 3, 4 and
-  # 7 one after the other while the other runs seed 1 (the 8 N push knocks
+  # Four trials of 19-950 steps on two worlds: one world runs seeds 3, 4 and
+  # 8 one after the other while the other runs seed 1 (the 8 N push knocks
   # the cube away in three of them), then waits in a padding episode.
   protocol._WORKER.update(policy=policy, task_kwargs=KWARGS, envs={}, batches={})
-  seeds = [3, 1, 4, 7]
+  seeds = [3, 1, 4, 8]
   expected = [protocol.run_trial("dynamic_8n", seed) for seed in seeds]
   got = BatchedTrials(policy, "dynamic_8n", 2, task_kwargs=KWARGS).run(seeds)
   assert got == expected

@@ -55,6 +55,29 @@ def test_the_seed_table_and_figure_hold_every_seeds_cells(tmp_path):
   assert (output / "seeds.png").stat().st_size > 10_000
 
 
+def test_a_seed_is_held_to_the_bar_cell_by_cell(tmp_path):
+  run = tmp_path / "recipe_s0"
+  # Lifts 0.93 on both rows: static (paper 97 %) is within 5 points, dynamic
+  # re-grasp (83 %) above; its recovery 1.2 s is too slow; the can's 0.9 passes.
+  _evaluation(run / "evaluation", {"static": 0.93, "dynamic_regrasp": 0.93}, 1.2)
+  criteria, (at_paper, total) = recipe.bar(recipe.cells(run), wall_seconds=3000)
+  assert criteria == {"lift within 5 points of the paper": (True, []),
+                      "recovery under 1 s": (False, ["dynamic_regrasp 1.20 s"]),
+                      "objects at 85 %": (True, []), "wall time under 60 min": (True, [])}
+  # static 93 / 93 / 93 % against 97 / 90 / 69: two cells; dynamic re-grasp all three.
+  assert (at_paper, total) == (5, 6)
+  low = recipe.cells(run) | {("static", "lift"): 0.92, ("can", "lift"): 0.84}
+  criteria, _ = recipe.bar(low)  # 92 % is the last lift within 5 points of 97 %
+  assert criteria["lift within 5 points of the paper"] == (True, [])
+  criteria, _ = recipe.bar(low | {("static", "lift"): 0.91}, wall_seconds=4000)
+  assert criteria["lift within 5 points of the paper"] == (False, ["static 91 %"])
+  assert criteria["objects at 85 %"] == (False, ["can 84 %"])
+  assert criteria["wall time under 60 min"] == (False, ["67 min"])
+  assert recipe.bar(low)[0]["wall time under 60 min"] == (None, [])
+  markdown = recipe.bar_lines({0: low}, {0: None})[2]
+  assert markdown.startswith("| 0 | ") and "no: can 84 %" in markdown and "| ? |" in markdown
+
+
 def test_a_seed_is_trained_once_and_resumed_where_it_stopped(tmp_path, monkeypatch):
   calls = []
 

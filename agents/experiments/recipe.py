@@ -17,8 +17,9 @@ Run again, it goes on where it stopped: a seed that finished training is
 not trained again, a shorter one resumes inside its stage, an evaluation
 already written is kept. Then it writes ``--output``/seeds.md and seeds.csv
 (every seed's cells, and per cell the mean, the interquartile mean and its
-95 % bootstrap interval over seeds: agents.experiments.seed_statistics) and
-seeds.png (each seed a dot against the paper's value).
+95 % bootstrap interval over seeds: agents.experiments.seed_statistics; each
+seed against the bar, :func:`bar`) and seeds.png (each seed a dot against
+the paper's value).
 """
 
 from __future__ import annotations
@@ -140,8 +141,62 @@ def _paper(part, column):
   return None if value is None else (value / 100 if index < 3 else value)
 
 
-def write_outputs(seed_cells, output):
-  """seeds.csv, seeds.md and seeds.png in ``output``."""
+# What a seed's selected policy must reach on the reporting seeds (the
+# recipe's acceptance bar, docs/training.md "Across seeds").
+BAR_LIFT_MARGIN = 0.05      # every Table I lift within 5 points of the paper's
+BAR_RECOVERY_SECONDS = 1.0  # every re-grasp row's mean recovery
+BAR_OBJECT_LIFT = 0.85      # every stand-in and YCB mesh, static
+BAR_WALL_SECONDS = 3600.0   # training and selection on 2 cores
+BAR_CRITERIA = ("lift within 5 points of the paper", "recovery under 1 s", "objects at 85 %",
+                "wall time under 60 min")
+
+
+def _points(value):
+  return round(100 * value)  # cells compare as the tables print them, in whole percent
+
+
+def bar(cells, wall_seconds=None):
+  """One seed's cells against the bar: {criterion: (met, what falls short)};
+  ``met`` is None where the cells (or the wall time) are missing."""
+  from agents.evaluation.protocol import PAPER_TABLE_I  # pylint: disable=import-outside-toplevel
+  rows = [part for part, column in cells if column == "lift" and part in PAPER_TABLE_I]
+  objects = [part for part, column in cells if column == "lift" and part not in PAPER_TABLE_I]
+  short_lift = [f"{row} {_points(cells[(row, 'lift')])} %" for row in rows
+                if _points(cells[(row, "lift")]) < _points(_paper(row, "lift") - BAR_LIFT_MARGIN)]
+  slow = [f"{row} {cells[(row, 'recovery_time')]:.2f} s" for row in rows
+          if (row, "recovery_time") in cells
+          and cells[(row, "recovery_time")] >= BAR_RECOVERY_SECONDS]
+  short_object = [f"{part} {_points(cells[(part, 'lift')])} %" for part in objects
+                  if _points(cells[(part, "lift")]) < _points(BAR_OBJECT_LIFT)]
+  at_paper = sum(_points(cells[(row, column)]) >= _points(_paper(row, column))
+                 for row in rows for column in LIFT_COLUMNS if (row, column) in cells)
+  total = sum((row, column) in cells for row in rows for column in LIFT_COLUMNS)
+  slow_run = wall_seconds is not None and wall_seconds > BAR_WALL_SECONDS
+  verdicts = ((not short_lift if rows else None, short_lift),
+              (not slow if rows else None, slow),
+              (not short_object if objects else None, short_object),
+              (None if wall_seconds is None else not slow_run,
+               [f"{wall_seconds / 60:.0f} min"] if slow_run else []))
+  return dict(zip(BAR_CRITERIA, verdicts)), (at_paper, total)
+
+
+def bar_lines(seed_cells, seed_seconds=None):
+  """The markdown table of every seed against the bar."""
+  seed_seconds = seed_seconds or {}
+  lines = ["| seed | " + " | ".join(BAR_CRITERIA) + " | cells at or above the paper |",
+           "|---|" + "---|" * (len(BAR_CRITERIA) + 1)]
+  for seed, cells_of_seed in seed_cells.items():
+    criteria, (at_paper, total) = bar(cells_of_seed, seed_seconds.get(seed))
+    shown = []
+    for met, short in criteria.values():
+      shown.append("?" if met is None else "yes" if met else "no: " + ", ".join(short))
+    lines.append(f"| {seed} | " + " | ".join(shown) + f" | {at_paper} of {total} |")
+  return lines
+
+
+def write_outputs(seed_cells, output, seed_seconds=None):
+  """seeds.csv, seeds.md and seeds.png in ``output``; ``seed_seconds``: each
+  seed's wall seconds of training and selection, for the bar."""
   output = pathlib.Path(output)
   output.mkdir(parents=True, exist_ok=True)
   table = spread_table(seed_cells)
@@ -167,6 +222,8 @@ def write_outputs(seed_cells, output):
                  + f" | {fmt(column, d['mean'])} | {fmt(column, d['iqm'])} "
                  f"[{fmt(column, d['low'])}, {fmt(column, d['high'])}] | "
                  + ("" if paper is None else fmt(column, paper)) + " |")
+  lines += ["", "Against the bar (docs/training.md, \"Across seeds\"; ? where a seed "
+            "lacks the cells or its wall time):", "", *bar_lines(seed_cells, seed_seconds)]
   (output / "seeds.md").write_text("\n".join(lines) + "\n")
   _plot(table, seeds, output / "seeds.png")
   return output
@@ -234,13 +291,14 @@ def main(argv=None):
   for message in shadowed(load_config(args.config, args.overrides), args.overrides):
     print(f"python -m agents.experiments.recipe: warning: {message}", file=sys.stderr)
   progress = not args.no_progress
-  seed_cells = {}
+  seed_cells, seed_seconds = {}, {}
   with stop_on_signals():
     for seed in args.seeds:
       run = run_folder(args.root, seed) if args.no_train else train_seed(seed, args, progress)
       evaluate_seed(run, args, progress)
       seed_cells[seed] = cells(run)
-  output = write_outputs(seed_cells, args.output)
+      seed_seconds[seed] = _record(run).get("train_seconds")
+  output = write_outputs(seed_cells, args.output, seed_seconds)
   print((output / "seeds.md").read_text())
   return 0
 

@@ -35,8 +35,9 @@ ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task i
 
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
                "beta", "contact_count", "lift_probability", "train_hold_steps",
-               "test_hand_motion", "push_time", "stable_speed_frame", "stable_break_steps",
-               "breakaway", "privileged_observables", "randomization", "floating_yaw_range")
+               "test_hand_motion", "push_time", "train_push_at_start", "stable_speed_frame",
+               "stable_break_steps", "breakaway", "privileged_observables", "randomization",
+               "floating_yaw_range")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

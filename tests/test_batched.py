@@ -47,9 +47,10 @@ def _drive(worlds_a, worlds_b, steps, seed=0, forward_from=None, yaw_rates=None)
 
 
 def test_training_distribution_matches_composer_bit_for_bit():
-  # Special initial states, pushes, training lifts, truncations and a
-  # termination, on the floating mount.
-  kwargs = {"mount": "floating", "beta": 0.3, "lift_probability": 0.5, "train_hold_steps": 20}
+  # Special initial states, pushes (half of them at t = 0), training lifts,
+  # truncations and a termination, on the floating mount.
+  kwargs = {"mount": "floating", "beta": 0.3, "lift_probability": 0.5, "train_hold_steps": 20,
+            "train_push_at_start": 0.5}
   seen = _drive(SequentialWorlds("train", 4, seed=3, task_kwargs=kwargs),
                 BatchedGraspEnvironment("train", 4, seed=3, task_kwargs=kwargs),
                 steps=1300, forward_from=1000)

@@ -214,6 +214,63 @@ def test_training_push_is_one_lateral_push_in_the_first_half():
     assert 2.0 <= np.abs(vector).max() <= 8.0
 
 
+def test_a_share_of_training_pushes_acts_at_the_start_in_any_direction():
+  env = suite.load("grasp", "train", seed=0,
+                   task_kwargs={"mount": "floating", "train_push_at_start": 0.5})
+  at_start, angles = 0, []
+  for _ in range(60):
+    env.reset()
+    ((start, duration, vector),) = env.task.disturbance_log
+    assert duration == pytest.approx(0.3) and vector[2] == 0.0
+    assert 2.0 <= np.linalg.norm(vector) <= 8.0
+    if start == 0.0 and np.count_nonzero(vector) == 2:  # off the axes: the start's draw
+      at_start += 1
+      angles.append(np.arctan2(vector[1], vector[0]))
+    else:
+      assert np.count_nonzero(vector) == 1 and 0.0 <= start < 4.0
+  assert 18 <= at_start <= 42 and np.ptp(angles) > np.pi  # about half, all round
+  # Drawn from the task's random state: a seed repeats its pushes.
+  again = suite.load("grasp", "train", seed=0,
+                     task_kwargs={"mount": "floating", "train_push_at_start": 0.5})
+  env = suite.load("grasp", "train", seed=0,
+                   task_kwargs={"mount": "floating", "train_push_at_start": 0.5})
+  for _ in range(3):
+    env.reset()
+    again.reset()
+    for (start, duration, vector), (start_2, duration_2, vector_2) in zip(
+        env.task.disturbance_log, again.task.disturbance_log, strict=True):
+      assert (start, duration) == (start_2, duration_2)
+      np.testing.assert_array_equal(vector, vector_2)
+  with pytest.raises(ValueError, match="train_push_at_start"):
+    suite.load("grasp", "train", task_kwargs={"train_push_at_start": 1.5})
+
+
+def test_a_push_at_the_start_moves_the_cube_before_the_hand_could_reach_it():
+  # Every push at t = 0: within 0.4 s (the hand held still at home) a push
+  # that beats the floor's friction (above 4.5 N, docs/tasks.md) has slid the
+  # cube, a weaker one has not; at the default share no push has begun.
+  def episodes(share):
+    env = suite.load("grasp", "train", seed=3, task_kwargs={
+        "mount": "floating", "train_push_at_start": share, "beta": 1.0})
+    for _ in range(6):
+      env.reset()
+      body = env.physics.bind(env.task.prop.root_body)
+      before = body.xpos[:2].copy()
+      for _ in range(20):
+        if env.step(np.zeros(6)).last():
+          break
+      ((start, _, vector),) = env.task.disturbance_log
+      yield start, np.linalg.norm(vector), np.linalg.norm(body.xpos[:2] - before)
+  early = list(episodes(1.0))
+  assert all(start == 0.0 for start, _, _ in early)
+  strong = [moved for _, force, moved in early if force > 5.0]
+  weak = [moved for _, force, moved in early if force < 4.0]
+  assert strong and min(strong) > 0.02, early
+  assert all(moved < 0.005 for moved in weak), early
+  later = [moved for start, _, moved in episodes(0.0) if start > 0.45]
+  assert later and max(later) < 0.005
+
+
 def test_training_mixes_special_initial_states_with_probability_one_minus_beta():
   env = suite.load("grasp", "train", seed=0, task_kwargs={"mount": "floating", "beta": 0.5})
   states = []

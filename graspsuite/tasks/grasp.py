@@ -147,6 +147,11 @@ class GraspTask(GraspWorld):
       (:data:`TEST_HAND_MOTIONS`).
     push_time: when a dynamic row's push acts (``scenarios.PUSH_TIMES``):
       at t = 0 (default) or at a start drawn as the training pushes'.
+    train_push_at_start: training only: the share of training pushes that
+      act at t = 0 in any horizontal direction, as the dynamic rows' do
+      (their force still drawn from ``scenarios.TRAINING_PUSH_RANGE``);
+      default 0: every push along an axis at a random time in the first
+      half, the paper's.
     stable_speed_frame: against what the stable-grasp test (the recovery
       time) measures the object's speed (:data:`STABLE_SPEED_FRAMES`).
     stable_break_steps: control steps in a row that the stable-grasp test
@@ -163,7 +168,7 @@ class GraspTask(GraspWorld):
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
-               stable_speed_frame: str = "hand", stable_break_steps: int = STABLE_BREAK_STEPS,
+               train_push_at_start: float = 0.0, stable_speed_frame: str = "hand", stable_break_steps: int = STABLE_BREAK_STEPS,
                randomization=None, **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
@@ -183,6 +188,8 @@ class GraspTask(GraspWorld):
                        f"{', '.join(TEST_HAND_MOTIONS)}")
     if push_time not in scenarios.PUSH_TIMES:
       raise ValueError(f"unknown push_time {push_time!r}; valid: {', '.join(scenarios.PUSH_TIMES)}")
+    if not 0.0 <= train_push_at_start <= 1.0:
+      raise ValueError(f"train_push_at_start must lie in [0, 1], got {train_push_at_start}")
     if stable_speed_frame not in STABLE_SPEED_FRAMES:
       raise ValueError(f"unknown stable_speed_frame {stable_speed_frame!r}; valid: "
                        f"{', '.join(STABLE_SPEED_FRAMES)}")
@@ -200,6 +207,7 @@ class GraspTask(GraspWorld):
     self._lift_probability = float(lift_probability)
     self._test_hand_motion = test_hand_motion
     self._push_time = push_time
+    self._train_push_at_start = float(train_push_at_start)
     self._stable_speed_frame = stable_speed_frame
     self._grasp_only_phases = [("grasp", GRASP_STEPS, 0.0)] + _test_phases(test)
     self._training_lift_phases = [("grasp", GRASP_STEPS, 0.0), ("lift", LIFT_STEPS, 0.0),
@@ -482,7 +490,13 @@ class GraspTask(GraspWorld):
     kind = self._scenario.disturbance
     scale = self._randomization.value("push_force", 1.0)
     first_half = (0.0, 0.5 * GRASP_STEPS * self.control_timestep)  # the paper's training pushes
-    if kind == scenarios.TRAINING_PUSH:
+    if kind == scenarios.TRAINING_PUSH and self._train_push_at_start and (
+        random_state.uniform() < self._train_push_at_start):  # no draw at the default 0
+      angle = random_state.uniform(-np.pi, np.pi)
+      force = scale * random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * np.array(
+          [np.cos(angle), np.sin(angle), 0.0])
+      self._add_push(0.0, scenarios.PUSH_DURATION, force)
+    elif kind == scenarios.TRAINING_PUSH:
       start = random_state.uniform(*first_half)
       force = scale * random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * _LATERAL_DIRECTIONS[
           random_state.randint(4)]

@@ -111,6 +111,12 @@ _PLANAR = slice(0, 3)  # v_x, v_y, yaw rate in the action
 _LATERAL_DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
 
 
+def _any_horizontal_direction(random_state):
+  """A horizontal unit vector at an angle drawn uniformly all round (one draw)."""
+  angle = random_state.uniform(-np.pi, np.pi)
+  return np.array([np.cos(angle), np.sin(angle), 0.0])
+
+
 def _test_phases(test):
   """[(phase name, steps, shake force)] after the grasp phase."""
   lift = [("lift", LIFT_STEPS, 0.0)]
@@ -168,8 +174,8 @@ class GraspTask(GraspWorld):
                reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
-               train_push_at_start: float = 0.0, stable_speed_frame: str = "hand", stable_break_steps: int = STABLE_BREAK_STEPS,
-               randomization=None, **world_kwargs):
+               train_push_at_start: float = 0.0, stable_speed_frame: str = "hand",
+               stable_break_steps: int = STABLE_BREAK_STEPS, randomization=None, **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -492,9 +498,8 @@ class GraspTask(GraspWorld):
     first_half = (0.0, 0.5 * GRASP_STEPS * self.control_timestep)  # the paper's training pushes
     if kind == scenarios.TRAINING_PUSH and self._train_push_at_start and (
         random_state.uniform() < self._train_push_at_start):  # no draw at the default 0
-      angle = random_state.uniform(-np.pi, np.pi)
-      force = scale * random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * np.array(
-          [np.cos(angle), np.sin(angle), 0.0])
+      direction = _any_horizontal_direction(random_state)
+      force = scale * random_state.uniform(*scenarios.TRAINING_PUSH_RANGE) * direction
       self._add_push(0.0, scenarios.PUSH_DURATION, force)
     elif kind == scenarios.TRAINING_PUSH:
       start = random_state.uniform(*first_half)
@@ -502,8 +507,7 @@ class GraspTask(GraspWorld):
           random_state.randint(4)]
       self._add_push(start, scenarios.PUSH_DURATION, force)
     elif kind == scenarios.INITIAL_PUSH:
-      angle = random_state.uniform(-np.pi, np.pi)
-      force = scale * self._scenario.push_force * np.array([np.cos(angle), np.sin(angle), 0.0])
+      force = scale * self._scenario.push_force * _any_horizontal_direction(random_state)
       start = 0.0
       if self._push_time == scenarios.PUSH_AS_TRAINING:
         start = random_state.uniform(*first_half)

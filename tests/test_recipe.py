@@ -106,3 +106,30 @@ def test_a_seed_is_trained_once_and_resumed_where_it_stopped(tmp_path, monkeypat
   assert json.loads((run / "recipe.json").read_text())["frames"] == 800
   with pytest.raises(SystemExit):  # a reporting seed below 1000 is refused
     recipe.parse_args(["--eval-seed", "999"])
+
+
+def test_a_variant_of_the_later_stages_branches_from_the_recipes_runs(tmp_path, monkeypatch):
+  def fake_evaluate(snapshot, settings, output):
+    return {"rows": {row: {"lift": 1.0, "recovery_time": 0.5} for row in settings.rows}}
+
+  monkeypatch.setattr("agents.training.loop.evaluate_snapshot", fake_evaluate)
+  stage = ("curriculum=[{until_frames: 400, name: early, selection: {every: 0}, "
+           "task_kwargs: {reward_weights: {obj_vel: -2.0}}}]")
+  common = TINY + [stage, "selection.every=2", "collector.total_frames=800"]
+  base = recipe.train_seed(3, recipe.parse_args(["--root", str(tmp_path / "base"), *common]),
+                           progress=False)
+  variant = recipe.parse_args(["--root", str(tmp_path / "variant"), "--branch-from",
+                               str(tmp_path / "base"), *common, "ppo.epochs=1"])
+  with pytest.raises(ValueError, match="stage"):  # ppo.epochs reaches the early stage too
+    recipe.train_seed(3, variant, progress=False)
+  variant = recipe.parse_args(["--root", str(tmp_path / "later"), "--branch-from",
+                               str(tmp_path / "base"), *common,
+                               "env.task_kwargs.reward_weights.obj_vel=-5.0"])
+  run = recipe.train_seed(3, variant, progress=False)
+  branched = json.loads((run / "recipe.json").read_text())["branched_from"]
+  assert (branched["base"], branched["stage"], branched["iteration"]) == (str(base), "early", 2)
+  assert recipe.wall_seconds(run) == pytest.approx(
+      json.loads((run / "recipe.json").read_text())["train_seconds"] + branched["prefix_seconds"])
+  with (run / "progress.csv").open(newline="") as handle:
+    assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [1, 2, 3, 4]
+  assert (run / "best.pt").exists() and (run / "stages" / "00_early.pt").exists()

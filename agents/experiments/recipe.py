@@ -2,7 +2,8 @@
 evaluated with the reporting protocol, and every cell's spread over seeds.
 
     python -m agents.experiments.recipe [--seeds 0 1 2 3] [--config C] [--root runs]
-        [--trials 100] [--ycb-root PATH] [--output docs/recipe] [key=value ...]
+        [--trials 100] [--ycb-root PATH] [--output docs/recipe] [--branch-from ROOT]
+        [key=value ...]
 
 Seed ``S`` trains in ``ROOT/recipe_sS`` as ``python -m agents.train seed=S
 logging.output_dir=ROOT/recipe_sS key=value ...`` would: the whole recipe of
@@ -12,6 +13,11 @@ seeds 1000 on, the six rows of Table I and the unseen stand-ins
 (``evaluation/``), and with ``--ycb-root`` the YCB meshes
 (``evaluation_ycb/``). ``config.yaml`` in the run is its whole config and
 ``recipe.json`` records its wall times.
+
+With ``--branch-from ROOT`` a variant that changes only the later stages
+starts each new seed from ``ROOT/recipe_sS``'s state at the end of the
+last stage the two configs share (agents.training.branching): the same
+iterations as from scratch, without training the shared stages again.
 
 Run again, it goes on where it stopped: a seed that finished training is
 not trained again, a shorter one resumes inside its stage, an evaluation
@@ -47,24 +53,37 @@ def run_folder(root, seed):
 
 def train_seed(seed, args, progress=True):
   """Trains (or resumes, or skips) one seed's recipe; its folder."""
+  base = getattr(args, "branch_from", None)
   return train_run(run_folder(args.root, seed), args.config,
-                   [f"seed={seed}", *args.overrides], progress)
+                   [f"seed={seed}", *args.overrides], progress,
+                   branch_from=None if base is None else run_folder(base, seed))
 
 
-def train_run(run, config_path, overrides, progress=True):
+def train_run(run, config_path, overrides, progress=True, branch_from=None):
   """Trains (or resumes, or skips) the run of ``config_path`` with
   ``overrides`` in the folder ``run``; returns the folder. The run's whole
   config goes to ``run/config.yaml`` (so that ``python -m agents.train
   --resume --config run/config.yaml`` continues it as this would) and its
-  wall seconds, stopped stretches included, to ``run/recipe.json``."""
+  wall seconds, stopped stretches included, to ``run/recipe.json``. A new
+  run with ``branch_from`` (a run folder) starts at the end of the last stage
+  the two share (:func:`agents.training.branching.branch`; recorded as
+  ``branched_from`` in recipe.json); a ValueError where they share none."""
+  from agents.training.branching import branch  # pylint: disable=import-outside-toplevel
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
   from agents.training.loop import train  # pylint: disable=import-outside-toplevel
   run = pathlib.Path(run)
   config = load_config(config_path, [*overrides, f"logging.output_dir={run}",
                                      "logging.tensorboard=false"])
+  fresh = not (run / "checkpoint.pt").exists()
   run.mkdir(parents=True, exist_ok=True)
-  (run / "config.yaml").write_text(OmegaConf.to_yaml(config))
   record = _record(run)
+  if fresh and branch_from is not None:
+    record["branched_from"] = branch(branch_from, config)
+    if record["branched_from"] is None:
+      raise ValueError(f"this config shares no stage with {branch_from} (a change that "
+                       "reaches the first stage): train it from scratch, without --branch-from")
+    (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
+  (run / "config.yaml").write_text(OmegaConf.to_yaml(config))
   start = time.perf_counter()
   try:
     summary = train(config, resume=True, progress=progress)  # returns at once when done
@@ -78,6 +97,17 @@ def train_run(run, config_path, overrides, progress=True):
 def _record(run):
   path = run / "recipe.json"
   return json.loads(path.read_text()) if path.exists() else {}
+
+
+def wall_seconds(run):
+  """A run's seconds of training and selection; for a branched run its own
+  plus the base's collection and update seconds of the shared iterations
+  (their wall time less the workers' starts and checkpoints, about a second
+  a restart). None where not recorded."""
+  record = _record(run)
+  if record.get("train_seconds") is None:
+    return None
+  return record["train_seconds"] + (record.get("branched_from") or {}).get("prefix_seconds", 0.0)
 
 
 def evaluate_seed(run, args, progress=True):
@@ -271,6 +301,9 @@ def parse_args(argv=None):
   parser.add_argument("--workers", type=int, default=2)
   parser.add_argument("--ycb-root", default=None, help="also evaluate on the real YCB meshes")
   parser.add_argument("--output", default="docs/recipe", help="where seeds.md/.csv/.png go")
+  parser.add_argument("--branch-from", default=None,
+                      help="a root of runs of the same recipe: each new seed starts at the end "
+                           "of the last stage its run there shares with this config")
   parser.add_argument("--no-train", action="store_true",
                       help="only evaluate and tabulate the seeds already trained")
   parser.add_argument("--no-progress", action="store_true")
@@ -297,7 +330,7 @@ def main(argv=None):
       run = run_folder(args.root, seed) if args.no_train else train_seed(seed, args, progress)
       evaluate_seed(run, args, progress)
       seed_cells[seed] = cells(run)
-      seed_seconds[seed] = _record(run).get("train_seconds")
+      seed_seconds[seed] = wall_seconds(run)
   output = write_outputs(seed_cells, args.output, seed_seconds)
   print((output / "seeds.md").read_text())
   return 0

@@ -27,6 +27,7 @@ from torchrl.objectives.value import GAE
 from tqdm import tqdm
 
 from agents.training.agent import build_agent, check_same_networks
+from agents.training.branching import stage_end_path
 from agents.training.checkpoint import load_checkpoint, save_checkpoint
 from agents.training.collectors import backend_kwargs, make_collector, training_props
 from agents.training.compiled_update import CompiledUpdate
@@ -274,6 +275,13 @@ def train(config, resume=False, progress=True):
         "optimizer": optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
         "iteration": iteration, "frames": frames, "config": OmegaConf.to_container(config)})
 
+  def keep_stage_end(index, stage):
+    """The state at the end of a stage that another follows, kept for
+    branching (:mod:`agents.training.branching`)."""
+    path = stage_end_path(out, index, stage.name)
+    if not path.exists():
+      checkpoint(path)
+
   def select(stage):
     """Evaluates the checkpoint just written on the selection seeds. It
     leaves torch's generator as it found it (loading the policy draws from
@@ -304,8 +312,10 @@ def train(config, resume=False, progress=True):
   between_iterations = True  # the weights, counters and log agree (safe to checkpoint)
   collector = None
   try:
-    for stage in run_stages:
+    for index, stage in enumerate(run_stages):
       if stage.end <= frames:  # done before a resume, or by a collector's last whole batch
+        if stage.end == frames and index < len(run_stages) - 1:
+          keep_stage_end(index, stage)  # a stop that fell between its end and its record
         continue
       stage_config = stage.config
       if iteration and selects_at(stage, iteration):  # a selection a stop cut short
@@ -357,6 +367,8 @@ def train(config, resume=False, progress=True):
         if collector is not None:
           collector.shutdown()
           collector = None
+      if index < len(run_stages) - 1:
+        keep_stage_end(index, stage)
   except (KeyboardInterrupt, CollectorError):
     # SIGINT, SIGTERM through agents.cli.stop_on_signals, or a dead collector
     # worker: keep the run resumable. Between iterations (while collecting)

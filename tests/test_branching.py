@@ -1,0 +1,60 @@
+"""A run branched at another run's stage end trains as the variant from scratch."""
+
+import csv
+
+import pytest
+import torch
+from omegaconf import OmegaConf
+
+from agents.training.branching import branch, shared_stages, stage_end_path
+from agents.training.checkpoint import load_checkpoint
+from agents.training.config import load_config
+from agents.training.loop import train
+from tests.test_curriculum import STAGE_ONE, STAGED
+
+
+def _progress(out):
+  with open(out / "progress.csv", newline="") as handle:
+    return [{k: v for k, v in row.items() if k not in ("fps", "collect_seconds", "update_seconds")}
+            for row in csv.DictReader(handle)]
+
+
+def test_the_default_recipe_shares_the_stages_a_variant_leaves_alone():
+  recipe = load_config()
+  assert shared_stages(recipe, load_config(overrides=["env.props=[cube,wood_block]"])) == 2
+  assert shared_stages(recipe, load_config(overrides=["collector.total_frames=12000000",
+                                                      "selection.trials=40"])) == 3
+  assert shared_stages(recipe, load_config(overrides=["seed=1"])) == 0
+  assert shared_stages(recipe, load_config(overrides=["ppo.epochs=5"])) == 0
+  assert shared_stages(recipe, recipe) == 3  # never the last: something is left to train
+
+
+def test_a_branched_run_repeats_the_variant_trained_from_scratch(tmp_path):
+  # The base: stage one (obj_vel -2, 400 frames), then the config's weights;
+  # the variant changes only the last stage's p_objVel.
+  base, branched, scratch = tmp_path / "base", tmp_path / "branched", tmp_path / "scratch"
+  common = STAGED + [STAGE_ONE, "selection.every=0"]
+  variant = common + ["env.task_kwargs.reward_weights.obj_vel=-5.0"]
+  base_config = load_config(overrides=common + [f"logging.output_dir={base}"])
+  train(base_config, progress=False)
+  kept = load_checkpoint(stage_end_path(base, 0, "stage 0"))
+  assert (kept["iteration"], kept["frames"]) == (2, 400)
+  (base / "config.yaml").write_text(OmegaConf.to_yaml(base_config))
+  config = load_config(overrides=variant + [f"logging.output_dir={branched}"])
+  info = branch(base, config)
+  assert (info["stage"], info["iteration"], info["frames"]) == ("stage 0", 2, 400)
+  assert info["prefix_seconds"] > 0
+  train(config, resume=True, progress=False)
+  train(load_config(overrides=variant + [f"logging.output_dir={scratch}"]), progress=False)
+  one, two = (load_checkpoint(path / "checkpoint.pt") for path in (branched, scratch))
+  assert one["iteration"] == two["iteration"] == 4
+  for key in one["actor"]:
+    torch.testing.assert_close(one["actor"][key], two["actor"][key], rtol=0, atol=0, msg=key)
+  assert _progress(branched) == _progress(scratch)
+  base_rows = _progress(base)
+  assert _progress(branched)[:2] == base_rows[:2] and _progress(branched)[2:] != base_rows[2:]
+  with pytest.raises(FileExistsError):  # only into a new folder
+    branch(base, config)
+  stage_end_path(base, 0, "stage 0").unlink()
+  with pytest.raises(FileNotFoundError, match="did not keep"):
+    branch(base, load_config(overrides=variant + [f"logging.output_dir={tmp_path / 'new'}"]))

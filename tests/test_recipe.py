@@ -122,10 +122,11 @@ def test_a_variant_of_the_later_stages_branches_from_the_recipes_runs(tmp_path, 
                                str(tmp_path / "base"), *common, "ppo.epochs=1"])
   with pytest.raises(ValueError, match="stage"):  # ppo.epochs reaches the early stage too
     recipe.train_seed(3, variant, progress=False)
-  variant = recipe.parse_args(["--root", str(tmp_path / "later"), "--branch-from",
-                               str(tmp_path / "base"), *common,
+  variant = recipe.parse_args(["--root", str(tmp_path), "--name", "later", "--branch-from",
+                               str(tmp_path / "base" / "recipe_s{seed}"), *common,
                                "env.task_kwargs.reward_weights.obj_vel=-5.0"])
   run = recipe.train_seed(3, variant, progress=False)
+  assert run == tmp_path / "recipe_later_s3"
   branched = json.loads((run / "recipe.json").read_text())["branched_from"]
   assert (branched["base"], branched["stage"], branched["iteration"]) == (str(base), "early", 2)
   assert recipe.wall_seconds(run) == pytest.approx(

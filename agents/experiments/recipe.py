@@ -2,8 +2,8 @@
 evaluated with the reporting protocol, and every cell's spread over seeds.
 
     python -m agents.experiments.recipe [--seeds 0 1 2 3] [--config C] [--root runs]
-        [--trials 100] [--ycb-root PATH] [--output docs/recipe] [--branch-from ROOT]
-        [key=value ...]
+        [--trials 100] [--ycb-root PATH] [--output docs/recipe] [--name NAME]
+        [--branch-from ROOT] [key=value ...]
 
 Seed ``S`` trains in ``ROOT/recipe_sS`` as ``python -m agents.train seed=S
 logging.output_dir=ROOT/recipe_sS key=value ...`` would: the whole recipe of
@@ -14,8 +14,10 @@ seeds 1000 on, the six rows of Table I and the unseen stand-ins
 (``evaluation_ycb/``). ``config.yaml`` in the run is its whole config and
 ``recipe.json`` records its wall times.
 
-With ``--branch-from ROOT`` a variant that changes only the later stages
-starts each new seed from ``ROOT/recipe_sS``'s state at the end of the
+``--name NAME`` puts a variant's seeds in ``ROOT/recipe_NAME_sS``. With
+``--branch-from ROOT`` (a root of ``recipe_sS`` folders, or a pattern such
+as ``runs/recipe_NAME_s{seed}``) a variant that changes only the later
+stages starts each new seed from its base run's state at the end of the
 last stage the two configs share (agents.training.branching): the same
 iterations as from scratch, without training the shared stages again.
 
@@ -47,16 +49,28 @@ COLUMN_TITLES = {"lift": "Lift", "shake_12": "Shake12", "shake_15": "Shake15",
                  "recovery_time": "Recover [s]"}
 
 
-def run_folder(root, seed):
-  return pathlib.Path(root) / f"recipe_s{seed}"
+def run_folder(root, seed, name=None):
+  """``root/recipe_s<seed>``, or ``root/recipe_<name>_s<seed>`` for a named variant."""
+  return pathlib.Path(root) / (f"recipe_{name}_s{seed}" if name else f"recipe_s{seed}")
+
+
+def base_folder(branch_from, seed):
+  """The run a seed branches from: ``branch_from`` with ``{seed}`` filled
+  in (``runs/recipe_armtall_s{seed}``), else ``branch_from/recipe_s<seed>``."""
+  if "{seed}" in branch_from:
+    return pathlib.Path(branch_from.replace("{seed}", str(seed)))
+  return run_folder(branch_from, seed)
+
+
+def _folder(args, seed):
+  return run_folder(args.root, seed, getattr(args, "name", None))
 
 
 def train_seed(seed, args, progress=True):
   """Trains (or resumes, or skips) one seed's recipe; its folder."""
   base = getattr(args, "branch_from", None)
-  return train_run(run_folder(args.root, seed), args.config,
-                   [f"seed={seed}", *args.overrides], progress,
-                   branch_from=None if base is None else run_folder(base, seed))
+  return train_run(_folder(args, seed), args.config, [f"seed={seed}", *args.overrides], progress,
+                   branch_from=None if base is None else base_folder(base, seed))
 
 
 def train_run(run, config_path, overrides, progress=True, branch_from=None):
@@ -296,14 +310,17 @@ def parse_args(argv=None):
   parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
   parser.add_argument("--config", default=str(DEFAULT_CONFIG))
   parser.add_argument("--root", default="runs", help="where recipe_s<seed>/ goes")
+  parser.add_argument("--name", default=None,
+                      help="a variant's name: its seeds go to ROOT/recipe_<name>_s<seed>/")
   parser.add_argument("--trials", type=int, default=100)
   parser.add_argument("--eval-seed", type=int, default=1000)
   parser.add_argument("--workers", type=int, default=2)
   parser.add_argument("--ycb-root", default=None, help="also evaluate on the real YCB meshes")
   parser.add_argument("--output", default="docs/recipe", help="where seeds.md/.csv/.png go")
   parser.add_argument("--branch-from", default=None,
-                      help="a root of runs of the same recipe: each new seed starts at the end "
-                           "of the last stage its run there shares with this config")
+                      help="the runs to branch from: a root holding recipe_s<seed>/, or a folder "
+                           "with {seed} (runs/recipe_armtall_s{seed}); each new seed starts at "
+                           "the end of the last stage its run there shares with this config")
   parser.add_argument("--no-train", action="store_true",
                       help="only evaluate and tabulate the seeds already trained")
   parser.add_argument("--no-progress", action="store_true")
@@ -327,7 +344,7 @@ def main(argv=None):
   seed_cells, seed_seconds = {}, {}
   with stop_on_signals():
     for seed in args.seeds:
-      run = run_folder(args.root, seed) if args.no_train else train_seed(seed, args, progress)
+      run = _folder(args, seed) if args.no_train else train_seed(seed, args, progress)
       evaluate_seed(run, args, progress)
       seed_cells[seed] = cells(run)
       seed_seconds[seed] = wall_seconds(run)

@@ -58,3 +58,20 @@ def test_a_branched_run_repeats_the_variant_trained_from_scratch(tmp_path):
   stage_end_path(base, 0, "stage 0").unlink()
   with pytest.raises(FileNotFoundError, match="did not keep"):
     branch(base, load_config(overrides=variant + [f"logging.output_dir={tmp_path / 'new'}"]))
+
+
+def test_a_run_resumed_at_a_stage_end_keeps_that_end(tmp_path):
+  # Trained to 400 frames (stage one's end, then its last), then resumed to
+  # 800: the resumed run keeps stage one's end as the unbroken run does.
+  common = STAGED + [STAGE_ONE, "selection.every=0"]
+  whole, two = tmp_path / "whole", tmp_path / "two"
+  train(load_config(overrides=common + [f"logging.output_dir={whole}"]), progress=False)
+  train(load_config(overrides=common + ["collector.total_frames=400",
+                                        f"logging.output_dir={two}"]), progress=False)
+  assert not stage_end_path(two, 0, "stage 0").exists()  # the last stage of that run
+  train(load_config(overrides=common + [f"logging.output_dir={two}"]), resume=True,
+        progress=False)
+  one, other = (load_checkpoint(stage_end_path(path, 0, "stage 0")) for path in (whole, two))
+  assert one["frames"] == other["frames"] == 400
+  for key in one["actor"]:
+    torch.testing.assert_close(one["actor"][key], other["actor"][key], rtol=0, atol=0, msg=key)

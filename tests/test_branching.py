@@ -56,7 +56,7 @@ def test_a_branched_run_repeats_the_variant_trained_from_scratch(tmp_path):
   with pytest.raises(FileExistsError):  # only into a new folder
     branch(base, config)
   stage_end_path(base, 0, "stage 0").unlink()
-  with pytest.raises(FileNotFoundError, match="did not keep"):
+  with pytest.raises(FileNotFoundError, match="kept none"):
     branch(base, load_config(overrides=variant + [f"logging.output_dir={tmp_path / 'new'}"]))
 
 
@@ -75,3 +75,28 @@ def test_a_run_resumed_at_a_stage_end_keeps_that_end(tmp_path):
   assert one["frames"] == other["frames"] == 400
   for key in one["actor"]:
     torch.testing.assert_close(one["actor"][key], other["actor"][key], rtol=0, atol=0, msg=key)
+
+
+def test_a_branch_starts_at_the_latest_shared_end_the_base_kept(tmp_path):
+  # Two stages before the last (400 and 600 frames); the base lost the
+  # second's end, so a variant of the last stage starts at the first's.
+  two_stages = ("curriculum=[{until_frames: 400, task_kwargs: {reward_weights: {obj_vel: -2.0}}}, "
+                "{until_frames: 600, task_kwargs: {reward_weights: {obj_vel: -3.0}}}]")
+  common = STAGED + [two_stages, "selection.every=0"]
+  variant = common + ["env.task_kwargs.reward_weights.obj_vel=-5.0"]
+  base, branched, scratch = tmp_path / "base", tmp_path / "branched", tmp_path / "scratch"
+  base_config = load_config(overrides=common + [f"logging.output_dir={base}"])
+  train(base_config, progress=False)
+  (base / "config.yaml").write_text(OmegaConf.to_yaml(base_config))
+  stage_end_path(base, 1, "stage 1").unlink()
+  config = load_config(overrides=variant + [f"logging.output_dir={branched}"])
+  assert shared_stages(base_config, config) == 2
+  info = branch(base, config)
+  assert (info["stage"], info["iteration"]) == ("stage 0", 2)
+  assert not stage_end_path(branched, 1, "stage 1").exists()
+  train(config, resume=True, progress=False)
+  train(load_config(overrides=variant + [f"logging.output_dir={scratch}"]), progress=False)
+  one, two = (load_checkpoint(path / "checkpoint.pt") for path in (branched, scratch))
+  for key in one["actor"]:
+    torch.testing.assert_close(one["actor"][key], two["actor"][key], rtol=0, atol=0, msg=key)
+  assert _progress(branched) == _progress(scratch)

@@ -69,7 +69,8 @@ def branch(base_run, config):
   checkpoint and the base's progress rows up to it its first rows. Returns
   {"base", "stage", "iteration", "frames", "prefix_seconds"} (the base's
   collection and update seconds of those iterations), or None where no stage
-  is shared. Then ``train(config, resume=True)`` goes on from there."""
+  is shared. Where the base did not keep the last shared stage's end, it
+  starts at the latest shared end it kept. Then ``train(config, resume=True)`` goes on from there."""
   base_run, run = pathlib.Path(base_run), pathlib.Path(config.logging.output_dir)
   if not (base_run / CONFIG_NAME).is_file():
     raise FileNotFoundError(f"{base_run} holds no run to branch from (no {CONFIG_NAME})")
@@ -79,12 +80,16 @@ def branch(base_run, config):
   count = shared_stages(base_config, config)
   if count == 0:
     return None
-  stage = stages(config)[count - 1]
-  path = stage_end_path(base_run, count - 1, stage.name)
-  if not path.is_file():
+  shared = stages(config)[:count]
+  kept = [k for k in range(count) if stage_end_path(base_run, k, shared[k].name).is_file()]
+  if not kept:
     raise FileNotFoundError(
-        f"{base_run} shares its stages up to {stage.name!r} with this config but did not keep "
-        f"their end ({path}: runs keep it since stage ends were kept); train from scratch")
+        f"{base_run} shares its stages up to {shared[-1].name!r} with this config but kept "
+        f"none of their ends ({stage_end_path(base_run, count - 1, shared[-1].name)}; a run "
+        f"trained before runs kept them has none): train from scratch")
+  count = kept[-1] + 1  # the latest end the base kept
+  stage = shared[count - 1]
+  path = stage_end_path(base_run, count - 1, stage.name)
   state = load_checkpoint(path)
   if state["frames"] != stage.end:
     raise ValueError(f"{path} holds frame {state['frames']}, not the end of {stage.name!r} "
@@ -98,10 +103,9 @@ def branch(base_run, config):
     writer = csv.DictWriter(handle, fieldnames=columns)
     writer.writeheader()
     writer.writerows(rows)
-  for index, shared in enumerate(stages(config)[:count]):  # kept as the base kept them
-    kept = stage_end_path(base_run, index, shared.name)
-    if kept.is_file():
-      save_checkpoint(stage_end_path(run, index, shared.name), load_checkpoint(kept))
+  for index in kept[:kept.index(count - 1) + 1]:  # the ends up to there, as the base kept them
+    save_checkpoint(stage_end_path(run, index, shared[index].name),
+                    load_checkpoint(stage_end_path(base_run, index, shared[index].name)))
   save_checkpoint(run / "checkpoint.pt", state)
   prefix = sum(float(row["collect_seconds"]) + float(row["update_seconds"]) for row in rows)
   return {"base": str(base_run), "stage": stage.name, "iteration": int(state["iteration"]),

@@ -2,12 +2,13 @@
 
 import csv
 import json
+import time
 
 import pytest
 
 from agents.experiments import recipe
 from agents.experiments.seed_statistics import bootstrap_interval, describe, interquartile_mean
-from agents.training.config import load_config
+from agents.training.config import DEFAULT_CONFIG, load_config
 from tests.test_ppo import TINY
 
 
@@ -134,3 +135,23 @@ def test_a_variant_of_the_later_stages_branches_from_the_recipes_runs(tmp_path, 
   with (run / "progress.csv").open(newline="") as handle:
     assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [1, 2, 3, 4]
   assert (run / "best.pt").exists() and (run / "stages" / "00_early.pt").exists()
+
+
+def test_a_stretchs_wall_time_is_counted_while_it_trains(tmp_path, monkeypatch):
+  # recipe.json holds the seconds so far while the run trains (a machine
+  # that dies mid-stretch keeps them) and adds the whole stretch at its end.
+  run, seen = tmp_path / "run", []
+
+  def slow_train(config, resume, progress):
+    time.sleep(0.4)
+    seen.append(json.loads((run / "recipe.json").read_text())["train_seconds"])
+    return {"frames": 400}
+
+  monkeypatch.setattr("agents.training.loop.train", slow_train)
+  monkeypatch.setattr(recipe._Stopwatch, "HEARTBEAT_SECONDS", 0.05)  # pylint: disable=protected-access
+  (run).mkdir()
+  (run / "recipe.json").write_text(json.dumps({"train_seconds": 100.0}))
+  recipe.train_run(run, str(DEFAULT_CONFIG), TINY, progress=False)
+  assert 100.2 < seen[0] < 100.4
+  record = json.loads((run / "recipe.json").read_text())
+  assert 100.4 <= record["train_seconds"] < 101.0 and record["frames"] == 400

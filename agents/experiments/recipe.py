@@ -35,8 +35,10 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import pathlib
 import sys
+import threading
 import time
 
 from omegaconf import OmegaConf
@@ -78,7 +80,8 @@ def train_run(run, config_path, overrides, progress=True, branch_from=None):
   ``overrides`` in the folder ``run``; returns the folder. The run's whole
   config goes to ``run/config.yaml`` (so that ``python -m agents.train
   --resume --config run/config.yaml`` continues it as this would) and its
-  wall seconds, stopped stretches included, to ``run/recipe.json``. A new
+  wall seconds, stopped stretches included, to ``run/recipe.json`` (counted
+  every 30 s while it trains, so that a machine that dies keeps them). A new
   run with ``branch_from`` (a run folder) starts at the end of the last stage
   the two share (:func:`agents.training.branching.branch`; recorded as
   ``branched_from`` in recipe.json); a ValueError where they share none."""
@@ -96,16 +99,55 @@ def train_run(run, config_path, overrides, progress=True, branch_from=None):
     if record["branched_from"] is None:
       raise ValueError(f"this config shares no stage with {branch_from} (a change that "
                        "reaches the first stage): train it from scratch, without --branch-from")
-    (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
+    _write_record(run, record)
   (run / "config.yaml").write_text(OmegaConf.to_yaml(config))
-  start = time.perf_counter()
-  try:
+  with _Stopwatch(run, record):  # a stopped stretch's time counts too
     summary = train(config, resume=True, progress=progress)  # returns at once when done
     record.update(frames=summary["frames"], best_iteration=summary.get("best_iteration"))
-  finally:  # a stopped stretch's time counts too
-    record["train_seconds"] = record.get("train_seconds", 0.0) + time.perf_counter() - start
-    (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
   return run
+
+
+def _write_record(run, record):
+  """recipe.json, replaced in one rename (never half written)."""
+  path = run / "recipe.json"
+  tmp = path.with_name(path.name + ".tmp")
+  tmp.write_text(json.dumps(record, indent=1) + "\n")
+  os.replace(tmp, path)
+
+
+class _Stopwatch:
+  """Adds a stretch's wall seconds to ``record["train_seconds"]`` in
+  recipe.json: every ``HEARTBEAT_SECONDS`` while it runs (so that a machine
+  that dies mid-stretch loses at most that much of the count) and at its end,
+  however it ends."""
+
+  HEARTBEAT_SECONDS = 30.0
+
+  def __init__(self, run, record):
+    self._run, self._record = run, record
+    self._before = record.get("train_seconds", 0.0)
+    self._lock, self._done = threading.Lock(), threading.Event()
+
+  def _write(self):
+    with self._lock:
+      self._record["train_seconds"] = self._before + time.perf_counter() - self._start
+      _write_record(self._run, self._record)
+
+  def _beat(self):
+    while not self._done.wait(self.HEARTBEAT_SECONDS):
+      self._write()
+
+  def __enter__(self):
+    self._start = time.perf_counter()
+    self._thread = threading.Thread(target=self._beat, daemon=True)
+    self._thread.start()
+    return self
+
+  def __exit__(self, *exc):
+    self._done.set()
+    self._thread.join()
+    self._write()
+    return False
 
 
 def _record(run):
@@ -144,7 +186,7 @@ def evaluate_seed(run, args, progress=True):
              rows=rows, props=True, task_kwargs=task_kwargs, output=output, plot=False,
              progress=progress)
     record[f"{name}_seconds"] = time.perf_counter() - start
-    (run / "recipe.json").write_text(json.dumps(record, indent=1) + "\n")
+    _write_record(run, record)
 
 
 def cells(run):

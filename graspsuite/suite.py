@@ -27,6 +27,7 @@ from dm_control import composer
 
 from graspsuite.environment import GraspEnvironment
 from graspsuite.tasks.grasp import GraspTask
+from graspsuite.tasks.grasp_world import GraspWorld
 from graspsuite.tasks.perception import PerceptionSettings
 from graspsuite.tasks.scenarios import SCENARIOS
 
@@ -44,6 +45,19 @@ TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view",
 _ENVIRONMENT_DEFAULTS = {"strip_singleton_obs_buffer_dim": True, "max_reset_attempts": 10,
                          "recompile_mjcf_every_episode": False,
                          "raise_exception_on_physics_error": False}
+
+
+def task_kwarg_defaults():
+  """{name: default} of the task kwargs whose default is a plain value (a
+  string, number, bool or None) in :class:`GraspTask`'s or
+  :class:`GraspWorld`'s signature: a task kwarg set to it changes nothing."""
+  defaults = {}
+  for init in (GraspWorld.__init__, GraspTask.__init__):
+    for parameter in inspect.signature(init).parameters.values():
+      plain = parameter.default is None or isinstance(parameter.default, (str, int, float, bool))
+      if parameter.name in TASK_KWARGS and parameter.default is not parameter.empty and plain:
+        defaults[parameter.name] = parameter.default
+  return defaults
 
 
 def build_task(task_name, **task_kwargs):

@@ -12,7 +12,8 @@ the variant would train from scratch (``tests/test_branching.py``).
 
 Two stages are the same when their ends and configs are equal but for the
 fields that do not change what trains: ``logging`` and
-``collector.total_frames``. A stage that chooses snapshots
+``collector.total_frames``; a task kwarg written out at its default equals
+one left out. A stage that chooses snapshots
 (``selection.every``) is never shared: its selections belong to its run.
 """
 
@@ -27,6 +28,7 @@ from omegaconf import OmegaConf
 from agents.training.checkpoint import load_checkpoint, save_checkpoint
 from agents.training.config import load_config
 from agents.training.curriculum import stages
+from graspsuite.suite import task_kwarg_defaults
 
 STAGES_FOLDER = "stages"
 CONFIG_NAME = "config.yaml"
@@ -44,6 +46,8 @@ def _what_trains(stage):
   for key in _IGNORED:
     settings.pop(key, None)
   settings["collector"].pop("total_frames", None)
+  # A task kwarg written out at its default is the one left out.
+  settings["env"]["task_kwargs"] = {**task_kwarg_defaults(), **settings["env"]["task_kwargs"]}
   return stage.end, settings
 
 

@@ -28,6 +28,7 @@ from omegaconf import OmegaConf
 from agents.training.checkpoint import load_checkpoint, save_checkpoint
 from agents.training.config import load_config
 from agents.training.curriculum import stages
+from agents.training.log import COLUMNS, read_progress
 from graspsuite.suite import task_kwarg_defaults
 
 STAGES_FOLDER = "stages"
@@ -74,7 +75,8 @@ def branch(base_run, config):
   {"base", "stage", "iteration", "frames", "prefix_seconds"} (the base's
   collection and update seconds of those iterations), or None where no stage
   is shared. Where the base did not keep the last shared stage's end, it
-  starts at the latest shared end it kept. Then ``train(config, resume=True)`` goes on from there."""
+  starts at the latest shared end it kept. Then ``train(config,
+  resume=True)`` goes on from there."""
   base_run, run = pathlib.Path(base_run), pathlib.Path(config.logging.output_dir)
   if not (base_run / CONFIG_NAME).is_file():
     raise FileNotFoundError(f"{base_run} holds no run to branch from (no {CONFIG_NAME})")
@@ -91,23 +93,20 @@ def branch(base_run, config):
         f"{base_run} shares its stages up to {shared[-1].name!r} with this config but kept "
         f"none of their ends ({stage_end_path(base_run, count - 1, shared[-1].name)}; a run "
         f"trained before runs kept them has none): train from scratch")
-  count = kept[-1] + 1  # the latest end the base kept
-  stage = shared[count - 1]
-  path = stage_end_path(base_run, count - 1, stage.name)
+  stage = shared[kept[-1]]  # the latest shared end the base kept
+  path = stage_end_path(base_run, kept[-1], stage.name)
   state = load_checkpoint(path)
   if state["frames"] != stage.end:
     raise ValueError(f"{path} holds frame {state['frames']}, not the end of {stage.name!r} "
                      f"({stage.end})")
-  with (base_run / "progress.csv").open(newline="") as handle:
-    reader = csv.DictReader(handle)
-    columns = reader.fieldnames
-    rows = [row for row in reader if int(row["iteration"]) <= state["iteration"]]
+  rows = [row for row in read_progress(base_run / "progress.csv")
+          if int(row["iteration"]) <= state["iteration"]]
   run.mkdir(parents=True, exist_ok=True)
   with (run / "progress.csv").open("w", newline="") as handle:
-    writer = csv.DictWriter(handle, fieldnames=columns)
+    writer = csv.DictWriter(handle, fieldnames=COLUMNS)
     writer.writeheader()
     writer.writerows(rows)
-  for index in kept[:kept.index(count - 1) + 1]:  # the ends up to there, as the base kept them
+  for index in kept:  # the ends up to there, as the base kept them
     save_checkpoint(stage_end_path(run, index, shared[index].name),
                     load_checkpoint(stage_end_path(base_run, index, shared[index].name)))
   save_checkpoint(run / "checkpoint.pt", state)

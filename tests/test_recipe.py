@@ -107,6 +107,10 @@ def test_a_seed_is_trained_once_and_resumed_where_it_stopped(tmp_path, monkeypat
   assert json.loads((run / "recipe.json").read_text())["frames"] == 800
   with pytest.raises(SystemExit):  # a reporting seed below 1000 is refused
     recipe.parse_args(["--eval-seed", "999"])
+  # A variant's table goes beside the recipe's, not over it.
+  assert recipe.parse_args([]).output == "docs/recipe"
+  assert recipe.parse_args(["--name", "armtall"]).output == "docs/recipe_armtall"
+  assert recipe.parse_args(["--name", "x", "--output", "elsewhere"]).output == "elsewhere"
 
 
 def test_a_variant_of_the_later_stages_branches_from_the_recipes_runs(tmp_path, monkeypatch):

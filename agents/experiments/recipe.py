@@ -358,7 +358,9 @@ def parse_args(argv=None):
   parser.add_argument("--eval-seed", type=int, default=1000)
   parser.add_argument("--workers", type=int, default=2)
   parser.add_argument("--ycb-root", default=None, help="also evaluate on the real YCB meshes")
-  parser.add_argument("--output", default="docs/recipe", help="where seeds.md/.csv/.png go")
+  parser.add_argument("--output", default=None,
+                      help="where seeds.md/.csv/.png go (docs/recipe, or docs/recipe_<name> for "
+                           "a variant)")
   parser.add_argument("--branch-from", default=None,
                       help="the runs to branch from: a root holding recipe_s<seed>/, or a folder "
                            "with {seed} (runs/recipe_armtall_s{seed}); each new seed starts at "
@@ -372,6 +374,8 @@ def parse_args(argv=None):
     parser.error("--trials must be at least 1")
   if args.eval_seed < 1000:
     parser.error("--eval-seed must be 1000 or more: seeds below are for selection")
+  if args.output is None:
+    args.output = "docs/recipe" if args.name is None else f"docs/recipe_{args.name}"
   return args
 
 

@@ -105,6 +105,10 @@ def test_a_seed_is_trained_once_and_resumed_where_it_stopped(tmp_path, monkeypat
   recipe.train_seed(3, args, progress=False)  # finished: nothing trains or selects again
   assert len(calls) == evaluated == 2 and (run / "best.pt").exists()
   assert json.loads((run / "recipe.json").read_text())["frames"] == 800
+  # Another config is not trained on in that run's folder: it needs its own name.
+  other = recipe.parse_args(["--root", str(tmp_path), *overrides, "ppo.epochs=1"])
+  with pytest.raises(ValueError, match="another config.*--name"):
+    recipe.train_seed(3, other, progress=False)
   with pytest.raises(SystemExit):  # a reporting seed below 1000 is refused
     recipe.parse_args(["--eval-seed", "999"])
   # A variant's table goes beside the recipe's, not over it.

@@ -84,14 +84,21 @@ def train_run(run, config_path, overrides, progress=True, branch_from=None):
   every 30 s while it trains, so that a machine that dies keeps them). A new
   run with ``branch_from`` (a run folder) starts at the end of the last stage
   the two share (:func:`agents.training.branching.branch`; recorded as
-  ``branched_from`` in recipe.json); a ValueError where they share none."""
-  from agents.training.branching import branch  # pylint: disable=import-outside-toplevel
+  ``branched_from`` in recipe.json); a ValueError where they share none, or
+  where ``run`` holds a run of another config."""
+  from agents.training.branching import (  # pylint: disable=import-outside-toplevel
+      branch, first_difference)
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
   from agents.training.loop import train  # pylint: disable=import-outside-toplevel
   run = pathlib.Path(run)
   config = load_config(config_path, [*overrides, f"logging.output_dir={run}",
                                      "logging.tensorboard=false"])
   fresh = not (run / "checkpoint.pt").exists()
+  if (run / "config.yaml").is_file():  # a run there already: only the same one goes on
+    differs = first_difference(load_config(run / "config.yaml"), config)
+    if differs is not None:
+      raise ValueError(f"{run} holds a run of another config (stage {differs!r} differs): "
+                       "give this one a --name, or another --root")
   run.mkdir(parents=True, exist_ok=True)
   record = _record(run)
   if fresh and branch_from is not None:

@@ -42,9 +42,9 @@ def stage_end_path(run, index, name):
   return pathlib.Path(run) / STAGES_FOLDER / f"{index:02d}_{safe}.pt"
 
 
-def _what_trains(stage):
+def _what_trains(stage, ignored=_IGNORED):
   settings = OmegaConf.to_container(stage.config)
-  for key in _IGNORED:
+  for key in ignored:
     settings.pop(key, None)
   settings["collector"].pop("total_frames", None)
   # A task kwarg written out at its default is the one left out.
@@ -65,6 +65,22 @@ def shared_stages(base_config, config):
       break
     count += 1
   return count
+
+
+def first_difference(base_config, config):
+  """The name of the first stage in which ``config`` trains or selects
+  otherwise than ``base_config`` (its end, or any field but ``logging`` and
+  ``collector.total_frames``; the last stage may end later: a run trained
+  on), or of the first stage one of them lacks; None where the two make the
+  same run."""
+  base, mine = stages(base_config), stages(config)
+  for index, (theirs, ours) in enumerate(zip(base, mine)):
+    (end_a, a), (end_b, b) = (_what_trains(s, ("logging",)) for s in (theirs, ours))
+    if a != b or (end_a != end_b and index < len(base) - 1):
+      return ours.name
+  if len(base) != len(mine):
+    return (mine[len(base)] if len(mine) > len(base) else base[len(mine)]).name
+  return None
 
 
 def branch(base_run, config):

@@ -27,13 +27,16 @@ def test_the_default_config_is_the_recipe_in_stages():
       ("contact", 480000), ("floating", 4800000), ("arm", 7000000), ("final", 9400000)]
   assert [task_kwargs_of(stage)["mount"] for stage in recipe] == ["floating"] * 2 + ["arm"] * 2
   assert [task_kwargs_of(stage)["reward_weights"]["obj_vel"] for stage in recipe] == [
-      -2.0, -10.0, -10.0, -30.0]
+      -2.0, -10.0, -10.0, -60.0]
   assert [stage.config.ppo.lr for stage in recipe] == [3.0e-4] * 2 + [1.0e-4] * 2
   assert [stage.config.selection.every for stage in recipe] == [0, 0, 0, 100]
   mix = ["cube"] * 4 + ["cylinder", "can", "mustard_bottle", "wood_block"]
-  # The mix and the wrist's yaw stop on the floating mount, the cube alone on the arm.
-  assert [stage.config.env.props and list(stage.config.env.props) for stage in recipe] == [
-      mix, mix, None, None]
+  tall = ["cube"] * 6 + ["mustard_bottle", "wood_block"]
+  # The mix and the wrist's yaw stop on the floating mount, the cube and the
+  # tall two on the arm; the randomised world in the final stage alone.
+  assert [list(stage.config.env.props) for stage in recipe] == [mix, mix, tall, tall]
+  assert [task_kwargs_of(stage)["randomization"] is None for stage in recipe] == [
+      True, True, True, False]
   assert [task_kwargs_of(stage).get("floating_yaw_range") for stage in recipe] == [
       list(WRIST_YAW_RANGE)] * 2 + [None] * 2
   for stage in recipe:  # a stage changes its own keys only
@@ -127,7 +130,7 @@ def test_each_stage_trains_with_its_own_reward_weights(tmp_path):
         progress=False)
   rows = _rows(tmp_path)
   assert [int(row["frames"]) for row in rows] == [400, 800]
-  for row, obj_vel in zip(rows, (-2.0, -30.0)):
+  for row, obj_vel in zip(rows, (-2.0, -60.0)):
     terms = np.array([float(row[f"term_{name}"]) for name in TERM_NAMES])
     weights = RewardWeights.from_mapping({"obj_vel": obj_vel}).as_array()
     np.testing.assert_allclose(float(row["episode_return"]), weights @ terms, rtol=1e-4)

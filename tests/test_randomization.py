@@ -290,7 +290,12 @@ def test_randomised_worlds_match_composer_bit_for_bit():
 def test_a_training_config_sets_them_in_its_task_kwargs():
   from omegaconf import OmegaConf  # pylint: disable=import-outside-toplevel
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
-  config = load_config(overrides=["env.task_kwargs.randomization={object_mass: [0.5, 2.0]}",
+  # The recipe's own factors merge with an override's; null clears them first.
+  merged = load_config(overrides=["env.task_kwargs.randomization={object_mass: [0.5, 1.5]}"])
+  assert set(merged.env.task_kwargs.randomization) == set(FACTORS)
+  assert list(merged.env.task_kwargs.randomization.object_mass) == [0.5, 1.5]
+  config = load_config(overrides=["env.task_kwargs.randomization=null",
+                                  "env.task_kwargs.randomization={object_mass: [0.5, 2.0]}",
                                   "env.task_kwargs.mount=floating"])
   task_kwargs = OmegaConf.to_container(config.env.task_kwargs)
   env = _reset(suite.load("grasp", config.env.task, seed=0, task_kwargs=task_kwargs))
@@ -298,24 +303,27 @@ def test_a_training_config_sets_them_in_its_task_kwargs():
   assert 0.5 <= env.task.randomization.values["object_mass"] <= 2.0
 
 
-def test_the_randomised_recipe_draws_every_factor_in_every_stage():
+def test_the_recipe_draws_every_factor_in_its_final_stage_alone():
   from omegaconf import OmegaConf  # pylint: disable=import-outside-toplevel
   from agents.training.config import DEFAULT_CONFIG, load_config  # pylint: disable=import-outside-toplevel
   from agents.training.curriculum import stages  # pylint: disable=import-outside-toplevel
-  config = load_config(DEFAULT_CONFIG.with_name("ppo_grasp_randomised.yaml"))
+  config = load_config()
   ranges = OmegaConf.to_container(config.env.task_kwargs.randomization)
   assert set(ranges) == set(FACTORS)
-  mounts = set()
-  for stage in stages(config):
-    task_kwargs = OmegaConf.to_container(stage.config.env.task_kwargs)
-    assert task_kwargs["randomization"] == ranges, stage.name
-    mounts.add(task_kwargs["mount"])
-  assert mounts == {"floating", "arm"}
-  # The recipe's own settings stay (the stages' mounts and weights, the lift).
-  plain = load_config()
-  assert [(s.name, s.end) for s in stages(config)] == [(s.name, s.end) for s in stages(plain)]
+  drawn = {stage.name: OmegaConf.to_container(stage.config.env.task_kwargs)["randomization"]
+           for stage in stages(config)}
+  assert drawn == {"contact": None, "floating": None, "arm": None, "final": ranges}
+  final = OmegaConf.to_container(stages(config)[-1].config.env.task_kwargs)
   env = _reset(suite.load("grasp", config.env.task, seed=0,
-                          task_kwargs=dict(task_kwargs, prop="mustard_bottle")))
+                          task_kwargs=dict(final, prop="mustard_bottle")))
   values = env.task.randomization.values
   for name, (low, high) in ranges.items():
     assert low <= values[name] <= high, name
+  # The same recipe in the paper's world throughout: no stage draws, the
+  # stages and everything else as the recipe's.
+  plain = load_config(DEFAULT_CONFIG.with_name("ppo_grasp_unrandomised.yaml"))
+  assert all(OmegaConf.to_container(stage.config.env.task_kwargs)["randomization"] is None
+             for stage in stages(plain))
+  assert [(s.name, s.end) for s in stages(plain)] == [(s.name, s.end) for s in stages(config)]
+  plain.env.task_kwargs.randomization = config.env.task_kwargs.randomization
+  assert ({key for key in config if plain[key] != config[key]} == {"logging"})

@@ -64,7 +64,7 @@ def test_best_pt_follows_the_best_evaluation_and_survives_a_resume(tmp_path):
   assert resumed.best == (1.0, 0.8, 20)
   # Equal lifts whose mean the table rounds (5.6 / 6 read back as 0.9333) tie:
   # the slower one does not win on the rounding (iterations 1900 and 2000 of
-  # runs/recipe_s0).
+  # runs/recipe_cubearm_s0).
   (tmp_path / "rounded").mkdir()
 
   def spread(lifts, recovery):

@@ -26,27 +26,27 @@ def test_the_shipped_policy_lifts_the_cube_on_static_in_9_of_10_trials():
   assert sum(lifted) >= 9, lifted
 
 
-def test_the_shipped_checkpoint_is_the_recipes_choice_on_seed_1():
-  # `python -m agents.experiments.recipe --seeds 1` makes it again: the
-  # default config from scratch on seed 1, its in-run selection's best.pt.
-  assert SHIPPED_CHECKPOINT.read_bytes() == (REPOSITORY / "runs/recipe_s1/best.pt").read_bytes()
+def test_the_shipped_checkpoint_is_the_recipes_choice_on_seed_0():
+  # `python -m agents.experiments.recipe --seeds 0` makes it again: the
+  # default config from scratch on seed 0, its in-run selection's best.pt.
+  assert SHIPPED_CHECKPOINT.read_bytes() == (REPOSITORY / "runs/recipe_s0/best.pt").read_bytes()
   shipped = load_checkpoint(SHIPPED_CHECKPOINT)
-  assert (shipped["iteration"], shipped["frames"]) == (2000, 8_000_000)
+  assert (shipped["iteration"], shipped["frames"]) == (2300, 9_200_000)
   trained, default = shipped["config"], load_config()
-  assert trained["init_from"] is None and trained["seed"] == 1
+  assert trained["init_from"] is None and trained["seed"] == 0
   # Every field but the seed and where it logged is the default recipe's.
-  assert ({key for key in default if trained[key] != default[key]} == {"seed", "logging"})
+  assert {key for key in default if trained[key] != default[key]} - {"seed"} == {"logging"}
   with pytest.raises(FileNotFoundError):
     TrainedPolicy(SHIPPED_CHECKPOINT.with_name("missing.pt"))
 
 
 # Lift rates the shipped policy keeps on 20 fresh trials a row, far enough
-# under what it achieves on seeds 1000-1099 (100, 100, 85, 85, 100, 100 %,
+# under what it achieves on seeds 1000-1099 (100, 97, 73, 100, 97, 97 %,
 # README: at least 2.5 standard deviations of 20 trials) that neither a CPU's
 # round-off nor the draw of seeds crosses them.
 LONG_TRIALS = 20
-LIFT_FLOORS = {"static": 0.85, "dynamic_5n": 0.85, "dynamic_8n": 0.6,
-               "close_finger_regrasp": 0.6, "shallow_regrasp": 0.85, "dynamic_regrasp": 0.85}
+LIFT_FLOORS = {"static": 0.85, "dynamic_5n": 0.85, "dynamic_8n": 0.45,
+               "close_finger_regrasp": 0.85, "shallow_regrasp": 0.85, "dynamic_regrasp": 0.85}
 
 
 @pytest.mark.long

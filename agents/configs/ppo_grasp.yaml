@@ -3,22 +3,30 @@
 # docs/training.md, "The recipe"). On the floating mount a mix of objects
 # (half the worlds hold the cube, one in eight each of the four YCB
 # stand-ins) and a yaw stop where the Panda's wrist would stop the hand;
-# on the arm the cube alone:
+# on the arm three quarters the cube, one in eight each the mustard bottle
+# and the wood block; the last stage in a randomised world:
 #   contact    0-0.48 M frames   floating mount, the mix, lr 3e-4, p_objVel -2 (the paper's)
 #   floating   to 4.8 M          floating mount, the mix, lr 3e-4, p_objVel -10
-#   arm        to 7.0 M          the arm, the cube, lr 1e-4, p_objVel -10
-#   final      to 9.4 M          p_objVel -30 (the fields below, which every stage
-#                                starts from); choosing among snapshots
+#   arm        to 7.0 M          the arm, the tall two, lr 1e-4, p_objVel -10
+#   final      to 9.4 M          p_objVel -60, every factor of the world drawn each
+#                                episode (the fields below, which every stage starts
+#                                from); choosing among snapshots
 # Every episode goes on into the lift and a 5 s hold. From 7.0 M frames on the
 # run evaluates its policy every 100 iterations on selection seeds 500-519
-# (the six rows and the four stand-ins) and keeps the best as best.pt
-# (selection.csv beside progress.csv). Trained on the cube alone the recipe
-# lost the tall objects (runs/recipe_cube_s0: wood block 4 %, mustard bottle
-# 15 %); with the mix in every stage it lost Table I (runs/recipe_mixed_s0);
-# without the stop, or with a stop that only held the hand, the arm's wrist
-# limit ended the trials (runs/recipe_floatmix_s0, runs/recipe_floatyaw_s0).
-# ppo_grasp_paper.yaml is the paper's literal set-up. Every field can be
-# overridden from the command line, e.g.
+# (the six rows and the four stand-ins, in the paper's world) and keeps the
+# best as best.pt (selection.csv beside progress.csv). What each choice
+# mended, and on which seeds (docs/training.md, "Across seeds"; docs/log.md):
+# the cube alone on the arm lost the tall objects (runs/recipe_cube_s0:
+# wood block 4 %, mustard bottle 15 %); with the mix in every stage it lost
+# Table I (runs/recipe_mixed_s0); without the stop, or with a stop that only
+# held the hand, the arm's wrist limit ended the trials (runs/recipe_floatmix_s0,
+# runs/recipe_floatyaw_s0); with the cube alone on the arm the wood block
+# stayed at 69-91 % (runs/recipe_s0..s3); p_objVel -60 slowed a held bottle
+# that the hand pulled out of the workspace (runs/recipe_armtall_ov60_s0);
+# the randomised last stage lifted the YCB mustard mesh (55 -> 96 %,
+# runs/recipe_armtall_ov60_rand_s0). ppo_grasp_unrandomised.yaml is this
+# recipe in the paper's world throughout; ppo_grasp_paper.yaml the paper's
+# literal set-up. Every field can be overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
@@ -34,31 +42,48 @@ env:
     lift_probability: 1.0   # share of episodes that go on into the lift (paper: 0)
     train_hold_steps: 250   # 5 s of hold after the 1 s lift
     reward_weights:
-      obj_vel: -30.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
+      obj_vel: -60.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
+    # The last stage's world, drawn each episode (graspsuite/tasks/randomization.py;
+    # docs/tasks.md, "Domain randomisation"); the earlier stages set null.
+    # The ranges cover the robustness bar of docs/robustness.md and stay
+    # inside its sweep's.
+    randomization:
+      object_mass: [0.5, 2.0]         # x the prop's mass
+      object_size: [0.85, 1.15]       # x its lengths, same mass (primitive props)
+      friction: [0.4, 2.0]            # x every geom's coefficients
+      finger_torque: [0.8, 1.0]       # x the 2 N m finger motors
+      push_force: [0.75, 1.5]         # x the scenario's pushes
+      key_point_noise: [0.0, 0.06]    # sigma, m (the paper's 0.02)
+      visible_key_points: [9, 13]     # of 27 (the paper's 13)
+      action_latency: [0, 2]          # control steps of 20 ms
+      observation_latency: [0, 2]
   # The training distribution's objects: prop names cycled over all workers'
   # worlds (world j gets props[j % len]); null: every world has task_kwargs.prop.
-  # The floating stages set the mix.
-  props: null
+  # The floating stages set their own mix.
+  props: [cube, cube, cube, cube, cube, cube, mustard_bottle, wood_block]
 
 # The stages before the last (which is the config itself). Contact first:
 # p_objVel at the paper's -2 until the hand has learned to touch the cube;
 # with -10 from the start two of four seeds never touched it in 960 k frames,
 # with this stage all four lifted (docs/log.md, "How much the seed matters").
 # The object speed then dearer: -30 halved the recovery times and taught the
-# hand to settle on a tipped bottle (docs/log.md). A fine-tune (init_from)
-# sets curriculum=[]. The floating stages' yaw stop (+-2.5 rad, the wrist's:
+# hand to settle on a tipped bottle, -60 in the last stage slows a held one
+# (docs/log.md). A fine-tune (init_from) sets curriculum=[]. The floating stages' yaw stop (+-2.5 rad, the wrist's:
 # graspsuite.entities.floating_mount.WRIST_YAW_RANGE) ends an episode as the
 # wrist's limit does on the arm.
 curriculum:
   - {until_frames: 480000, name: contact, task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0},
-                                                         floating_yaw_range: [-2.5, 2.5]},
+                                                         floating_yaw_range: [-2.5, 2.5],
+                                                         randomization: null},
      ppo: {lr: 3.0e-4}, selection: {every: 0},
      env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
   - {until_frames: 4800000, name: floating, task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0},
-                                                           floating_yaw_range: [-2.5, 2.5]},
+                                                           floating_yaw_range: [-2.5, 2.5],
+                                                           randomization: null},
      ppo: {lr: 3.0e-4}, selection: {every: 0},
      env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
-  - {until_frames: 7000000, name: arm, task_kwargs: {reward_weights: {obj_vel: -10.0}},
+  - {until_frames: 7000000, name: arm, task_kwargs: {reward_weights: {obj_vel: -10.0},
+                                                      randomization: null},
      selection: {every: 0}}
 
 collector:

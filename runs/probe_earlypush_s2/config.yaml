@@ -1,6 +1,6 @@
 seed: 2
 torch_threads: 1
-init_from: runs/recipe_s2/best.pt
+init_from: runs/recipe_cubearm_s2/best.pt
 env:
   task: train
   backend: batched

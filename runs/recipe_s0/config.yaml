@@ -11,8 +11,44 @@ env:
     lift_probability: 1.0
     train_hold_steps: 250
     reward_weights:
-      obj_vel: -30.0
-  props: null
+      obj_vel: -60
+    randomization:
+      object_mass:
+      - 0.5
+      - 2.0
+      object_size:
+      - 0.85
+      - 1.15
+      friction:
+      - 0.4
+      - 2.0
+      finger_torque:
+      - 0.8
+      - 1.0
+      push_force:
+      - 0.75
+      - 1.5
+      key_point_noise:
+      - 0.0
+      - 0.06
+      visible_key_points:
+      - 9
+      - 13
+      action_latency:
+      - 0
+      - 2
+      observation_latency:
+      - 0
+      - 2
+  props:
+  - cube
+  - cube
+  - cube
+  - cube
+  - cube
+  - cube
+  - mustard_bottle
+  - wood_block
 curriculum:
 - until_frames: 480000
   name: contact
@@ -23,6 +59,7 @@ curriculum:
     floating_yaw_range:
     - -2.5
     - 2.5
+    randomization: null
   ppo:
     lr: 0.0003
   selection:
@@ -46,6 +83,7 @@ curriculum:
     floating_yaw_range:
     - -2.5
     - 2.5
+    randomization: null
   ppo:
     lr: 0.0003
   selection:
@@ -65,6 +103,7 @@ curriculum:
   task_kwargs:
     reward_weights:
       obj_vel: -10.0
+    randomization: null
   selection:
     every: 0
 collector:
@@ -116,5 +155,5 @@ selection:
 logging:
   output_dir: runs/recipe_s0
   checkpoint_every: 5
-  snapshot_every: 100
+  snapshot_every: 0
   tensorboard: false

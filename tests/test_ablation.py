@@ -25,7 +25,7 @@ def test_every_variant_is_the_recipe_scaled_to_the_budget_with_one_removal():
   no_topology = _stages("no_topology")
   assert all(task_kwargs_of(s)["reward_weights"]["topology"] == 0.0 for s in no_topology)
   assert [task_kwargs_of(s)["reward_weights"]["obj_vel"] for s in no_topology] == [
-      -2.0, -10.0, -10.0, -30.0]  # the rest is the recipe's
+      -2.0, -10.0, -10.0, -60.0]  # the rest is the recipe's
   assert all(task_kwargs_of(s)["beta"] == 1.0 for s in _stages("no_initial_states"))
   assert all("beta" not in task_kwargs_of(s) or task_kwargs_of(s)["beta"] != 1.0 for s in full)
   with pytest.raises(ValueError, match="unknown variant"):

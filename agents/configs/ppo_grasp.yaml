@@ -21,10 +21,10 @@
 # Table I (runs/recipe_mixed_s0); without the stop, or with a stop that only
 # held the hand, the arm's wrist limit ended the trials (runs/recipe_floatmix_s0,
 # runs/recipe_floatyaw_s0); with the cube alone on the arm the wood block
-# stayed at 69-91 % (runs/recipe_s0..s3); p_objVel -60 slowed a held bottle
-# that the hand pulled out of the workspace (runs/recipe_armtall_ov60_s0);
+# stayed at 69-91 % (runs/recipe_cubearm_s0..s3); p_objVel -60 slowed a held bottle
+# that the hand pulled out of the workspace (runs/recipe_unrandomised_s0);
 # the randomised last stage lifted the YCB mustard mesh (55 -> 96 %,
-# runs/recipe_armtall_ov60_rand_s0). ppo_grasp_unrandomised.yaml is this
+# runs/recipe_s0). ppo_grasp_unrandomised.yaml is this
 # recipe in the paper's world throughout; ppo_grasp_paper.yaml the paper's
 # literal set-up. Every field can be overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try

@@ -24,9 +24,9 @@
 # stayed at 69-91 % (runs/recipe_cubearm_s0..s3); p_objVel -60 slowed a held bottle
 # that the hand pulled out of the workspace (runs/recipe_unrandomised_s0);
 # the randomised last stage lifted the YCB mustard mesh (55 -> 96 %,
-# runs/recipe_s0). ppo_grasp_unrandomised.yaml is this
-# recipe in the paper's world throughout; ppo_grasp_paper.yaml the paper's
-# literal set-up. Every field can be overridden from the command line, e.g.
+# runs/recipe_s0). ppo_grasp_unrandomised.yaml is this recipe in the paper's
+# world throughout; ppo_grasp_paper.yaml the paper's literal set-up. Every
+# field can be overridden from the command line, e.g.
 #   python -m agents.train collector.total_frames=200000 logging.output_dir=outputs/try
 seed: 0
 torch_threads: 1            # per process; collector workers use one each
@@ -68,7 +68,8 @@ env:
 # with this stage all four lifted (docs/log.md, "How much the seed matters").
 # The object speed then dearer: -30 halved the recovery times and taught the
 # hand to settle on a tipped bottle, -60 in the last stage slows a held one
-# (docs/log.md). A fine-tune (init_from) sets curriculum=[]. The floating stages' yaw stop (+-2.5 rad, the wrist's:
+# (docs/log.md). A fine-tune (init_from) sets curriculum=[]. The floating
+# stages' yaw stop (+-2.5 rad, the wrist's:
 # graspsuite.entities.floating_mount.WRIST_YAW_RANGE) ends an episode as the
 # wrist's limit does on the arm.
 curriculum:

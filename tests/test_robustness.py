@@ -48,3 +48,27 @@ def test_bad_arguments_exit_2_with_the_reason(argv, message, capsys):
   with pytest.raises(SystemExit) as exit_info:
     robustness.parse_args(argv)
   assert exit_info.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_mass_friction_and_noise_move_together_through_the_middle_of_their_ranges():
+  assert robustness.randomization_at("object_mass", 1.5) == {"object_mass": [1.5, 1.5]}
+  middle = robustness.randomization_at("mass_friction_noise", 0.5)
+  assert middle == {"object_mass": [1.25, 1.25], "friction": [pytest.approx(1.2)] * 2,
+                    "key_point_noise": [0.03, 0.03]}
+  assert robustness.randomization_at("mass_friction_noise", 1.0) == {
+      "object_mass": [2.0, 2.0], "friction": [pytest.approx(0.4)] * 2,
+      "key_point_noise": [0.06, 0.06]}
+
+
+def test_the_figure_wraps_into_rows_of_panels(tmp_path):
+  path = tmp_path / "robustness.csv"
+  rows = [{"policy": "shipped", "factor": factor, "value": value, "row": row, "trials": 1,
+           "seed": 1000, "lift": 1.0} for factor, values in robustness.SWEEP.items()
+          for value in values[:2] for row in robustness.ROWS]
+  robustness._append(path, rows)  # pylint: disable=protected-access
+  robustness.plot(path, tmp_path / "robustness.png")
+  from PIL import Image  # pylint: disable=import-outside-toplevel
+  width, height = Image.open(tmp_path / "robustness.png").size
+  lines = -(-len(robustness.SWEEP) // robustness.PANELS_A_ROW)
+  assert lines == 2 and width == pytest.approx(3.6 * 5 * 110, rel=0.02)
+  assert height == pytest.approx(3.2 * lines * 110, rel=0.02)

@@ -13,6 +13,10 @@ line a policy, factor, value and row) and ``robustness.png`` (a panel a
 factor: lift rate against the value, a line a policy and row) to
 ``--output``. A point already in the CSV is not run again, so a killed sweep
 goes on where it stopped.
+
+One more line of the sweep moves mass, friction and key-point noise together
+(``mass_friction_noise``, :data:`TOGETHER`), through the middle of the
+ranges the robustness bar names to their hardest corner.
 """
 
 from __future__ import annotations
@@ -37,18 +41,28 @@ SWEEP = {
   "action_latency": (0, 1, 2, 3),
   "observation_latency": (0, 1, 2, 3),
   "object_size": (0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3),
+  "mass_friction_noise": (0.0, 0.25, 0.5, 0.75, 1.0),
 }
+# The factors that move together along "mass_friction_noise", each from its
+# value at t = 0 to its value at t = 1: from the light, grippy, noiseless
+# corner of the ranges the robustness bar names (mass x0.5-2, friction
+# x0.4-2, sigma 0-6 cm) to the heavy, slippery, noisy one; t = 0.5 is the
+# middle of every range at once (x1.25, x1.2, 0.03 m).
+TOGETHER = {"object_mass": (0.5, 2.0), "friction": (2.0, 0.4), "key_point_noise": (0.0, 0.06)}
 # What the x axis reads for each factor.
 UNITS = {"object_mass": "× 0.926 kg", "friction": "× nominal", "key_point_noise": "σ [m]",
          "finger_torque": "× 2 N·m", "push_force": "× nominal (the move-out push)",
          "visible_key_points": "visible key points of 27",
          "action_latency": "control steps of 20 ms",
          "observation_latency": "control steps of 20 ms",
-         "object_size": "× nominal lengths"}
-# Each factor's value in the unvaried task (the figure marks it).
+         "object_size": "× nominal lengths",
+         "mass_friction_noise": "t: mass ×0.5→2, friction ×2→0.4, σ 0→6 cm"}
+# The value the figure marks in each panel: the unvaried task's (1 where not
+# listed), the middle of the ranges for the factors moved together.
 NOMINAL = {"key_point_noise": 0.02, "visible_key_points": 13, "action_latency": 0,
-           "observation_latency": 0}
+           "observation_latency": 0, "mass_friction_noise": 0.5}
 ROWS = ("static", "dynamic_regrasp")
+PANELS_A_ROW = 5  # the figure wraps after this many factors
 FIELDS = ("policy", "factor", "value", "row", "trials", "seed", "lift")
 
 
@@ -59,6 +73,14 @@ def read_points(path):
   with path.open() as stream:
     return {(r["policy"], r["factor"], float(r["value"]), r["row"]): r
             for r in csv.DictReader(stream)}
+
+
+def randomization_at(factor, value):
+  """The task's ``randomization`` kwarg that fixes ``factor`` at ``value``."""
+  if factor == "mass_friction_noise":
+    return {name: [start + value * (end - start)] * 2
+            for name, (start, end) in TOGETHER.items()}
+  return {factor: [value, value]}
 
 
 def _append(path, rows):
@@ -84,7 +106,7 @@ def sweep(policies, factors, trials, seed, output, workers=2, mount="arm", progr
         if all((label, factor, float(value), row) in done for row in ROWS):
           continue
         task_kwargs = {"mount": mount, "test": "lift",
-                       "randomization": {factor: [value, value]}}
+                       "randomization": randomization_at(factor, value)}
         with tempfile.TemporaryDirectory() as scratch:
           summary = evaluate(kind, checkpoint, trials, seed, workers, ROWS,
                              task_kwargs=task_kwargs, output=scratch, plot=False,
@@ -106,9 +128,12 @@ def plot(csv_path, figure_path):
   import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
   points = list(read_points(csv_path).values())
   factors = [f for f in SWEEP if any(p["factor"] == f for p in points)]
-  figure, axes = plt.subplots(1, len(factors), figsize=(3.6 * len(factors), 3.2),
+  columns = min(len(factors), PANELS_A_ROW)
+  lines = -(-len(factors) // columns)
+  figure, axes = plt.subplots(lines, columns, figsize=(3.6 * columns, 3.2 * lines),
                               squeeze=False)
-  for axis, factor in zip(axes[0], factors):
+  panels = axes.ravel()
+  for axis, factor in zip(panels, factors):
     for label in dict.fromkeys(p["policy"] for p in points):
       for row, style in zip(ROWS, ("-", "--")):
         line = sorted((float(p["value"]), float(p["lift"])) for p in points
@@ -118,10 +143,13 @@ def plot(csv_path, figure_path):
                     label=f"{label}, {row.replace('_', ' ')}")
     axis.axvline(NOMINAL.get(factor, 1.0), color="0.7", linewidth=0.8)
     axis.set_title(factor.replace("_", " "))
-    axis.set_xlabel(UNITS[factor])
+    axis.set_xlabel(UNITS[factor], fontsize=8 if len(UNITS[factor]) > 30 else None)
     axis.set_ylim(-0.03, 1.03)
-  axes[0][0].set_ylabel("lift rate")
-  axes[0][-1].legend(fontsize=7, loc="lower left")
+  for axis in panels[len(factors):]:
+    axis.set_visible(False)
+  for axis in axes[:, 0]:
+    axis.set_ylabel("lift rate")
+  panels[len(factors) - 1].legend(fontsize=7, loc="lower left")
   figure.tight_layout()
   figure.savefig(figure_path, dpi=110)
   plt.close(figure)

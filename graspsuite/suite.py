@@ -38,7 +38,7 @@ TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view",
                "beta", "contact_count", "lift_probability", "train_hold_steps",
                "test_hand_motion", "push_time", "train_push_at_start", "stable_speed_frame",
                "stable_break_steps", "breakaway", "privileged_observables", "randomization",
-               "floating_yaw_range")
+               "floating_yaw_range", "object_workspace")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

@@ -247,6 +247,29 @@ def test_without_factors_nothing_is_drawn():
       np.testing.assert_array_equal(a[key], b[key])
 
 
+def test_a_fixed_factor_draws_nothing_so_a_seeded_trial_keeps_its_placement():
+  fixed = {"object_mass": [1.5, 1.5], "visible_key_points": [9, 9], "action_latency": [2, 2]}
+  plain = suite.load("grasp", "dynamic_8n", seed=4, task_kwargs=dict(
+      FLOATING, privileged_observables=True))
+  varied = suite.load("grasp", "dynamic_8n", seed=4, task_kwargs=dict(
+      FLOATING, privileged_observables=True, randomization=fixed))
+  random_state = np.random.RandomState(3)
+  before = random_state.get_state()[1].copy()
+  assert varied.task.randomization.apply(varied.physics, random_state) == {
+      "object_mass": 1.5, "visible_key_points": 9, "action_latency": 2}
+  np.testing.assert_array_equal(random_state.get_state()[1], before)
+  # A trial seeded alike (as the evaluation seeds each) starts alike, with a
+  # heavier cube; later episodes part as the fewer visible points draw less noise.
+  for seed in (4, 5):
+    plain.random_state.seed(seed)
+    varied.random_state.seed(seed)
+    a, b = plain.reset().observation, varied.reset().observation
+    np.testing.assert_array_equal(a["privileged/object_position"],
+                                  b["privileged/object_position"])
+    assert varied.physics.bind(varied.task.prop.root_body).mass == pytest.approx(
+        1.5 * props.CUBE.mass)
+
+
 def test_a_composer_distribution_may_stand_for_a_range():
   env = _reset(_env(object_mass=distributions.LogNormal(0.0, 0.3, single_sample=True)))
   assert 0.2 < env.task.randomization.values["object_mass"] < 5.0

@@ -321,6 +321,33 @@ def test_grasp_poses_over_the_object_workspace_are_reachable():
       assert result.reached and not result.limit_reached, (x, y)
 
 
+def test_object_workspace_places_the_object_and_keeps_the_seeds_other_draws():
+  def start(**task_kwargs):
+    env = suite.load("grasp", "dynamic_8n", seed=3,
+                     task_kwargs={"mount": "floating", "privileged_observables": True,
+                                  **task_kwargs})
+    timestep = env.reset()
+    observation = timestep.observation
+    return (np.array(observation["privileged/object_position"]).ravel(),
+            np.array(observation["privileged/object_orientation"]).ravel(), env.task)
+  default, default_quat, _ = start()
+  x_range, y_range = initial_states.OBJECT_WORKSPACE
+  assert x_range[0] <= default[0] <= x_range[1] and y_range[0] <= default[1] <= y_range[1]
+  fixed, fixed_quat, task = start(object_workspace=((0.8, 0.8), (-0.3, -0.3)))
+  np.testing.assert_allclose(fixed[:2], (0.8, -0.3), atol=1e-9)
+  assert fixed[2] == pytest.approx(default[2])
+  np.testing.assert_allclose(fixed_quat, default_quat, atol=1e-12)  # the yaw draw is the same
+  task.object_workspace = ((0.3, 0.4), (0.0, 0.1))
+  assert task.object_workspace == ((0.3, 0.4), (0.0, 0.1))
+
+
+@pytest.mark.parametrize("area", [((0.8, 0.7), (0.0, 0.0)), ((0.2, 0.3), (0.0, 0.0)),
+                                  ((0.5, 0.6), (0.0, 0.5)), (0.5, 0.6), "far"])
+def test_an_object_workspace_outside_the_bounds_or_malformed_is_refused(area):
+  with pytest.raises(ValueError, match="object_workspace"):
+    suite.load("grasp", "static", task_kwargs={"mount": "floating", "object_workspace": area})
+
+
 def _push(env, speed, steps=8):
   """Moves the hand along the palm normal; (n_con, n_c) and reward terms per step."""
   counts, terms = [], []

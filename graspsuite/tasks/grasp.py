@@ -132,6 +132,22 @@ def _test_phases(test):
                  ("shake_15", HOLD_STEPS, 15.0)]
 
 
+def _object_workspace(area):
+  """``area`` (or the default) as ((x_low, x_high), (y_low, y_high)), checked."""
+  if area is None:
+    return initial_states.OBJECT_WORKSPACE
+  try:
+    (x_low, x_high), (y_low, y_high) = ((float(a), float(b)) for a, b in area)
+  except (TypeError, ValueError):
+    raise ValueError(f"object_workspace must be ((x_low, x_high), (y_low, y_high)), "
+                     f"got {area!r}") from None
+  if not (OBJECT_BOUNDS_X[0] <= x_low <= x_high <= OBJECT_BOUNDS_X[1]
+          and OBJECT_BOUNDS_Y[0] <= y_low <= y_high <= OBJECT_BOUNDS_Y[1]):
+    raise ValueError(f"object_workspace must be ordered ranges inside the object's bounds "
+                     f"x {OBJECT_BOUNDS_X}, y {OBJECT_BOUNDS_Y}, got {area!r}")
+  return (x_low, x_high), (y_low, y_high)
+
+
 class GraspTask(GraspWorld):
   """Reach, grasp and re-grasp with the paper's six-term reward.
 
@@ -166,6 +182,10 @@ class GraspTask(GraspWorld):
     randomization: factors of the world drawn every episode, a mapping of
       factor to ``[low, high]`` or a distribution, or a
       :class:`~graspsuite.tasks.randomization.Randomization` (default: none).
+    object_workspace: ``((x_low, x_high), (y_low, y_high))``, m: where the
+      random placement stands the object (default
+      :data:`~graspsuite.tasks.initial_states.OBJECT_WORKSPACE`); inside
+      :data:`OBJECT_BOUNDS`. A range of one value fixes that coordinate.
     **world_kwargs: mount, prop, ycb_root, breakaway, privileged_observables,
       floating_yaw_range.
   """
@@ -175,7 +195,8 @@ class GraspTask(GraspWorld):
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
                train_push_at_start: float = 0.0, stable_speed_frame: str = "hand",
-               stable_break_steps: int = STABLE_BREAK_STEPS, randomization=None, **world_kwargs):
+               stable_break_steps: int = STABLE_BREAK_STEPS, randomization=None,
+               object_workspace=None, **world_kwargs):
     if isinstance(scenario, str):
       if scenario not in scenarios.SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(scenarios.SCENARIOS)}")
@@ -206,6 +227,7 @@ class GraspTask(GraspWorld):
       raise ValueError(f"train_hold_steps must be at least 1, got {train_hold_steps}")
     if lift_probability > 0 and test != scenarios.TEST_NONE:
       raise ValueError("lift_probability is for training episodes; it needs test='none'")
+    self._object_workspace = _object_workspace(object_workspace)
     super().__init__(**world_kwargs)
     self._scenario = scenario
     self._test = test
@@ -321,6 +343,16 @@ class GraspTask(GraspWorld):
   @property
   def scenario(self):
     return self._scenario
+
+  @property
+  def object_workspace(self):
+    """((x_low, x_high), (y_low, y_high)): where the random placement stands
+    the object; settable between episodes (checked as the task kwarg)."""
+    return self._object_workspace
+
+  @object_workspace.setter
+  def object_workspace(self, area):
+    self._object_workspace = _object_workspace(area)
 
   @property
   def test(self):

@@ -1,8 +1,8 @@
 """Initial states: random placement and the paper's two special states.
 
-* random: the object stands anywhere in :data:`OBJECT_WORKSPACE_X` x
-  :data:`OBJECT_WORKSPACE_Y` with a random yaw; the hand waits at home with its
-  fingers open.
+* random: the object stands anywhere in the task's ``object_workspace``
+  (default :data:`OBJECT_WORKSPACE`) with a random yaw; the hand waits at home
+  with its fingers open.
 * close_finger ("potential collision"): the fingers are closed and the object
   stands just in front of them, so opening them would hit it unless the hand
   moves back first.
@@ -22,6 +22,7 @@ from dm_control import composer
 # pose (tests/test_tasks.py checks the grasp poses are reachable).
 OBJECT_WORKSPACE_X = (0.50, 0.68)
 OBJECT_WORKSPACE_Y = (-0.18, 0.18)
+OBJECT_WORKSPACE = (OBJECT_WORKSPACE_X, OBJECT_WORKSPACE_Y)
 OBJECT_YAW_RANGE = (-np.pi / 4, np.pi / 4)
 # Where the hand starts in random placements: 14 cm or more from any object.
 HOME_PALM_XY = (0.36, 0.0)
@@ -41,8 +42,8 @@ _MAX_CLEARANCE_STEPS = 15
 def place_random(task, physics, random_state):
   task.hand.set_finger_angles(physics, np.zeros(3))
   task.place_hand(physics, HOME_PALM_XY, HOME_YAW)
-  task.place_prop(physics, (random_state.uniform(*OBJECT_WORKSPACE_X),
-                            random_state.uniform(*OBJECT_WORKSPACE_Y)),
+  x_range, y_range = task.object_workspace
+  task.place_prop(physics, (random_state.uniform(*x_range), random_state.uniform(*y_range)),
                   random_state.uniform(*OBJECT_YAW_RANGE))
 
 

@@ -106,3 +106,17 @@ def test_a_branch_starts_at_the_latest_shared_end_the_base_kept(tmp_path):
   for key in one["actor"]:
     torch.testing.assert_close(one["actor"][key], two["actor"][key], rtol=0, atol=0, msg=key)
   assert _progress(branched) == _progress(scratch)
+
+
+def test_the_early_push_variant_branches_from_the_recipe_at_the_arm_end():
+  # ppo_grasp_earlypush.yaml changes only the last stage: its seeds start
+  # from a recipe run's arm end, with half the training pushes at t = 0.
+  from agents.training.config import DEFAULT_CONFIG  # pylint: disable=import-outside-toplevel
+  from agents.training.curriculum import stages  # pylint: disable=import-outside-toplevel
+  recipe = load_config(DEFAULT_CONFIG)
+  early = load_config(DEFAULT_CONFIG.with_name("ppo_grasp_earlypush.yaml"))
+  assert shared_stages(recipe, early) == 3
+  shares = [float(s.config.env.task_kwargs.train_push_at_start) for s in stages(early)]
+  assert shares == [0.0, 0.0, 0.0, 0.5]
+  early.env.task_kwargs.train_push_at_start = 0.0
+  assert {key for key in recipe if early[key] != recipe[key]} == {"logging"}

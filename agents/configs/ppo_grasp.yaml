@@ -40,6 +40,7 @@ env:
     mount: arm              # arm | floating (faster; the early stages train on it, and the policy transfers)
     prop: cube
     lift_probability: 1.0   # share of episodes that go on into the lift (paper: 0)
+    train_push_at_start: 0.0  # share of training pushes at t = 0 (paper: 0; stages set their own)
     train_hold_steps: 250   # 5 s of hold after the 1 s lift
     reward_weights:
       obj_vel: -60.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
@@ -75,16 +76,16 @@ env:
 curriculum:
   - {until_frames: 480000, name: contact, task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0},
                                                          floating_yaw_range: [-2.5, 2.5],
-                                                         randomization: null},
+                                                         randomization: null, train_push_at_start: 0.0},
      ppo: {lr: 3.0e-4}, selection: {every: 0},
      env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
   - {until_frames: 4800000, name: floating, task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0},
                                                            floating_yaw_range: [-2.5, 2.5],
-                                                           randomization: null},
+                                                           randomization: null, train_push_at_start: 0.0},
      ppo: {lr: 3.0e-4}, selection: {every: 0},
      env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
   - {until_frames: 7000000, name: arm, task_kwargs: {reward_weights: {obj_vel: -10.0},
-                                                      randomization: null},
+                                                      randomization: null, train_push_at_start: 0.0},
      selection: {every: 0}}
 
 collector:

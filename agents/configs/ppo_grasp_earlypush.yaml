@@ -5,7 +5,7 @@
 # recipe's run at the end of the arm stage. For dynamic 8 N, which is won
 # in its first half second by a hand that meets the sliding cube (docs/tasks.md):
 #   python -m agents.experiments.recipe --config agents/configs/ppo_grasp_earlypush.yaml \
-#       --name earlypush --seeds 0 3 --branch-from 'runs/recipe_armtall_s{seed}'
+#       --name earlypush --seeds 0 3 --branch-from runs
 defaults_from: ppo_grasp.yaml
 env:
   task_kwargs:

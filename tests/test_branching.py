@@ -27,12 +27,14 @@ def test_the_default_recipe_shares_the_stages_a_variant_leaves_alone():
   assert shared_stages(recipe, load_config(overrides=["seed=1"])) == 0
   assert shared_stages(recipe, load_config(overrides=["ppo.epochs=5"])) == 0
   assert shared_stages(recipe, recipe) == 3  # never the last: something is left to train
-  # The final stage alone with early pushes: the others keep the default, written out.
-  keep = [f"curriculum.{k}.task_kwargs.train_push_at_start=0.0" for k in range(3)]
-  final_only = load_config(overrides=["env.task_kwargs.train_push_at_start=0.5", *keep])
+  # The final stage alone with early pushes: the others write out the paper's 0.
+  final_only = load_config(overrides=["env.task_kwargs.train_push_at_start=0.5"])
   assert shared_stages(recipe, final_only) == 3
-  assert shared_stages(recipe, load_config(overrides=keep[:2] + [
-      "env.task_kwargs.train_push_at_start=0.5"])) == 2  # the arm stage pushes early too
+  assert shared_stages(recipe, load_config(overrides=[
+      "env.task_kwargs.train_push_at_start=0.5",
+      "curriculum.2.task_kwargs.train_push_at_start=0.5"])) == 2  # the arm stage pushes early too
+  # A stage that does not set a field takes the config's: a top-level change reaches it.
+  assert shared_stages(recipe, load_config(overrides=["env.task_kwargs.beta=0.5"])) == 0
 
 
 def test_a_branched_run_repeats_the_variant_trained_from_scratch(tmp_path):

@@ -3,8 +3,10 @@
 import pathlib
 
 import pytest
+from omegaconf import OmegaConf
 
 from agents.evaluation.policies import SHIPPED_CHECKPOINT, TrainedPolicy
+from agents.training.branching import first_difference
 from agents.training.checkpoint import load_checkpoint
 from agents.training.config import load_config
 from graspsuite import suite
@@ -34,8 +36,10 @@ def test_the_shipped_checkpoint_is_the_recipes_choice_on_seed_0():
   assert (shipped["iteration"], shipped["frames"]) == (2300, 9_200_000)
   trained, default = shipped["config"], load_config()
   assert trained["init_from"] is None and trained["seed"] == 0
-  # Every field but the seed and where it logged is the default recipe's.
-  assert {key for key in default if trained[key] != default[key]} - {"seed"} == {"logging"}
+  # It trains as the default recipe does, stage by stage (a field written out
+  # at its default is the one left out; where it logged does not count).
+  assert first_difference(OmegaConf.create(trained), default) is None
+  assert first_difference(OmegaConf.create(trained), load_config(overrides=["ppo.lr=2e-4"]))
   with pytest.raises(FileNotFoundError):
     TrainedPolicy(SHIPPED_CHECKPOINT.with_name("missing.pt"))
 

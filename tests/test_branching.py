@@ -34,7 +34,8 @@ def test_the_default_recipe_shares_the_stages_a_variant_leaves_alone():
       "env.task_kwargs.train_push_at_start=0.5",
       "curriculum.2.task_kwargs.train_push_at_start=0.5"])) == 2  # the arm stage pushes early too
   # A stage that does not set a field takes the config's: a top-level change reaches it.
-  assert shared_stages(recipe, load_config(overrides=["env.task_kwargs.beta=0.5"])) == 0
+  assert shared_stages(recipe, load_config(overrides=["env.task_kwargs.contact_count=points"])) == 0
+  assert shared_stages(recipe, load_config(overrides=["env.task_kwargs.beta=0.5"])) == 3
 
 
 def test_a_branched_run_repeats_the_variant_trained_from_scratch(tmp_path):
@@ -110,15 +111,18 @@ def test_a_branch_starts_at_the_latest_shared_end_the_base_kept(tmp_path):
   assert _progress(branched) == _progress(scratch)
 
 
-def test_the_early_push_variant_branches_from_the_recipe_at_the_arm_end():
-  # ppo_grasp_earlypush.yaml changes only the last stage: its seeds start
-  # from a recipe run's arm end, with half the training pushes at t = 0.
+def test_the_row_starts_variant_branches_from_the_recipe_at_the_arm_end():
+  # ppo_grasp_rowstarts.yaml changes only the last stage: its seeds start
+  # from a recipe run's arm end, with half the training pushes at t = 0 and
+  # beta 0.6.
   from agents.training.config import DEFAULT_CONFIG  # pylint: disable=import-outside-toplevel
   from agents.training.curriculum import stages  # pylint: disable=import-outside-toplevel
   recipe = load_config(DEFAULT_CONFIG)
-  early = load_config(DEFAULT_CONFIG.with_name("ppo_grasp_earlypush.yaml"))
-  assert shared_stages(recipe, early) == 3
-  shares = [float(s.config.env.task_kwargs.train_push_at_start) for s in stages(early)]
-  assert shares == [0.0, 0.0, 0.0, 0.5]
-  early.env.task_kwargs.train_push_at_start = 0.0
-  assert {key for key in recipe if early[key] != recipe[key]} == {"logging"}
+  variant = load_config(DEFAULT_CONFIG.with_name("ppo_grasp_rowstarts.yaml"))
+  assert shared_stages(recipe, variant) == 3
+  starts = [(float(s.config.env.task_kwargs.train_push_at_start),
+             float(s.config.env.task_kwargs.beta)) for s in stages(variant)]
+  assert starts == [(0.0, 0.8), (0.0, 0.8), (0.0, 0.8), (0.5, 0.6)]
+  variant.env.task_kwargs.train_push_at_start = 0.0
+  variant.env.task_kwargs.beta = 0.8
+  assert {key for key in recipe if variant[key] != recipe[key]} == {"logging"}

@@ -41,6 +41,7 @@ env:
     prop: cube
     lift_probability: 1.0   # share of episodes that go on into the lift (paper: 0)
     train_push_at_start: 0.0  # share of training pushes at t = 0 (paper: 0; stages set their own)
+    beta: 0.8               # share of episodes from the random placement (paper; stages too)
     train_hold_steps: 250   # 5 s of hold after the 1 s lift
     reward_weights:
       obj_vel: -60.0        # paper: -2 (the stages say how it rises); the other five weights are the paper's
@@ -74,19 +75,29 @@ env:
 # graspsuite.entities.floating_mount.WRIST_YAW_RANGE) ends an episode as the
 # wrist's limit does on the arm.
 curriculum:
-  - {until_frames: 480000, name: contact, task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0},
-                                                         floating_yaw_range: [-2.5, 2.5],
-                                                         randomization: null, train_push_at_start: 0.0},
-     ppo: {lr: 3.0e-4}, selection: {every: 0},
-     env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
-  - {until_frames: 4800000, name: floating, task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0},
-                                                           floating_yaw_range: [-2.5, 2.5],
-                                                           randomization: null, train_push_at_start: 0.0},
-     ppo: {lr: 3.0e-4}, selection: {every: 0},
-     env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}}
-  - {until_frames: 7000000, name: arm, task_kwargs: {reward_weights: {obj_vel: -10.0},
-                                                      randomization: null, train_push_at_start: 0.0},
-     selection: {every: 0}}
+  # The fields a later stage changes are written out in each earlier stage
+  # (randomization, train_push_at_start, beta at the paper's values), so a
+  # variant that sets them at the top changes the last stage alone and can
+  # branch from a recipe run's arm end (agents/training/branching.py).
+  - until_frames: 480000
+    name: contact
+    task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0}, floating_yaw_range: [-2.5, 2.5],
+                  randomization: null, train_push_at_start: 0.0, beta: 0.8}
+    ppo: {lr: 3.0e-4}
+    selection: {every: 0}
+    env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}
+  - until_frames: 4800000
+    name: floating
+    task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0}, floating_yaw_range: [-2.5, 2.5],
+                  randomization: null, train_push_at_start: 0.0, beta: 0.8}
+    ppo: {lr: 3.0e-4}
+    selection: {every: 0}
+    env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}
+  - until_frames: 7000000
+    name: arm
+    task_kwargs: {reward_weights: {obj_vel: -10.0}, randomization: null, train_push_at_start: 0.0,
+                  beta: 0.8}
+    selection: {every: 0}
 
 collector:
   kind: lean                # lean (agents/training/lean_collector.py: multisync's batches bit for bit with draw=torch, faster) | multisync (TorchRL's, the reference) | single (one process: debugging) | ray (a cluster)

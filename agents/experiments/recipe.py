@@ -338,6 +338,12 @@ def _plot(table, seeds, path):
       if paper is not None:
         axis.scatter([k], [unit * paper], marker="_", s=400, color="tab:red", zorder=4,
                      label="paper" if k == 0 else None)
+      # The bar (bar()): a Table I lift within 5 points of the paper's, an
+      # object at 85 %, a recovery under 1 s.
+      least = (BAR_RECOVERY_SECONDS if column == "recovery_time" else
+               BAR_OBJECT_LIFT if paper is None else paper - BAR_LIFT_MARGIN)
+      axis.hlines(unit * least, k - 0.3, k + 0.3, colors="tab:orange", linestyles="--",
+                  zorder=2, label="the bar" if k == 0 else None)
     axis.set_xticks(range(len(entries)), [part for part, _ in entries], rotation=60, ha="right",
                     fontsize=8)
     axis.grid(alpha=0.3)

@@ -10,6 +10,9 @@
 # run at the end of the arm stage:
 #   python -m agents.experiments.recipe --config agents/configs/ppo_grasp_rowstarts.yaml \
 #       --name rowstarts --seeds 1 3 --branch-from runs
+# Not a remedy: on seed 3 its selections fell over the stage (mean 0.935 ->
+# 0.865, runs/recipe_rowstarts_s3), and each change alone made its row
+# worse (runs/recipe_beta06_s1, runs/recipe_earlypush_s3; docs/training.md).
 defaults_from: ppo_grasp.yaml
 env:
   task_kwargs:

@@ -1,12 +1,14 @@
 """agents.experiments.push_reach: the dynamic rows' push on a passive hand, the
 reach from rest, and a policy's trials counted by class."""
 
+import csv
 import json
 
 import numpy as np
 import pytest
 
 from agents.experiments import push_reach
+from graspsuite.tasks.grasp import OBJECT_BOUNDS_X, OBJECT_BOUNDS_Y
 
 SEEDS = [1000, 1001, 1002]
 
@@ -25,7 +27,7 @@ def test_the_8n_push_slides_the_cube_ten_times_as_far_as_the_5n_push(rests_8n):
     assert not push5["left"] and 0.015 < slide5 < 0.06, slide5  # 5 N against 4.5 N: 3 cm
     if not push8["left"]:  # 8 N: about 0.31 m
       assert 0.25 < np.linalg.norm(push8["end"] - push8["start"]) < 0.4
-  (x, y), ((x0, x1), (y0, y1)) = rests_8n[0]["end"], push_reach.OBJECT_BOUNDS
+  (x, y), (x0, x1), (y0, y1) = rests_8n[0]["end"], OBJECT_BOUNDS_X, OBJECT_BOUNDS_Y
   assert not (x0 <= x <= x1 and y0 <= y <= y1)  # where it left: just past the bounds
 
 
@@ -86,8 +88,9 @@ def test_the_command_writes_the_table_and_figure_and_refuses_bad_input(tmp_path,
   out = tmp_path / "out"
   assert push_reach.main(["--trials", "1", "--mount", "floating", "--no-progress",
                           "--output", str(out), "--evaluation", f"mine={evaluation}"]) == 0
-  rows = push_reach.read_csv(out / "push_reach.csv")
-  assert [r["seed"] for r in rows] == [1000] and rows[0]["class"] == "left"
+  with open(out / "push_reach.csv", encoding="utf-8") as stream:
+    rows = list(csv.DictReader(stream))
+  assert [int(r["seed"]) for r in rows] == [1000] and rows[0]["class"] == "left"
   assert "mine: 0 of 1 lifted" in (out / "push_reach.md").read_text()
   assert (out / "push_reach.png").stat().st_size > 10_000
   assert push_reach.main(["--trials", "2", "--mount", "floating", "--no-progress", "--no-reach",

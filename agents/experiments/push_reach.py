@@ -54,7 +54,6 @@ from graspsuite.tasks.randomization import FACTORS, SCALE_FACTORS
 PASSIVE_SECONDS = 1.5
 # The passive hand: no motion, fingers held open (v_x, v_y, yaw rate, torques).
 PASSIVE_ACTION = np.array([0.0, 0.0, 0.0, -1.0, -1.0, -1.0])
-OBJECT_BOUNDS = (OBJECT_BOUNDS_X, OBJECT_BOUNDS_Y)  # the task's workspace box, x and y [m]
 CLASSES = ("left", "out_of_reach", "in_reach")
 STAYS = "stays"  # the class of an object that stays, where reach was not measured
 CLASS_TITLES = {"left": "left the workspace", "out_of_reach": "out of reach",
@@ -251,16 +250,6 @@ def write_csv(rows, path):
     writer.writerows(rows)
 
 
-def read_csv(path):
-  with open(path, encoding="utf-8") as stream:
-    rows = list(csv.DictReader(stream))
-  for r in rows:
-    r["seed"] = int(r["seed"])
-    for key in ("start_x", "start_y", "end_x", "end_y", "slide"):
-      r[key] = float(r[key])
-  return rows
-
-
 def parse_evaluation(text):
   label, separator, path = text.partition("=")
   if not separator or not label or not path:
@@ -321,8 +310,8 @@ def main(argv=None):
                           progress=not args.no_progress)
     lifted = None if policy is None else lifts_from_rest(
         policy, rests, args.mount, args.world, progress=not args.no_progress)
-  write_csv(classify(rests, lifted), output / "push_reach.csv")
-  rows = read_csv(output / "push_reach.csv")
+  rows = classify(rests, lifted)
+  write_csv(rows, output / "push_reach.csv")
   tables = {label: cross_table(rows, found) for label, found in trials.items()}
   text = markdown(rows, args.row, args.checkpoint or "the shipped policy", tables, args.world)
   (output / "push_reach.md").write_text(text + "\n", encoding="utf-8")

@@ -97,17 +97,6 @@ class _Product(base.Variation):
     return value
 
 
-class _Fixed(base.Variation):
-  """A factor fixed at one value: it takes nothing from the random state, so
-  the seed's other draws (placement, pushes) stay those of the unvaried task."""
-
-  def __init__(self, value):
-    self._value = value
-
-  def __call__(self, initial_value=None, current_value=None, random_state=None):
-    return self._value
-
-
 class _EpisodeDraw(base.Variation):
   """A factor's value for the current episode: drawn once by :meth:`draw`, then
   the same for every attribute bound to it."""
@@ -137,15 +126,15 @@ def _distribution(name, spec):
     if low != int(low) or high != int(high) or not least <= low <= high <= most:
       raise ValueError(f"randomization.{name} must be whole numbers {least} <= low <= high <= "
                        f"{most}, got {spec!r}")
-    if low == high:
-      return _Fixed(int(low))
+    if low == high:  # a constant: evaluate() takes nothing from the random state for it
+      return int(low)
     return distributions.UniformInteger(int(low), int(high) + 1, single_sample=True)
   if not 0.0 <= low <= high:
     raise ValueError(f"randomization.{name} must have 0 <= low <= high, got {spec!r}")
   if name in SCALE_FACTORS and low == 0.0:
     raise ValueError(f"randomization.{name} is a scale: low must be above 0, got {spec!r}")
-  if low == high:
-    return _Fixed(low)
+  if low == high:  # a constant, as above
+    return low
   return distributions.Uniform(low, high, single_sample=True)
 
 

@@ -36,6 +36,12 @@ def test_the_default_recipe_shares_the_stages_a_variant_leaves_alone():
   # A stage that does not set a field takes the config's: a top-level change reaches it.
   assert shared_stages(recipe, load_config(overrides=["env.task_kwargs.contact_count=points"])) == 0
   assert shared_stages(recipe, load_config(overrides=["env.task_kwargs.beta=0.5"])) == 3
+  # A reward weight the stages do not set reaches them all, unless each
+  # writes out the paper's value, which counts as leaving it out.
+  collision = "task_kwargs.reward_weights.collision"
+  assert shared_stages(recipe, load_config(overrides=[f"env.{collision}=-5"])) == 0
+  assert shared_stages(recipe, load_config(overrides=[f"env.{collision}=-5"] + [
+      f"curriculum.{k}.{collision}=-1.0" for k in range(3)])) == 3
 
 
 def test_a_branched_run_repeats_the_variant_trained_from_scratch(tmp_path):

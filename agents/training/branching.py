@@ -13,13 +13,14 @@ the variant would train from scratch (``tests/test_branching.py``).
 Two stages are the same when their ends and configs are equal but for the
 fields that do not change what trains: ``logging`` and
 ``collector.total_frames``; a task kwarg written out at its default equals
-one left out. A stage that chooses snapshots
+one left out, and so does a reward weight written out at the paper's value. A stage that chooses snapshots
 (``selection.every``) is never shared: its selections belong to its run.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import pathlib
 import re
 
@@ -30,6 +31,7 @@ from agents.training.config import load_config
 from agents.training.curriculum import stages
 from agents.training.log import COLUMNS, read_progress
 from graspsuite.suite import task_kwarg_defaults
+from graspsuite.tasks.rewards import RewardWeights
 
 STAGES_FOLDER = "stages"
 CONFIG_NAME = "config.yaml"
@@ -48,7 +50,11 @@ def _what_trains(stage, ignored=_IGNORED):
     settings.pop(key, None)
   settings["collector"].pop("total_frames", None)
   # A task kwarg written out at its default is the one left out.
-  settings["env"]["task_kwargs"] = {**task_kwarg_defaults(), **settings["env"]["task_kwargs"]}
+  task_kwargs = {**task_kwarg_defaults(), **settings["env"]["task_kwargs"]}
+  # A weight written out at the paper's value is the one left out.
+  task_kwargs["reward_weights"] = dataclasses.asdict(
+      RewardWeights.from_mapping(task_kwargs["reward_weights"]))
+  settings["env"]["task_kwargs"] = task_kwargs
   return stage.end, settings
 
 

@@ -36,6 +36,29 @@ def test_a_sweep_fixes_each_factor_value_and_reruns_without_work(tmp_path, monke
   assert calls == [{"mount": "floating", "test": "lift",
                     "randomization": {"finger_torque": [0.8, 0.8]}}]
 
+  # Another checkpoint under the same label (a new shipped policy): its
+  # points are measured again, and the old ones leave the CSV.
+  calls.clear()
+  monkeypatch.setattr(robustness, "policy_identity", lambda kind, checkpoint: "0123456789ab")
+  assert robustness.main(["--policy", "shipped", "--factors", "finger_torque",
+                          "--output", str(tmp_path), *ARGS]) == 0
+  assert len(calls) == 2
+  with (tmp_path / "robustness.csv").open() as stream:
+    rows = list(csv.DictReader(stream))
+  assert {r["checkpoint_sha256"] for r in rows} == {"0123456789ab"} and len(rows) == 4
+
+
+def test_a_policy_is_named_by_its_checkpoint_digest(tmp_path):
+  from agents.evaluation.policies import SHIPPED_CHECKPOINT  # pylint: disable=import-outside-toplevel
+  one, two = tmp_path / "one.pt", tmp_path / "two.pt"
+  one.write_bytes(b"weights")
+  two.write_bytes(b"other weights")
+  assert robustness.policy_identity("trained", one) != robustness.policy_identity("trained", two)
+  assert len(robustness.policy_identity("trained", one)) == robustness.SHA_LENGTH
+  assert (robustness.policy_identity("trained", None)
+          == robustness.policy_identity("trained", SHIPPED_CHECKPOINT))
+  assert robustness.policy_identity("scripted", None) == "scripted"
+
 
 @pytest.mark.parametrize("argv, message", [
     (["--policy", "mine"], "label=checkpoint"),

@@ -12,7 +12,9 @@ with the lift test, ``--trials`` trials each on the reporting seeds
 line a policy, factor, value and row) and ``robustness.png`` (a panel a
 factor: lift rate against the value, a line a policy and row) to
 ``--output``. A point already in the CSV is not run again, so a killed sweep
-goes on where it stopped.
+goes on where it stopped; each line names what measured it (the
+checkpoint's SHA-256, the trials and the first seed), and a label's lines
+measured otherwise (another shipped policy, say) are dropped and run anew.
 
 One more line of the sweep moves mass, friction and key-point noise together
 (``mass_friction_noise``, :data:`TOGETHER`), through the middle of the
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import pathlib
 import tempfile
 
@@ -63,7 +66,8 @@ NOMINAL = {"key_point_noise": 0.02, "visible_key_points": 13, "action_latency": 
            "observation_latency": 0, "mass_friction_noise": 0.5}
 ROWS = ("static", "dynamic_regrasp")
 PANELS_A_ROW = 5  # the figure wraps after this many factors
-FIELDS = ("policy", "factor", "value", "row", "trials", "seed", "lift")
+FIELDS = ("policy", "checkpoint_sha256", "factor", "value", "row", "trials", "seed", "lift")
+SHA_LENGTH = 12  # hex digits of the checkpoint's SHA-256 a line keeps
 
 
 def read_points(path):
@@ -83,6 +87,40 @@ def randomization_at(factor, value):
   return {factor: [value, value]}
 
 
+def policy_identity(kind, checkpoint):
+  """What names a policy's measurements: the first digits of its checkpoint's
+  SHA-256 (the shipped one where ``checkpoint`` is None), or its kind."""
+  if kind != "trained":
+    return kind
+  from agents.evaluation.policies import SHIPPED_CHECKPOINT  # pylint: disable=import-outside-toplevel
+  data = pathlib.Path(checkpoint or SHIPPED_CHECKPOINT).read_bytes()
+  return hashlib.sha256(data).hexdigest()[:SHA_LENGTH]
+
+
+def drop_stale(path, measured_by):
+  """Removes from the CSV every line of a label in ``measured_by`` ({label:
+  (identity, trials, seed)}) that another policy, trial count or seed
+  measured; the labels whose lines went."""
+  if not path.exists():
+    return []
+  with path.open() as stream:
+    reader = csv.DictReader(stream)
+    lines = list(reader)
+    header = tuple(reader.fieldnames or ())
+  def stale(line):
+    wanted = measured_by.get(line["policy"])
+    return wanted is not None and (line.get("checkpoint_sha256"), int(line["trials"]),
+                                   int(line["seed"])) != wanted
+  kept = [line for line in lines if not stale(line)]
+  if len(kept) == len(lines) and header == FIELDS:
+    return []
+  with path.open("w", newline="") as stream:
+    writer = csv.DictWriter(stream, fieldnames=FIELDS, restval="", extrasaction="ignore")
+    writer.writeheader()  # the current columns (an older CSV lacked the checkpoint's)
+    writer.writerows(kept)
+  return sorted({line["policy"] for line in lines if stale(line)})
+
+
 def _append(path, rows):
   new = not path.exists()
   with path.open("a", newline="") as stream:
@@ -99,6 +137,12 @@ def sweep(policies, factors, trials, seed, output, workers=2, mount="arm", progr
   output = pathlib.Path(output)
   output.mkdir(parents=True, exist_ok=True)
   path = output / "robustness.csv"
+  identities = {label: policy_identity(kind, checkpoint)
+                for label, (kind, checkpoint) in policies.items()}
+  for label in drop_stale(path, {label: (identity, trials, seed)
+                                 for label, identity in identities.items()}):
+    print(f"{label}: its points in {path} were measured by another policy or on other "
+          "trials; measuring them again", flush=True)
   done = read_points(path)
   for label, (kind, checkpoint) in policies.items():
     for factor in factors:
@@ -111,7 +155,8 @@ def sweep(policies, factors, trials, seed, output, workers=2, mount="arm", progr
           summary = evaluate(kind, checkpoint, trials, seed, workers, ROWS,
                              task_kwargs=task_kwargs, output=scratch, plot=False,
                              progress=progress)
-        rows = [{"policy": label, "factor": factor, "value": value, "row": row,
+        rows = [{"policy": label, "checkpoint_sha256": identities[label], "factor": factor,
+                 "value": value, "row": row,
                  "trials": trials, "seed": seed, "lift": summary["rows"][row]["lift"]}
                 for row in ROWS]
         _append(path, rows)

@@ -4,6 +4,7 @@ import csv
 
 import pytest
 
+from agents.evaluation.policies import SHIPPED_CHECKPOINT
 from agents.experiments import robustness
 
 ARGS = ["--trials", "1", "--workers", "1", "--mount", "floating", "--no-progress"]
@@ -49,7 +50,6 @@ def test_a_sweep_fixes_each_factor_value_and_reruns_without_work(tmp_path, monke
 
 
 def test_a_policy_is_named_by_its_checkpoint_digest(tmp_path):
-  from agents.evaluation.policies import SHIPPED_CHECKPOINT  # pylint: disable=import-outside-toplevel
   one, two = tmp_path / "one.pt", tmp_path / "two.pt"
   one.write_bytes(b"weights")
   two.write_bytes(b"other weights")

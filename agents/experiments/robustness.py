@@ -92,8 +92,8 @@ def policy_identity(kind, checkpoint):
   SHA-256 (the shipped one where ``checkpoint`` is None), or its kind."""
   if kind != "trained":
     return kind
-  from agents.evaluation.policies import SHIPPED_CHECKPOINT  # pylint: disable=import-outside-toplevel
-  data = pathlib.Path(checkpoint or SHIPPED_CHECKPOINT).read_bytes()
+  from agents.evaluation import policies  # pylint: disable=import-outside-toplevel
+  data = pathlib.Path(checkpoint or policies.SHIPPED_CHECKPOINT).read_bytes()
   return hashlib.sha256(data).hexdigest()[:SHA_LENGTH]
 
 
@@ -111,14 +111,16 @@ def drop_stale(path, measured_by):
     wanted = measured_by.get(line["policy"])
     return wanted is not None and (line.get("checkpoint_sha256"), int(line["trials"]),
                                    int(line["seed"])) != wanted
-  kept = [line for line in lines if not stale(line)]
-  if len(kept) == len(lines) and header == FIELDS:
+  kept, gone = [], []
+  for line in lines:
+    (gone if stale(line) else kept).append(line)
+  if not gone and header == FIELDS:
     return []
   with path.open("w", newline="") as stream:
     writer = csv.DictWriter(stream, fieldnames=FIELDS, restval="", extrasaction="ignore")
     writer.writeheader()  # the current columns (an older CSV lacked the checkpoint's)
     writer.writerows(kept)
-  return sorted({line["policy"] for line in lines if stale(line)})
+  return sorted({line["policy"] for line in gone})
 
 
 def _append(path, rows):

@@ -13,8 +13,9 @@ the variant would train from scratch (``tests/test_branching.py``).
 Two stages are the same when their ends and configs are equal but for the
 fields that do not change what trains: ``logging`` and
 ``collector.total_frames``; a task kwarg written out at its default equals
-one left out, and so does a reward weight written out at the paper's value. A stage that chooses snapshots
-(``selection.every``) is never shared: its selections belong to its run.
+one left out, and so does a reward weight written out at the paper's value.
+A stage that chooses snapshots (``selection.every``) is never shared: its
+selections belong to its run.
 """
 
 from __future__ import annotations

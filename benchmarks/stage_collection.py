@@ -7,11 +7,12 @@ objects and task kwargs), measured in one sitting:
 1. States: ``--checkpoint``'s policy, stochastic as in training, on 16
    worlds of the stage's task and objects for ``--record-steps`` control
    steps (700: a whole training episode, the 8 s grasp phase, the lift and
-   the 5 s hold); every world's physics state after every step.
+   the 5 s hold); the input of every physics call (the step's commands set:
+   ``graspsuite.batched.recording``).
 2. The limit: those states replayed on one core with raw MuJoCo (ten 2 ms
    ``mj_step``s from each, the fastest of three replays) times the cores;
    also for the grasp phase's states alone (the first 400 steps of each
-   world), which ``whole_run.py`` records.
+   world's episodes), which ``whole_run.py`` records.
 3. Collection: frames/s of the stage's collector (the lean collector, its
    workers and worlds), the same policy, over ``--batches`` batches after
    the first; rounds alternate with the limit's replays.

@@ -2,10 +2,12 @@
 
 1. States: the default config's training task under the shipped policy,
    acting stochastically as in training (16 worlds of the batched backend,
-   ``--record-steps`` control steps each); every world's physics state is
-   recorded after every control step (the hand closed on the object in most).
+   ``--record-steps`` control steps each); every physics call's input is
+   recorded, the step's commands set (``graspsuite.batched.recording``; the
+   hand closed on the object in most).
 2. The limit: those states replayed on one core with raw MuJoCo (set the
-   state, ten 2 ms ``mj_step``s, the same compiled model), times the number
+   state, ten 2 ms ``mj_step``s, the same model: the run's own physics, bit
+   for bit), times the number
    of cores: ``limit = cores x raw control steps/s``. Measured before and
    after the set-ups below; their mean is the reference.
 3. Collection: frames/s of the training collector (no update), the same
@@ -38,7 +40,6 @@ import pathlib
 import tempfile
 import time
 
-import mujoco
 import numpy as np
 import torch
 from omegaconf import OmegaConf
@@ -52,42 +53,33 @@ from agents.training.config import load_config
 from agents.training.loop import train
 from agents.training.sampling_policy import SamplingPolicy
 from graspsuite.batched import BatchedGraspEnvironment
+from graspsuite.batched.recording import STATE, PhysicsCallRecorder, recorded_calls, replay
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
 
-_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_STATE = STATE  # what physics_profile.py and replay_order.py set and replay
 
 
 def record_states(config, actor, steps, worlds=16):
-  """[(model, states)], one pair a world: the physics states of a stochastic
-  rollout of ``actor`` on ``worlds`` worlds of the config's task, with its
-  ``env.props`` cycled over them as training cycles them."""
+  """[(model, states)], one pair a world and episode: the inputs of every
+  physics call (``graspsuite.batched.recording``: the step's commands set) of a
+  stochastic rollout of ``actor`` on ``worlds`` worlds of the config's task,
+  with its ``env.props`` cycled over them as training cycles them."""
   kwargs = OmegaConf.to_container(config.env.task_kwargs)
   props = config.env.get("props")
   world_props = [str(props[i % len(props)]) for i in range(worlds)] if props else None
   env = BatchedGraspEnvironment(config.env.task, worlds, seed=123, task_kwargs=kwargs,
                                 props=world_props)
+  recorder = PhysicsCallRecorder(env)
   observation = env.reset()
-  per_world = [[] for _ in range(worlds)]
   policy = SamplingPolicy(actor)
   with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
     for _ in range(steps):
       td = TensorDict({"observation": torch.as_tensor(observation, dtype=torch.float32)},
                       batch_size=[worlds])
-      out = env.step(policy(td)["action"].numpy().astype(np.float64))
-      for states, world in zip(per_world, env.environments):
-        model, data = world.physics.model.ptr, world.physics.data.ptr
-        state = np.empty(mujoco.mj_stateSize(model, _STATE))
-        mujoco.mj_getState(model, data, state, _STATE)
-        states.append(state)
+      out = env.step(policy(td)["action"].numpy().astype(np.float64), before_physics=recorder)
       observation = env.reset(out.last) if out.last.any() else out.observation
-  return [(world.physics.model.ptr, np.array(states))
-          for world, states in zip(env.environments, per_world)]
-
-
-def recorded_states(recording):
-  """How many states a :func:`record_states` recording holds."""
-  return sum(len(states) for _, states in recording)
+  return recorder.recording()
 
 
 def raw_rate(recording, substeps=10, repeats=3):
@@ -95,16 +87,7 @@ def raw_rate(recording, substeps=10, repeats=3):
   recording on one core, each state on its world's model: the fastest of
   ``repeats`` replays (a replay of the same states varies by about 10 % on a
   shared machine; the fastest is the machine's own rate)."""
-  pairs = [(model, mujoco.MjData(model), states) for model, states in recording]
-  best = float("inf")
-  for _ in range(repeats):
-    start = time.perf_counter()
-    for model, data, states in pairs:
-      for state in states:
-        mujoco.mj_setState(model, data, state, _STATE)
-        mujoco.mj_step(model, data, substeps)
-    best = min(best, time.perf_counter() - start)
-  return recorded_states(recording) / best
+  return recorded_calls(recording) / min(replay(recording, substeps) for _ in range(repeats))
 
 
 def collection_rate(config, actor, batches):
@@ -158,7 +141,7 @@ def main():
   recording = record_states(config, actor, args.record_steps)
   raws = [raw_rate(recording)]
   print(f"{config.env.task} ({config.env.task_kwargs.mount}), {args.weights} weights, "
-        f"{recorded_states(recording)} recorded states, "
+        f"{recorded_calls(recording)} recorded states, "
         f"{cores} cores; default config: {config.collector.kind}, "
         f"{config.collector.workers} workers x {config.collector.envs_per_worker} worlds, "
         f"{config.collector.frames_per_batch} frames a batch")

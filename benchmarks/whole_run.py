@@ -13,10 +13,11 @@ target is a ratio over the whole run. Here:
 2. Each stretch of the run between two snapshots (the first from fresh
    weights) has its training rate, frames over the collection and update
    seconds of its iterations (``progress.csv``), and its limit: the physics
-   states that the policies at both its ends visit (stochastic, 16 worlds of
+   calls that the policies at both its ends make (their inputs, the step's
+   commands set: ``graspsuite.batched.recording``; stochastic, 16 worlds of
    the task, mount and objects of the stretch's curriculum stage, ``--record-steps``
    control steps each, a whole grasp phase by default), replayed on one core
-   with raw MuJoCo (ten 2 ms steps from each state; the fastest of three
+   with raw MuJoCo (ten 2 ms steps from each input; the fastest of three
    replays) and times the cores, as ``training_backend.py`` does.
 3. The whole run's limit is its frames over the time its stretches would
    take at their limits; the ratio is the run's rate over it.

@@ -142,11 +142,15 @@ class BatchedGraspEnvironment(ComposerWorlds):
         self._prop_bodies = np.array([task.prop_body_id(env.physics)
                                       for task, env in zip(tasks, self._envs)], dtype=np.int64)
 
-  def step(self, actions, part_seconds=None):
+  def step(self, actions, part_seconds=None, before_physics=None):
     """One control step of every world (see the module docstring).
 
     ``part_seconds``: a dict to which the seconds of each part of the step
-    (:data:`STEP_PARTS`) are added, for benchmarks.
+    (:data:`STEP_PARTS`) are added, for benchmarks. ``before_physics``: a
+    callable, called with no arguments between the before-step half and the
+    physics call, when every world's commands and pushes of the step are set
+    (:class:`~graspsuite.batched.recording.PhysicsCallRecorder` records the
+    physics calls' inputs there); outside the parts' clock.
     """
     clock = _PartClock(part_seconds)
     actions = self._check_actions(actions)
@@ -157,6 +161,9 @@ class BatchedGraspEnvironment(ComposerWorlds):
     else:
       self._begin_steps_in_one_call(actions)
     clock.lap("before-step half")
+    if before_physics is not None:
+      before_physics()
+      clock = _PartClock(part_seconds)
     diverged = self._stepper.advance()
     clock.lap("physics")
     measured = self._reader.measure()

@@ -8,9 +8,9 @@ with the cube, and the props of ``--props`` cycled over the worlds (the
 ``env.props`` of the default config, ``agents/configs/ppo_grasp.yaml``, by default).
 The two run alternately, twice each. Prints, per world and control step,
 the time of each part of ``BatchedGraspEnvironment.step`` and the ratio of
-mixed to cube-only: the physics of other objects, and the reads in one
-call per object (:class:`~graspsuite.tasks.batch_state.GroupedStateReader`)
-instead of one.
+mixed to cube-only: the physics of other objects (the state reader reads
+all of them in one call, :class:`~graspsuite.tasks.batch_state.BatchStateReader`,
+as it reads cubes).
 
     python benchmarks/mixed_props.py [--worlds 16] [--steps 400] [--props cube cylinder ...]
 """

@@ -21,12 +21,16 @@ def _own_state(task, physics):
   return measured, perceived
 
 
-@pytest.mark.parametrize("counting, complete_view", [("regions", False), ("points", True)])
-def test_the_reader_gives_each_worlds_own_state_over_scripted_grasps(counting, complete_view):
+@pytest.mark.parametrize("counting, complete_view, props", [
+    ("regions", False, ("cube", "cube", "cube")), ("points", True, ("cube", "cube", "cube")),
+    ("regions", False, ("cube", "cylinder", "cube"))])
+def test_the_reader_gives_each_worlds_own_state_over_scripted_grasps(counting, complete_view,
+                                                                      props):
   kwargs = {"test": "lift", "privileged_observables": True, "contact_count": counting}
   if complete_view:
     kwargs.update(noise_std=0.0, partial_view=False)
-  envs = [suite.load("grasp", "static", seed=seed, task_kwargs=kwargs) for seed in (3, 4, 5)]
+  envs = [suite.load("grasp", "static", seed=seed, task_kwargs=dict(kwargs, prop=prop))
+          for seed, prop in zip((3, 4, 5), props)]
   policy = ScriptedGrasper()
   timesteps = [env.reset() for env in envs]
   tasks, physics = [env.task for env in envs], [env.physics for env in envs]
@@ -74,9 +78,10 @@ def test_the_reader_refuses_worlds_it_cannot_share():
     BatchStateReader([a.task], [a.physics, b.physics])
 
 
-def test_the_grouped_reader_reads_each_object_with_its_own_box():
-  # Worlds holding different objects: one reader per object, the observations
-  # in world order and each the world's own (as its task computes it alone).
+def test_one_reader_reads_worlds_of_different_objects_each_with_its_own_model():
+  # Worlds holding different objects (different compiled models) in one call:
+  # the observations in world order and each the world's own (as its task
+  # computes it alone).
   props = ["cube", "can", "cube", "wood_block"]
   envs = [suite.load("grasp", "static", seed=seed, task_kwargs={"prop": prop})
           for seed, prop in enumerate(props)]
@@ -84,14 +89,32 @@ def test_the_grouped_reader_reads_each_object_with_its_own_box():
            for seed, prop in enumerate(props)]
   for env in envs + twins:
     env.reset()
-  reader = GroupedStateReader([env.task for env in envs], [env.physics for env in envs])
-  assert [group.tolist() for group in reader.groups] == [[0, 2], [1], [3]]
+  boxes = [env.task.object_box(env.physics)[1] for env in envs]
+  assert not np.allclose(boxes[0], boxes[1]) and not np.allclose(boxes[0], boxes[3])
+  reader = BatchStateReader([env.task for env in envs], [env.physics for env in envs])
   reader.measure()
   observation = reader.perceive()
   for i, twin in enumerate(twins):
     (points, _, _, _), (_, _, _, view) = _own_state(twin.task, twin.physics)
     np.testing.assert_array_equal(envs[i].task.key_points(envs[i].physics), points)
     np.testing.assert_array_equal(observation[i], view)
+
+
+def test_the_grouped_reader_groups_worlds_by_their_task_settings():
+  settings = [{"prop": "cube"}, {"prop": "can", "contact_count": "points"}, {"prop": "can"},
+              {"prop": "cube", "contact_count": "points"}]
+  envs = [suite.load("grasp", "static", seed=seed, task_kwargs=kwargs)
+          for seed, kwargs in enumerate(settings)]
+  twins = [suite.load("grasp", "static", seed=seed, task_kwargs=kwargs)
+           for seed, kwargs in enumerate(settings)]
+  for env in envs + twins:
+    env.reset()
+  reader = GroupedStateReader([env.task for env in envs], [env.physics for env in envs])
+  assert [group.tolist() for group in reader.groups] == [[0, 2], [1, 3]]
+  reader.measure()
+  observation = reader.perceive()
+  for i, twin in enumerate(twins):
+    np.testing.assert_array_equal(observation[i], _own_state(twin.task, twin.physics)[1][3])
   with pytest.raises(ValueError, match="one physics per task"):
     GroupedStateReader([envs[0].task], [])
 

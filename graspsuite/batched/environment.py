@@ -22,9 +22,10 @@ step is
    :func:`~graspsuite.tasks.episode_state.advance_episodes`: phases, safety,
    reward, episode end, reading those measurements) and every world's policy
    observation in one more
-   (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`); worlds
-   that hold different objects are read in one such call per object
-   (:class:`~graspsuite.tasks.batch_state.GroupedStateReader`).
+   (:meth:`~graspsuite.tasks.batch_state.BatchStateReader.perceive`), worlds
+   that hold different objects included (each with its own model's ids;
+   :class:`~graspsuite.tasks.batch_state.GroupedStateReader` makes one such
+   call per group of task settings).
 
 So the physics of all worlds spreads over the cores while the task code stays
 the one definition, shared with the composer tasks; the transitions equal
@@ -75,7 +76,7 @@ class BatchedGraspEnvironment(ComposerWorlds):
 
   Args:
     task, num_worlds, seed, task_kwargs, props: as :class:`ComposerWorlds`
-      (worlds with different props are read in one call per prop).
+      (worlds with different props are read in the same calls).
     physics_threads: threads for the physics (default: one per core).
   """
 

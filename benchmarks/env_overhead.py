@@ -26,14 +26,12 @@ import numpy as np
 from dm_control import composer
 
 from graspsuite import suite
+from graspsuite.batched.recording import STATE
 from graspsuite.environment import GraspEnvironment
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
 
 _COMPOSER_FLOOR = "(composer floor)"
-
-
-_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 class _NullTask(composer.Task):
@@ -78,7 +76,7 @@ def measure(task, mount, steps):
   actions = rng.uniform(spec.minimum, spec.maximum, size=(steps, spec.shape[0]))
   env.reset()  # compiles the model
   model, data = env.physics.model.ptr, env.physics.data.ptr
-  states = np.empty((steps, mujoco.mj_stateSize(model, _STATE)))
+  states = np.empty((steps, mujoco.mj_stateSize(model, STATE)))
   recorder = _StateRecorder(states)
   # Recording (one mj_getState per control step) is counted against the env.
   env.add_extra_hook("before_step", recorder)
@@ -90,7 +88,7 @@ def measure(task, mount, steps):
   substeps = int(round(env.control_timestep() / model.opt.timestep))
   elapsed = 0.0
   for state in states[:recorder.count]:
-    mujoco.mj_setState(model, data, state, _STATE)
+    mujoco.mj_setState(model, data, state, STATE)
     start = time.perf_counter()
     mujoco.mj_step(model, data, substeps)
     elapsed += time.perf_counter() - start
@@ -108,7 +106,7 @@ class _StateRecorder:
   def __call__(self, physics, action, random_state):
     del action, random_state  # Unused.
     if self.count < len(self._states):
-      mujoco.mj_getState(physics.model.ptr, physics.data.ptr, self._states[self.count], _STATE)
+      mujoco.mj_getState(physics.model.ptr, physics.data.ptr, self._states[self.count], STATE)
       self.count += 1
 
 

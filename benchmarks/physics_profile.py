@@ -25,7 +25,8 @@ from omegaconf import OmegaConf
 from agents.evaluation.policies import SHIPPED_CHECKPOINT
 from agents.training.agent import make_agent
 from agents.training.config import load_config
-from training_backend import _STATE, raw_rate, record_states
+from graspsuite.batched.recording import STATE
+from training_backend import raw_rate, record_states
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
 
@@ -43,7 +44,7 @@ def profile(recording, substeps=10):
     for model, states in recording:
       data = mujoco.MjData(model)
       for state in states:
-        mujoco.mj_setState(model, data, state, _STATE)
+        mujoco.mj_setState(model, data, state, STATE)
         for _ in range(substeps):
           mujoco.mj_step(model, data)
           ncon += data.ncon

@@ -22,7 +22,8 @@ from agents.evaluation.policies import SHIPPED_CHECKPOINT
 from agents.training.agent import make_agent
 from agents.training.config import load_config
 from agents.training.curriculum import stages
-from training_backend import _STATE, record_states
+from graspsuite.batched.recording import STATE
+from training_backend import record_states
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
 
@@ -30,7 +31,7 @@ import benchmark_machine  # noqa: E402  (this folder's; the script's own directo
 def _replay(pairs, order):
   start = time.perf_counter()
   for model, data, state in order(pairs):
-    mujoco.mj_setState(model, data, state, _STATE)
+    mujoco.mj_setState(model, data, state, STATE)
     mujoco.mj_step(model, data, 10)
   return time.perf_counter() - start
 
@@ -40,8 +41,10 @@ def in_a_row(pairs):
 
 
 def in_turn(pairs):
-  return ((model, data, states[k]) for k in range(len(pairs[0][2]))
-          for model, data, states in pairs)
+  """Step k of every recorded episode, then step k + 1 (an episode that
+  ended sooner drops out)."""
+  return ((model, data, states[k]) for k in range(max(len(states) for _, _, states in pairs))
+          for model, data, states in pairs if k < len(states))
 
 
 def main():

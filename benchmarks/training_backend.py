@@ -53,11 +53,9 @@ from agents.training.config import load_config
 from agents.training.loop import train
 from agents.training.sampling_policy import SamplingPolicy
 from graspsuite.batched import BatchedGraspEnvironment
-from graspsuite.batched.recording import STATE, PhysicsCallRecorder, recorded_calls, replay
+from graspsuite.batched.recording import PhysicsCallRecorder, recorded_calls, replay
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
-
-_STATE = STATE  # what physics_profile.py and replay_order.py set and replay
 
 
 def record_states(config, actor, steps, worlds=16):

@@ -5,10 +5,10 @@ physics: the states a run visits, each advanced by one control step's
 substeps of ``mj_step`` on one core. Which state is recorded matters. The
 state after a step still holds the commands that step consumed; the physics
 call of the next step starts from it with the new commands and pushes of
-the before-step half (the policy's next action, drawn afresh), and the
-solver, warm-started from the old ones, works harder then: in the arm's
-randomised training stage a replay of the states after the steps took 0.77-0.84
-of the time of the same steps' own inputs (docs/performance.md).
+the before-step half (the policy's next action, drawn afresh), and costs
+more to step: on the shipped policy a replay of the states after the steps
+takes 0.80-0.91 of the time of the same steps' own inputs, by stage of the
+recipe (``python benchmarks/limit_states.py``, docs/performance.md).
 
 :class:`PhysicsCallRecorder` is therefore called between the before-step
 half and the physics call (``BatchedGraspEnvironment.step``'s

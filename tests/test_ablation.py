@@ -55,3 +55,38 @@ def test_table_ii_marks_each_variants_mean_rates_beside_the_papers(tmp_path):
       ("full", "0"), ("full", "1"), ("full", "mean"), ("no_contact", "0"), ("no_contact", "1"),
       ("no_contact", "mean")]
   assert rows[3]["grasp"] == "0.0000" and rows[3]["paper_grasp"] == "0"
+
+
+def _progress(folder, term_values, episodes=None):
+  """A progress.csv whose term_contact is ``term_values`` (the other terms 1.0)."""
+  from agents.training.log import COLUMNS  # pylint: disable=import-outside-toplevel
+  folder.mkdir(parents=True)
+  with (folder / "progress.csv").open("w", newline="") as handle:
+    writer = csv.DictWriter(handle, fieldnames=COLUMNS)
+    writer.writeheader()
+    for k, value in enumerate(term_values):
+      row = {c: "1.0" for c in COLUMNS if c.startswith("term_")}
+      row.update(iteration=k + 1, frames=4000 * (k + 1), term_contact=value,
+                 episodes=(episodes or [1] * len(term_values))[k])
+      writer.writerow(row)
+  return folder
+
+
+def test_term_curves_average_seeds_and_smooth_over_iterations_with_episodes(tmp_path):
+  from agents.experiments import term_curves  # pylint: disable=import-outside-toplevel
+  # An iteration without a finished episode carries its last value on.
+  run = _progress(tmp_path / "a", [2.0, 4.0, 99.0, 6.0], episodes=[1, 1, 0, 1])
+  frames, curves = term_curves.term_curves(run, window=2)
+  assert frames.tolist() == [4000, 8000, 12000, 16000]
+  assert curves["contact"].tolist() == [2.0, 3.0, 4.0, 5.0]  # means of (2), (2,4), (4,4), (4,6)
+  other = _progress(tmp_path / "b", [4.0, 8.0, 8.0])
+  frames, curves = term_curves.variant_curves([run, other], window=1)
+  assert frames.tolist() == [4000, 8000, 12000]  # cut to the shorter run
+  mean, low, high = curves["contact"]
+  assert mean.tolist() == [3.0, 6.0, 6.0] and low.tolist() == [2.0, 4.0, 4.0]
+  assert high.tolist() == [4.0, 8.0, 8.0]
+  png = term_curves.plot_term_curves({"full": [run, other], "no_contact": [run]},
+                                     tmp_path / "terms.png", window=2)
+  assert png.stat().st_size > 10_000
+  with pytest.raises(ValueError, match="no runs"):
+    term_curves.plot_term_curves({}, tmp_path / "none.png")

@@ -18,7 +18,9 @@ Each run's best.pt is evaluated on the static, close-finger and shallow
 re-grasp rows (``--trials`` trials a row from seed 1000, the lift test),
 and its capabilities (agents.evaluation.capabilities) and behaviour
 measures (agents.evaluation.behaviour) go to ``--output``/table2.md and
-table2.csv beside the paper's marks. Run again, it goes on where it
+table2.csv beside the paper's marks; ``--output``/terms.png draws each
+reward term's learning curves, every variant against the control
+(agents.experiments.term_curves). Run again, it goes on where it
 stopped: finished runs are not trained again, written evaluations are kept.
 """
 
@@ -33,6 +35,7 @@ from agents.cli import reports_bad_input, stop_on_signals
 from agents.evaluation.behaviour import MEASURES, mean_measures
 from agents.evaluation.capabilities import CAPABILITIES, capability_rates, marks
 from agents.experiments.recipe import train_run
+from agents.experiments.term_curves import plot_term_curves
 
 TERMS = ("dist_tips", "vector", "topology", "contact", "obj_vel", "collision")
 VARIANTS = ("full",) + tuple(f"no_{term}" for term in TERMS) + ("no_initial_states",)
@@ -114,10 +117,14 @@ def _mean(values):
   return sum(values) / len(values) if values else None
 
 
-def write_outputs(results, output):
-  """table2.md and table2.csv in ``output``."""
+def write_outputs(results, output, runs=None):
+  """table2.md and table2.csv in ``output``; with ``runs`` ({variant: [run
+  folders]}) also terms.png, each reward term's learning curves
+  (agents.experiments.term_curves)."""
   output = pathlib.Path(output)
   output.mkdir(parents=True, exist_ok=True)
+  if runs:
+    plot_term_curves(runs, output / "terms.png")
   rows = table(results)
   with (output / "table2.csv").open("w", newline="") as handle:
     writer = csv.writer(handle)
@@ -164,7 +171,7 @@ def main(argv=None):
   if args.frames < 1 or args.trials < 1:
     parser.error("--frames and --trials must be positive")
   config = load_config(DEFAULT_CONFIG, args.overrides)
-  results = {}
+  results, runs = {}, {}
   with stop_on_signals():
     for variant in args.variants:
       for seed in args.seeds:
@@ -174,7 +181,8 @@ def main(argv=None):
                   not args.no_progress)
         results.setdefault(variant, {})[seed] = evaluate_run(
             run, args.trials, args.eval_seed, args.workers, not args.no_progress)
-  output = write_outputs(results, args.output)
+        runs.setdefault(variant, []).append(run)
+  output = write_outputs(results, args.output, runs)
   print((output / "table2.md").read_text())
   return 0
 

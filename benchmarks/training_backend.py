@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import multiprocessing
 import os
 import pathlib
 import tempfile
@@ -86,6 +87,37 @@ def raw_rate(recording, substeps=10, repeats=3):
   ``repeats`` replays (a replay of the same states varies by about 10 % on a
   shared machine; the fastest is the machine's own rate)."""
   return recorded_calls(recording) / min(replay(recording, substeps) for _ in range(repeats))
+
+
+def _replay_on(core, recording, substeps, barrier, results):
+  os.sched_setaffinity(0, {core})
+  barrier.wait()
+  results.put(replay(recording, substeps))
+
+
+def replay_on_cores(recording, cores, substeps=10):
+  """Seconds of each of ``len(cores)`` processes (forked) replaying
+  ``recording`` at once, each pinned to its core of ``cores``."""
+  context = multiprocessing.get_context("fork")
+  barrier, results = context.Barrier(len(cores)), context.Queue()
+  processes = [context.Process(target=_replay_on, args=(core, recording, substeps, barrier, results))
+               for core in cores]
+  for process in processes:
+    process.start()
+  seconds = [results.get() for _ in processes]
+  for process in processes:
+    process.join()
+  return seconds
+
+
+def raw_rate_at_once(recording, substeps=10, repeats=3):
+  """Control steps/s of every core replaying a :func:`record_states`
+  recording at the same time (one process each): the limit the cores reach
+  together, which two busy cores of a virtual machine need not reach at
+  twice one core's (docs/performance.md); the fastest of ``repeats``."""
+  cores = sorted(os.sched_getaffinity(0))
+  calls = recorded_calls(recording) * len(cores)
+  return calls / min(max(replay_on_cores(recording, cores, substeps)) for _ in range(repeats))
 
 
 def collection_rate(config, actor, batches):

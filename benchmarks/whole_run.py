@@ -18,9 +18,21 @@ target is a ratio over the whole run. Here:
    the task, mount and objects of the stretch's curriculum stage, ``--record-steps``
    control steps each, a whole grasp phase by default), replayed on one core
    with raw MuJoCo (ten 2 ms steps from each input; the fastest of three
-   replays) and times the cores, as ``training_backend.py`` does.
+   replays) and times the cores, as ``training_backend.py`` does. Beside
+   it, the limit of every core replaying the same calls at once (one
+   process each, ``training_backend.raw_rate_at_once``): on a virtual
+   machine two busy cores need not each run as fast as one alone
+   (docs/performance.md, "What the loop around the physics call costs").
 3. The whole run's limit is its frames over the time its stretches would
-   take at their limits; the ratio is the run's rate over it.
+   take at their limits; the ratio is the run's rate over it; the same
+   against the limit of the cores at once in the next two columns.
+4. In place: the run times each worker's physics calls as they run
+   (``logging.part_seconds``, ``part_seconds.csv``), so the limit of the
+   same calls at the same moment is each worker's frames over its physics
+   seconds, summed over the workers. The machine's speed drifts by 10-20 %
+   between a stretch and its replay minutes later (docs/performance.md);
+   this limit does not. It counts what the loop costs the calls themselves
+   (the worlds in turn, both cores busy: a few percent) as physics.
 
     python benchmarks/whole_run.py [--frames 960000] [--seed 4] [--snapshot-every 30] [--output DIR] [key=value ...]
     python benchmarks/whole_run.py --run runs/recipe_s1
@@ -46,7 +58,7 @@ from agents.training.agent import make_agent
 from agents.training.config import load_config
 from agents.training.curriculum import stages
 from agents.training.loop import train
-from training_backend import raw_rate, record_states
+from training_backend import raw_rate, raw_rate_at_once, record_states
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
 
@@ -67,6 +79,30 @@ def snapshots_of(run):
           for path in sorted((run / "snapshots").glob("iteration_*.pt"))}
 
 
+def _part_seconds(run):
+  """{(iteration, worker): (frames, physics seconds)} of a run's part_seconds.csv ({} without)."""
+  path = run / "part_seconds.csv"
+  if not path.exists():
+    return {}
+  with open(path, newline="") as handle:
+    return {(int(r["iteration"]), int(r["worker"])): (int(r["frames"]), float(r["physics"]))
+            for r in csv.DictReader(handle)}
+
+
+def _in_place_limit(parts, first, end):
+  """Frames/s of the workers' own physics calls over iterations first+1..end:
+  each worker's frames over its physics seconds, summed (NaN without timings)."""
+  workers = {}
+  for (iteration, worker), (frames, physics) in parts.items():
+    if first < iteration <= end:
+      total = workers.setdefault(worker, [0, 0.0])
+      total[0] += frames
+      total[1] += physics
+  if not workers:
+    return float("nan")
+  return sum(frames / physics for frames, physics in workers.values())
+
+
 def analyse(run, config, record_steps, cores):
   """Prints the run's stretches against their limits (see the module docstring)."""
   with open(run / "progress.csv", newline="") as handle:
@@ -79,7 +115,7 @@ def analyse(run, config, record_steps, cores):
                      f"snapshots at {sorted(snapshots)}")
   torch.manual_seed(int(config.seed))
   actors = {0: make_agent(config)[0]}  # fresh weights (the run's own are drawn likewise)
-  seconds_per_state = {}  # (iteration, stage name): mean seconds of a state
+  seconds_per_state = {}  # (iteration, stage name): mean seconds of a state, one core; all at once
 
   def state_seconds(iteration, stage):
     key = (iteration, stage.name)
@@ -87,20 +123,30 @@ def analyse(run, config, record_steps, cores):
       if iteration not in actors:
         actors[iteration] = make_agent(config, str(snapshots[iteration]))[0]
       recording = record_states(stage.config, actors[iteration], record_steps)
-      seconds_per_state[key] = 1.0 / raw_rate(recording)
+      seconds_per_state[key] = np.array([1.0 / (cores * raw_rate(recording)),
+                                         1.0 / raw_rate_at_once(recording)])
     return seconds_per_state[key]
 
   mounts = " -> ".join(dict.fromkeys(
       f"{s.name} ({s.config.env.task_kwargs.mount})" for s in stages(config, last * FRAMES_PER_BATCH)))
   print(f"{config.env.task}, {run.name}: {mounts}; seed {config.seed}, "
         f"{rows[last]['frames']} frames, {cores} cores")
-  print("stretch (iterations)   stage        frames/s   limit   / limit   collection / limit   update share")
-  totals = np.zeros(4)  # frames, collection s, update s, s at the limit
+  parts = _part_seconds(run)
+  print("                                                                                    "
+        "limit of the cores at once   in place")
+  print("stretch (iterations)   stage        frames/s   limit   / limit   collection / limit   "
+        "update share    limit  / it  collection / it   limit  / it  collection / it")
+  # frames, collection s, update s, s at the limit (one core x cores; at once; in place)
+  totals = np.zeros(6)
 
-  def line(label, stage, frames, collect, update, limit):
+  def line(label, stage, frames, collect, update, limit, at_once, in_place):
     rate = frames / (collect + update)
-    print(f"{label:21s}  {stage:10s} {rate:9.0f} {limit:7.0f}   {rate / limit:6.2f}   "
-          f"{frames / collect / limit:18.2f}   {update / (collect + update):12.2f}")
+    text = (f"{label:21s}  {stage:10s} {rate:9.0f} {limit:7.0f}   {rate / limit:6.2f}   "
+            f"{frames / collect / limit:18.2f}   {update / (collect + update):12.2f}   "
+            f"{at_once:6.0f}  {rate / at_once:4.2f}  {frames / collect / at_once:15.2f}")
+    if np.isfinite(in_place):
+      text += f"   {in_place:6.0f}  {rate / in_place:4.2f}  {frames / collect / in_place:15.2f}"
+    print(text)
 
   for first, end in zip(ends, ends[1:]):
     stretch = [rows[k] for k in range(first + 1, end + 1) if k in rows]
@@ -108,11 +154,12 @@ def analyse(run, config, record_steps, cores):
     collect = sum(float(r["collect_seconds"]) for r in stretch)
     update = sum(float(r["update_seconds"]) for r in stretch)
     stage = stage_of(config, int(rows[end]["frames"]))
-    # The limit of the states at both ends under the stretch's stage, pooled.
-    limit = cores / np.mean([state_seconds(first, stage), state_seconds(end, stage)])
-    totals += (frames, collect, update, frames / limit)
-    line(f"{first:5d}-{end:<5d}", stage.name, frames, collect, update, limit)
-  line("whole run", "", *totals[:3], totals[0] / totals[3])
+    # The limits of the states at both ends under the stretch's stage, pooled.
+    limits = 1.0 / np.mean([state_seconds(first, stage), state_seconds(end, stage)], axis=0)
+    in_place = _in_place_limit(parts, first, end)
+    totals += (frames, collect, update, *(frames / limits), frames / in_place)
+    line(f"{first:5d}-{end:<5d}", stage.name, frames, collect, update, *limits, in_place)
+  line("whole run", "", *totals[:3], *(totals[0] / totals[3:]))
   print("(frames/s: collection and updates; the workers' start, the checkpoints and the "
         "selections excluded)")
 
@@ -142,7 +189,8 @@ def main():
     config = load_config(overrides=[
         f"seed={args.seed}", f"collector.total_frames={args.frames}",
         f"logging.output_dir={run}", "logging.tensorboard=false",
-        f"logging.snapshot_every={args.snapshot_every}"] + args.overrides)
+        f"logging.snapshot_every={args.snapshot_every}", "logging.part_seconds=true"]
+        + args.overrides)
     start = time.perf_counter()
     train(config, progress=False)
     wall = time.perf_counter() - start

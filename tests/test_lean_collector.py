@@ -147,3 +147,40 @@ def test_a_worker_killed_between_batches_stops_the_collector_with_the_reason():
       next(batches)
   finally:
     collector.shutdown()
+
+
+def test_timed_batches_are_the_same_and_their_parts_add_up(tmp_path):
+  # Timing each worker's batch by part (logging.part_seconds) changes no number,
+  # and a training run writes the parts of each worker and iteration.
+  torch.manual_seed(0)
+  actor = make_agent(load_config())[0]
+  kwargs, frames = _worker_kwargs("dynamic_8n", seed=3), WORKERS * WORLDS * STEPS
+  batches, parts = {}, None
+  for timed in (False, True):
+    collector = LeanCollector(kwargs, SamplingPolicy(actor), frames, frames, draw="torch",
+                              time_parts=timed)
+    batches[timed] = next(iter(collector))
+    parts = collector.part_seconds
+    collector.shutdown()
+  for key in batches[False].keys(True, True):
+    assert torch.equal(batches[True][key], batches[False][key]), key
+  assert len(parts) == WORKERS
+  for worker in parts:
+    inner = sum(worker.get(k, 0.0) for k in ("draw", "reset", "before-step half", "physics",
+                                             "measurements", "after-step half",
+                                             "policy observation"))
+    assert 0 < worker["physics"] < inner <= worker["batch"]
+  from agents.training.log import read_progress  # pylint: disable=import-outside-toplevel
+  out = tmp_path / "run"
+  train(load_config(overrides=[*TINY, "collector.kind=lean", "collector.total_frames=400",
+                               f"logging.output_dir={out}", "logging.part_seconds=true"]),
+        progress=False)
+  rows = read_progress(out / "part_seconds.csv")
+  iterations = len(read_progress(out / "progress.csv"))
+  assert [(int(r["iteration"]), int(r["worker"])) for r in rows] == [
+      (i, w) for i in range(1, iterations + 1) for w in range(len(rows) // iterations)]
+  assert all(0 < float(r["physics"]) < float(r["batch"]) for r in rows)
+  with pytest.raises(ValueError, match="part_seconds needs"):
+    train(load_config(overrides=[*TINY, "collector.kind=multisync", "collector.total_frames=400",
+                                 f"logging.output_dir={tmp_path / 'b'}",
+                                 "logging.part_seconds=true"]), progress=False)

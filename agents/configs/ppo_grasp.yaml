@@ -155,3 +155,4 @@ logging:
   checkpoint_every: 5
   snapshot_every: 0         # also keep snapshots/iteration_N.pt every N iterations (0: none; not committed)
   tensorboard: true
+  part_seconds: false       # also part_seconds.csv: each worker's batch seconds by part (benchmarks)

@@ -50,9 +50,13 @@ def make_collector(config, actor, frames_left, seed):
                         props=worker_props(props, i, stride)) for i in range(workers)]
   if kind == "ray":
     return _ray_collector(config, policy, worker_kwargs, common)
+  # Each worker's batch timed by part (logging.part_seconds: part_seconds.csv).
+  time_parts = bool(OmegaConf.select(config, "logging.part_seconds", default=False))
+  if time_parts and (kind != "lean" or env_kwargs["backend"] != "batched"):
+    raise ValueError("logging.part_seconds needs collector.kind=lean and env.backend=batched")
   if kind == "lean":  # MultiSyncCollector's batches (bit for bit with draw=torch), leaner
     return LeanCollector(worker_kwargs, policy, common["frames_per_batch"], frames_left,
-                         torch_threads=int(config.torch_threads), draw=draw)
+                         torch_threads=int(config.torch_threads), draw=draw, time_parts=time_parts)
   return MultiSyncCollector(
       [make_grasp_env] * workers, policy, num_workers=workers,
       create_env_kwargs=worker_kwargs,

@@ -124,12 +124,25 @@ class _WorkerLoop:
     self._terms = np.zeros((n, len(TERM_NAMES)))
     self._stable = np.zeros(n)
 
-  def collect(self):
+  def collect(self, part_seconds=None):
+    """Fills the batch. ``part_seconds``: a dict to which the seconds of the
+    batch (``"batch"``), of the action draws (``"draw"``), of the resets
+    (``"reset"``) and of each part of the worlds' steps (the batched
+    backend's ``STEP_PARTS``) are added."""
     worlds, draw, columns = self._worlds, self._draw, self._columns
     n = worlds.num_worlds
+    timed = part_seconds is not None
+    clock = time.perf_counter
+    batch_start = clock()
     for t in range(self._steps):
+      lap = clock() if timed else 0.0
       drawn = dict(zip(_DRAWN, draw(self._observation)))
-      step = worlds.step(drawn["action"].astype(np.float64).reshape(n, -1))
+      actions = drawn["action"].astype(np.float64).reshape(n, -1)
+      if timed:
+        part_seconds["draw"] = part_seconds.get("draw", 0.0) + clock() - lap
+        step = worlds.step(actions, part_seconds=part_seconds)
+      else:
+        step = worlds.step(actions)
       done, terminated = step.last.reshape(n, 1), step.terminated.reshape(n, 1)
       row = {
           "observation": self._observation, "reward_terms": self._terms,
@@ -149,14 +162,19 @@ class _WorkerLoop:
       self._terms = step.reward_terms
       self._stable = step.stable_grasp.astype(float)
       if step.last.any():
+        lap = clock() if timed else 0.0
         self._observation = worlds.reset(step.last)
+        if timed:
+          part_seconds["reset"] = part_seconds.get("reset", 0.0) + clock() - lap
         self._terms = np.where(step.last[:, None], 0.0, self._terms)
         self._stable = np.where(step.last, 0.0, self._stable)
       else:
         self._observation = step.observation
+    if timed:
+      part_seconds["batch"] = part_seconds.get("batch", 0.0) + clock() - batch_start
 
 
-def _worker(env_kwargs, shared_policy, batch, connection, torch_threads, draw):
+def _worker(env_kwargs, shared_policy, batch, connection, torch_threads, draw, time_parts=False):
   from agents.cli import ignore_stop_signals  # pylint: disable=import-outside-toplevel
   ignore_stop_signals()
   torch.set_num_threads(torch_threads)
@@ -167,8 +185,9 @@ def _worker(env_kwargs, shared_policy, batch, connection, torch_threads, draw):
     while connection.recv() == _COLLECT:
       _copy_weights(policy, shared_policy)
       connection.send(("started", None))  # the learner may write the shared weights again
-      loop.collect()
-      connection.send(("batch", None))
+      parts = {} if time_parts else None
+      loop.collect(parts)
+      connection.send(("batch", parts))
   except (EOFError, BrokenPipeError):
     pass  # the learner is gone: nothing to report to
   except Exception:  # pylint: disable=broad-except  (reported to the learner, which raises)
@@ -192,10 +211,13 @@ class LeanCollector:
     draw: how the workers draw their actions (:data:`DRAWS`): "compiled" (one
       numba call per step, float32 round-off from the actor's numbers) or
       "torch" (the actor's own operations, bit for bit).
+    time_parts: each worker times its batch by part (the batched backend
+      only: :meth:`_WorkerLoop.collect`); :attr:`part_seconds` then holds the
+      last batch's, one dict a worker. The same batches either way.
   """
 
   def __init__(self, env_kwargs, policy, frames_per_batch, total_frames, torch_threads=1,
-               draw="compiled"):
+               draw="compiled", time_parts=False):
     make_draw(policy, draw)  # refuses an unknown kind or an unsupported network here
     env_kwargs = [dict(kwargs) for kwargs in env_kwargs]
     if not env_kwargs:
@@ -210,6 +232,7 @@ class LeanCollector:
                        f"worlds ({len(env_kwargs)} x {num_worlds} = {rows})")
     steps = frames_per_batch // rows
     self._batches_left = math.ceil(int(total_frames) / int(frames_per_batch))
+    self.part_seconds = None  # the last batch's, per worker (time_parts)
     self._source = policy
     self._shared = copy.deepcopy(policy).share_memory()
     self._shared.requires_grad_(False)
@@ -221,7 +244,8 @@ class LeanCollector:
                             len(ACTION_MINIMUM)).share_memory_()
         parent, child = context.Pipe()
         process = context.Process(target=_worker, args=(kwargs, self._shared, batch, child,
-                                                        int(torch_threads), draw), daemon=True)
+                                                        int(torch_threads), draw,
+                                                        bool(time_parts)), daemon=True)
         process.start()
         child.close()
         self._processes.append(process)
@@ -242,6 +266,7 @@ class LeanCollector:
       raise CollectorError(f"a collector worker failed:\n{detail}")
     if kind != expected:
       raise CollectorError(f"a collector worker sent {kind!r}, expected {expected!r}")
+    return detail
 
   def _start_batch(self):
     """Every worker starts a batch; returns once each has copied the weights."""
@@ -256,8 +281,8 @@ class LeanCollector:
   def __iter__(self):
     while self._batches_left > 0:
       self._start_batch()
-      for connection in self._connections:
-        self._receive(connection, "batch")
+      parts = [self._receive(connection, "batch") for connection in self._connections]
+      self.part_seconds = parts if parts[0] is not None else None
       self._batches_left -= 1
       yield torch.stack(self._batches)  # a copy: the next batch refills the shared ones
 

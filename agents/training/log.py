@@ -58,6 +58,35 @@ class TrainingLog:
       self._tensorboard.close()
 
 
+PART_COLUMNS = ("iteration", "worker", "frames", "batch", "draw", "reset", "before-step half",
+                "physics", "measurements", "after-step half", "policy observation")
+
+
+class PartSecondsLog:
+  """``part_seconds.csv``: each collector worker's seconds of each batch by
+  part (``logging.part_seconds``: the lean collector's ``part_seconds``), one
+  row a worker and iteration; for benchmarks (``benchmarks/whole_run.py``)."""
+
+  def __init__(self, directory, resume_iteration=None):
+    self.path = pathlib.Path(directory) / "part_seconds.csv"
+    kept = []
+    if self.path.exists():
+      kept = [r for r in read_progress(self.path)
+              if resume_iteration is not None and int(r["iteration"]) <= resume_iteration]
+    with self.path.open("w", newline="") as handle:
+      writer = csv.DictWriter(handle, fieldnames=PART_COLUMNS)
+      writer.writeheader()
+      writer.writerows(kept)
+
+  def write(self, iteration, frames_per_worker, parts):
+    """``parts``: one dict of seconds a worker."""
+    with self.path.open("a", newline="") as handle:
+      writer = csv.DictWriter(handle, fieldnames=PART_COLUMNS)
+      for worker, seconds in enumerate(parts):
+        writer.writerow({"iteration": iteration, "worker": worker, "frames": frames_per_worker,
+                         **{k: round(float(seconds.get(k, 0.0)), 6) for k in PART_COLUMNS[3:]}})
+
+
 def read_progress(csv_path):
   with open(csv_path, newline="") as handle:
     return list(csv.DictReader(handle))

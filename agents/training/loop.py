@@ -33,7 +33,7 @@ from agents.training.collectors import backend_kwargs, make_collector, training_
 from agents.training.compiled_update import CompiledUpdate
 from agents.training.curriculum import stages, task_kwargs_of
 from agents.training.lean_collector import CollectorError
-from agents.training.log import TrainingLog, plot_learning_curve, weight_stages
+from agents.training.log import PartSecondsLog, TrainingLog, plot_learning_curve, weight_stages
 from agents.training.networks import collect_normalizer_statistics
 from agents.training.observation_scales import physical_statistics
 from agents.training.ppo_loss import LeanClipPPOLoss
@@ -268,6 +268,8 @@ def train(config, resume=False, progress=True):
     return summary
   log = TrainingLog(out, tensorboard=bool(config.logging.tensorboard),
                     resume_iteration=iteration if resume else None)
+  part_log = (PartSecondsLog(out, resume_iteration=iteration if resume else None)
+              if OmegaConf.select(config, "logging.part_seconds", default=False) else None)
 
   def checkpoint(path=None):
     save_checkpoint(path or checkpoint_path, {
@@ -349,6 +351,9 @@ def train(config, resume=False, progress=True):
           row = _progress_row(iteration, frames, data.numel(), collect_seconds, update_seconds,
                               losses, finished)
           log.write(row)
+          if part_log is not None and getattr(collector, "part_seconds", None):
+            part_log.write(iteration, data.numel() // len(collector.part_seconds),
+                           collector.part_seconds)
           bar.update(data.numel())
           bar.set_postfix(ret=row.get("episode_return", float("nan")), fps=row["fps"])
           between_iterations = True

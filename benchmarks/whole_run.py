@@ -57,6 +57,7 @@ from omegaconf import OmegaConf
 from agents.training.agent import make_agent
 from agents.training.config import load_config
 from agents.training.curriculum import stages
+from agents.training.log import PART_COLUMNS
 from agents.training.loop import train
 from training_backend import raw_rate, raw_rate_at_once, record_states
 
@@ -79,14 +80,41 @@ def snapshots_of(run):
           for path in sorted((run / "snapshots").glob("iteration_*.pt"))}
 
 
-def _part_seconds(run):
-  """{(iteration, worker): (frames, physics seconds)} of a run's part_seconds.csv ({} without)."""
+def _part_rows(run):
   path = run / "part_seconds.csv"
   if not path.exists():
-    return {}
+    return []
   with open(path, newline="") as handle:
-    return {(int(r["iteration"]), int(r["worker"])): (int(r["frames"]), float(r["physics"]))
-            for r in csv.DictReader(handle)}
+    return list(csv.DictReader(handle))
+
+
+def _part_seconds(run):
+  """{(iteration, worker): (frames, physics seconds)} of a run's part_seconds.csv ({} without)."""
+  return {(int(r["iteration"]), int(r["worker"])): (int(r["frames"]), float(r["physics"]))
+          for r in _part_rows(run)}
+
+
+def print_parts(run, rows):
+  """Where the workers' batches went over the whole run, us a world-step: each
+  part, the loop's own rest, and the learner's wait beyond the workers' mean
+  batch (the hand-off: starting the batch, the slower worker, the copy)."""
+  parts = _part_rows(run)
+  if not parts:
+    return
+  names = list(PART_COLUMNS[3:])
+  totals = {name: sum(float(r[name]) for r in parts) for name in names}
+  world_steps = sum(int(r["frames"]) for r in parts)  # one a frame, over the workers
+  workers = len({r["worker"] for r in parts})
+  iterations = {int(r["iteration"]) for r in parts}
+  collect = sum(float(rows[k]["collect_seconds"]) for k in iterations)
+  update = sum(float(rows[k]["update_seconds"]) for k in iterations)
+  us = lambda seconds: 1e6 * seconds / world_steps  # noqa: E731
+  inner = sum(totals[name] for name in names if name != "batch")
+  text = ", ".join(f"{name} {us(totals[name]):.1f}" for name in names if name != "batch")
+  print(f"a worker's world-step in place, us: {text}, the loop's rest "
+        f"{us(totals['batch'] - inner):.1f}; its batch {us(totals['batch']):.1f}; the learner's "
+        f"collection {us(collect * workers):.1f} (hand-off "
+        f"{us(collect * workers - totals['batch']):.1f}), update {us(update * workers):.1f}")
 
 
 def _in_place_limit(parts, first, end):
@@ -162,6 +190,7 @@ def analyse(run, config, record_steps, cores):
   line("whole run", "", *totals[:3], *(totals[0] / totals[3:]))
   print("(frames/s: collection and updates; the workers' start, the checkpoints and the "
         "selections excluded)")
+  print_parts(run, rows)
 
 
 def main():

@@ -102,9 +102,14 @@ def test_a_seed_is_trained_once_and_resumed_where_it_stopped(tmp_path, monkeypat
   with (run / "progress.csv").open(newline="") as handle:
     assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [1, 2, 3, 4]
   evaluated = len(calls)
-  recipe.train_seed(3, args, progress=False)  # finished: nothing trains or selects again
+  before = {name: (run / name).read_bytes() for name in ("recipe.json", "config.yaml")}
+  # Finished: nothing trains or selects again, and its record and config stay
+  # as written (a logging field new since is not written into them).
+  recipe.train_seed(3, recipe.parse_args(["--root", str(tmp_path), *overrides,
+                                          "logging.checkpoint_every=2"]), progress=False)
   assert len(calls) == evaluated == 2 and (run / "best.pt").exists()
-  assert json.loads((run / "recipe.json").read_text())["frames"] == 800
+  assert {name: (run / name).read_bytes() for name in before} == before
+  assert json.loads((run / "recipe.json").read_text())["best_iteration"] is not None
   # Another config is not trained on in that run's folder: it needs its own name.
   other = recipe.parse_args(["--root", str(tmp_path), *overrides, "ppo.epochs=1"])
   with pytest.raises(ValueError, match="another config.*--name"):

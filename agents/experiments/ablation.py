@@ -1,12 +1,14 @@
 """The paper's ablation (its Table II): the recipe trained without one part
 at a time, and which capabilities each policy shows.
 
-    python -m agents.experiments.ablation [--variants ...] [--seeds 0 1] [--frames 3000000]
+    python -m agents.experiments.ablation [--variants ...] [--seeds 0 1] [--frames 4800000]
         [--trials 50] [--root runs] [--output docs/ablation] [key=value ...]
 
 Each variant is the recipe (the default config) with one change, trained at
 the same fixed budget (``--frames``: the recipe's stages scaled to it, the
-same selection rule) in ``ROOT/ablation_<variant>_s<seed>/``:
+same selection rule; 4.8 M by default, the least at which the control
+showed all four capabilities on seeds 0 and 1, where 3 M missed re-grasp on
+seed 1: docs/training.md) in ``ROOT/ablation_<variant>_s<seed>/``:
 
 * ``full``: nothing removed (the control; it must show all four);
 * ``no_dist_tips``, ``no_vector``, ``no_topology``, ``no_contact``,
@@ -159,7 +161,7 @@ def main(argv=None):
                                    description=__doc__.splitlines()[0])
   parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=VARIANTS)
   parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-  parser.add_argument("--frames", type=int, default=3_000_000)
+  parser.add_argument("--frames", type=int, default=4_800_000)
   parser.add_argument("--trials", type=int, default=50)
   parser.add_argument("--eval-seed", type=int, default=1000)
   parser.add_argument("--workers", type=int, default=2)

@@ -85,7 +85,8 @@ def train_run(run, config_path, overrides, progress=True, branch_from=None):
   run with ``branch_from`` (a run folder) starts at the end of the last stage
   the two share (:func:`agents.training.branching.branch`; recorded as
   ``branched_from`` in recipe.json); a ValueError where they share none, or
-  where ``run`` holds a run of another config."""
+  where ``run`` holds a run of another config. A finished run (its record's
+  frames the config's total) is left as it is."""
   from agents.training.branching import (  # pylint: disable=import-outside-toplevel
       branch, first_difference)
   from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
@@ -101,6 +102,8 @@ def train_run(run, config_path, overrides, progress=True, branch_from=None):
                        "give this one a --name, or another --root")
   run.mkdir(parents=True, exist_ok=True)
   record = _record(run)
+  if not fresh and record.get("frames") == int(config.collector.total_frames):
+    return run  # finished: its config, record and checkpoints stay as they are
   if fresh and branch_from is not None:
     record["branched_from"] = branch(branch_from, config)
     if record["branched_from"] is None:

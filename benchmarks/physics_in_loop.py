@@ -43,6 +43,7 @@ from agents.training.curriculum import stages
 from agents.training.sampling_policy import SamplingPolicy
 from graspsuite.batched.recording import STATE, recorded_calls, replay
 from graspsuite.tasks.grasp import POLICY_OBSERVATION_SIZE
+from replay_order import steps_in_turn
 from training_backend import record_states, replay_on_cores
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
@@ -60,9 +61,7 @@ def calls_in_turn(recording, by_model=False):
     names = [model.names for model, _ in recording]  # one object's worlds share their names
     order = sorted(range(len(pairs)), key=lambda i: names.index(names[i]))
     pairs = [pairs[i] for i in order]
-  steps = max(len(states) for _, _, states in pairs)
-  return [[(model, data, states[k]) for model, data, states in pairs if k < len(states)]
-          for k in range(steps)]
+  return steps_in_turn(pairs)
 
 
 def physics_seconds(calls, between):
@@ -145,6 +144,7 @@ def main():
     ratio = seconds / row
     print(f"{labels[key]:55s} {1e6 * seconds.min() / count:9.1f} ({seconds.min() / row.min():.3f})"
           f"                      {np.median(ratio):.3f} ({ratio.min():.3f}-{ratio.max():.3f})")
+
 
 if __name__ == "__main__":
   print(benchmark_machine.header(), flush=True)

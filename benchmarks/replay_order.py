@@ -40,11 +40,15 @@ def in_a_row(pairs):
   return ((model, data, state) for model, data, states in pairs for state in states)
 
 
+def steps_in_turn(pairs):
+  """[[(model, data, state)]]: step k of every recorded episode, then step
+  k + 1 (an episode that ended sooner drops out), one list a step."""
+  return [[(model, data, states[k]) for model, data, states in pairs if k < len(states)]
+          for k in range(max(len(states) for _, _, states in pairs))]
+
+
 def in_turn(pairs):
-  """Step k of every recorded episode, then step k + 1 (an episode that
-  ended sooner drops out)."""
-  return ((model, data, states[k]) for k in range(max(len(states) for _, _, states in pairs))
-          for model, data, states in pairs if k < len(states))
+  return (call for step in steps_in_turn(pairs) for call in step)
 
 
 def main():

@@ -57,7 +57,7 @@ from omegaconf import OmegaConf
 from agents.training.agent import make_agent
 from agents.training.config import load_config
 from agents.training.curriculum import stages
-from agents.training.log import PART_COLUMNS
+from agents.training.log import PART_COLUMNS, read_progress
 from agents.training.loop import train
 from training_backend import raw_rate, raw_rate_at_once, record_states
 
@@ -81,24 +81,22 @@ def snapshots_of(run):
 
 
 def _part_rows(run):
+  """The rows of a run's part_seconds.csv ([] without one)."""
   path = run / "part_seconds.csv"
-  if not path.exists():
-    return []
-  with open(path, newline="") as handle:
-    return list(csv.DictReader(handle))
+  return read_progress(path) if path.exists() else []
 
 
-def _part_seconds(run):
-  """{(iteration, worker): (frames, physics seconds)} of a run's part_seconds.csv ({} without)."""
+def _part_seconds(parts):
+  """{(iteration, worker): (frames, physics seconds)} of part_seconds.csv rows."""
   return {(int(r["iteration"]), int(r["worker"])): (int(r["frames"]), float(r["physics"]))
-          for r in _part_rows(run)}
+          for r in parts}
 
 
-def print_parts(run, rows):
+def print_parts(parts, rows):
   """Where the workers' batches went over the whole run, us a world-step: each
   part, the loop's own rest, and the learner's wait beyond the workers' mean
-  batch (the hand-off: starting the batch, the slower worker, the copy)."""
-  parts = _part_rows(run)
+  batch (the hand-off: starting the batch, the slower worker, the copy).
+  ``parts``: part_seconds.csv's rows; ``rows``: progress.csv's by iteration."""
   if not parts:
     return
   names = list(PART_COLUMNS[3:])
@@ -159,7 +157,8 @@ def analyse(run, config, record_steps, cores):
       f"{s.name} ({s.config.env.task_kwargs.mount})" for s in stages(config, last * FRAMES_PER_BATCH)))
   print(f"{config.env.task}, {run.name}: {mounts}; seed {config.seed}, "
         f"{rows[last]['frames']} frames, {cores} cores")
-  parts = _part_seconds(run)
+  part_rows = _part_rows(run)
+  parts = _part_seconds(part_rows)
   print("                                                                                    "
         "limit of the cores at once   in place")
   print("stretch (iterations)   stage        frames/s   limit   / limit   collection / limit   "
@@ -190,7 +189,7 @@ def analyse(run, config, record_steps, cores):
   line("whole run", "", *totals[:3], *(totals[0] / totals[3:]))
   print("(frames/s: collection and updates; the workers' start, the checkpoints and the "
         "selections excluded)")
-  print_parts(run, rows)
+  print_parts(part_rows, rows)
 
 
 def main():

@@ -25,11 +25,7 @@ class TrainingLog:
     self.directory.mkdir(parents=True, exist_ok=True)
     self.csv_path = self.directory / "progress.csv"
     if resume_iteration is not None and self.csv_path.exists():
-      kept = [r for r in read_progress(self.csv_path) if int(r["iteration"]) <= resume_iteration]
-      with self.csv_path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
-        writer.writeheader()
-        writer.writerows(kept)
+      _rewrite_up_to(self.csv_path, COLUMNS, resume_iteration)
     new = not self.csv_path.exists()
     self._file = self.csv_path.open("a", newline="")
     self._writer = csv.DictWriter(self._file, fieldnames=COLUMNS)
@@ -69,14 +65,7 @@ class PartSecondsLog:
 
   def __init__(self, directory, resume_iteration=None):
     self.path = pathlib.Path(directory) / "part_seconds.csv"
-    kept = []
-    if self.path.exists():
-      kept = [r for r in read_progress(self.path)
-              if resume_iteration is not None and int(r["iteration"]) <= resume_iteration]
-    with self.path.open("w", newline="") as handle:
-      writer = csv.DictWriter(handle, fieldnames=PART_COLUMNS)
-      writer.writeheader()
-      writer.writerows(kept)
+    _rewrite_up_to(self.path, PART_COLUMNS, resume_iteration)  # a new run starts it afresh
 
   def write(self, iteration, frames_per_worker, parts):
     """``parts``: one dict of seconds a worker."""
@@ -85,6 +74,18 @@ class PartSecondsLog:
       for worker, seconds in enumerate(parts):
         writer.writerow({"iteration": iteration, "worker": worker, "frames": frames_per_worker,
                          **{k: round(float(seconds.get(k, 0.0)), 6) for k in PART_COLUMNS[3:]}})
+
+
+def _rewrite_up_to(path, columns, iteration):
+  """Rewrites the CSV log ``path`` with its header and its rows up to
+  ``iteration`` (a resumed run drops what it logged after its checkpoint;
+  ``None``: no rows)."""
+  kept = [] if iteration is None or not path.exists() else [
+      r for r in read_progress(path) if int(r["iteration"]) <= iteration]
+  with path.open("w", newline="") as handle:
+    writer = csv.DictWriter(handle, fieldnames=columns)
+    writer.writeheader()
+    writer.writerows(kept)
 
 
 def read_progress(csv_path):

@@ -86,8 +86,22 @@ def test_the_jobs_split_rows_only_to_keep_every_worker_busy():
   assert composer == [("static", (s,), "can", False, False) for s in range(3)]
 
 
+def test_the_scripted_baseline_gives_the_composer_trials_records_batched():
+  # One world copy of the scripted grasper a world, its phases reset each
+  # trial: seeds 2 and 7 run one after the other on one world while seed 0
+  # runs on the other, then the padding.
+  protocol._WORKER.update(policy=make_policy("scripted"), task_kwargs=KWARGS, envs={}, batches={})
+  seeds = [2, 0, 7]
+  expected = [protocol.run_trial("close_finger_regrasp", seed) for seed in seeds]
+  scripted = make_policy("scripted")
+  got = BatchedTrials(scripted, "close_finger_regrasp", 2, task_kwargs=KWARGS).run(seeds)
+  assert got == expected
+  assert sum(r["lift"] for r in got) >= 1  # the grasper closes and lifts, not only holds still
+  assert scripted.phase == "approach"  # the policy handed in was copied, never stepped
+
+
 def test_the_batched_backend_is_refused_for_policies_it_cannot_run(tmp_path):
   with pytest.raises(ValueError, match="backend='composer'"):
-    protocol.evaluate("scripted", trials=1, workers=1, output=tmp_path, backend="batched")
+    protocol.evaluate("random", trials=1, workers=1, output=tmp_path, backend="batched")
   with pytest.raises(ValueError, match="unknown backend"):
     protocol.evaluate("trained", trials=1, workers=1, output=tmp_path, backend="gpu")

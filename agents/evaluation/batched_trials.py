@@ -7,9 +7,13 @@ same composer environments with their physics advanced in one call and
 their step state read in one compiled call. Trial ``seed`` seeds its world's
 random state before the world's reset, as ``run_trial`` seeds its
 environment; the policy acts on each world's observation alone (one forward
-pass a world, as ``run_trial`` calls it). So each trial's record is the one
-``run_trial`` gives for the same seed, field for field
-(``tests/test_batched_trials.py``), at a fraction of the time.
+pass a world, as ``run_trial`` calls it). A policy that reads privileged
+state (its ``privileged_keys``: the scripted baseline) gets one copy a world,
+reset at each trial's start, and acts on those observables read from the
+world's physics after each step, the values the composer environment's
+observation holds. So each trial's record is the one ``run_trial`` gives for
+the same seed, field for field (``tests/test_batched_trials.py``), at a
+fraction of the time.
 
 Once the row's seeds are all handed out, the worlds that finish wait in
 padding episodes (held still, their records dropped) until the last trial
@@ -18,6 +22,7 @@ ends: a batch of ``worlds`` steps as one.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -42,19 +47,29 @@ def worlds_for(trials, most=MAX_WORLDS):
 
 class _Trial:
   """What one world records of its current trial: trial ``index`` of the
-  run's seeds, seeded ``seed``; its privileged readers are bound once the
-  world has been reset for it."""
+  run's seeds, seeded ``seed``; its privileged readers (the records' and
+  the policy's ``policy_keys``) are bound once the world has been reset for
+  it."""
 
-  def __init__(self, index, seed):
+  def __init__(self, index, seed, policy_keys=()):
     self.index, self.seed = index, seed
+    self.policy_keys = tuple(policy_keys)
     self.actions, self.stable_tests, self.states = [], [], []
-    self.read = None
+    self.read = self.read_for_policy = None
 
   def bind(self, env):
     observables = env.task.observables
-    self.read = [observables[f"privileged/{key}"].observation_callable(env.physics,
-                                                                        env.random_state)
-                 for key in BEHAVIOUR_INPUTS]
+
+    def reader(key):
+      return observables[f"privileged/{key}"].observation_callable(env.physics, env.random_state)
+
+    self.read = [reader(key) for key in BEHAVIOUR_INPUTS]
+    self.read_for_policy = {f"privileged/{key}": reader(key) for key in self.policy_keys}
+
+  def policy_observation(self):
+    """The privileged observation the policy reads, as the composer
+    environment's timestep holds it."""
+    return {key: read() for key, read in self.read_for_policy.items()}
 
 
 class BatchedTrials:
@@ -62,7 +77,9 @@ class BatchedTrials:
 
   Args:
     policy: a trained policy (:class:`~agents.evaluation.policies.TrainedPolicy`:
-      its ``act_flat`` acts on one world's flat observation).
+      its ``act_flat`` acts on one world's flat observation), or one that
+      reads privileged observables (``privileged_keys``, called on a dict of
+      them, reset per trial: :class:`~agents.evaluation.policies.ScriptedPolicy`).
     row: a task of Table I (or any grasp task).
     worlds: worlds stepped together.
     prop: the object (default: the task kwargs').
@@ -72,10 +89,19 @@ class BatchedTrials:
 
   def __init__(self, policy, row, worlds, prop=None, task_kwargs=None, physics_threads=1):
     self._policy = policy
+    self._policy_keys = tuple(getattr(policy, "privileged_keys", ()))
+    # A privileged policy keeps state through its trial (the scripted phases): one a world.
+    self._world_policies = ([copy.deepcopy(policy) for _ in range(int(worlds))]
+                            if self._policy_keys else None)
     self.row, self.prop = row, prop
     self._env = BatchedGraspEnvironment(row, int(worlds), seed=0,
                                         task_kwargs=evaluation_kwargs(task_kwargs, prop),
                                         physics_threads=physics_threads)
+
+  def _act(self, i, trial, observation):
+    if self._world_policies is None:
+      return self._policy.act_flat(observation)
+    return np.asarray(self._world_policies[i](trial.policy_observation()), dtype=float)
 
   def run(self, seeds):
     """The records of the trials ``seeds`` (in their order), as ``run_trial``'s."""
@@ -93,8 +119,8 @@ class BatchedTrials:
       if queue:
         k = queue.pop()
         composers[i].random_state.seed(seeds[k])
-        trials[i] = _Trial(k, seeds[k])
-      self._policy.reset()
+        trials[i] = _Trial(k, seeds[k], self._policy_keys)
+      (self._policy if self._world_policies is None else self._world_policies[i]).reset()
 
     def bind(worlds):
       for i in worlds:
@@ -113,7 +139,7 @@ class BatchedTrials:
         if trial is None:
           actions[i] = 0.0  # a padding episode: the hand holds still
           continue
-        actions[i] = self._policy.act_flat(observation[i])
+        actions[i] = self._act(i, trial, observation[i])
         if len(trial.actions) < GRASP_STEPS:
           trial.actions.append(actions[i].copy())
         in_grasp[i] = composers[i].task.phase == "grasp"

@@ -146,9 +146,11 @@ def recovery_time_with_breaks(record, stable_breaks):
 
 
 # How evaluate() steps its trials' worlds: batched (many worlds of a row
-# stepped together, graspsuite.batched; trained policies) or composer (one
+# stepped together, graspsuite.batched; trained and scripted policies) or composer (one
 # environment a trial; any policy). Each trial's record is the same either way.
 BACKENDS = ("batched", "composer")
+# The policies the batched backend runs (the random one draws in trial order).
+BATCHED_POLICIES = ("trained", "scripted")
 
 
 def _run(job):
@@ -393,18 +395,18 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   """Runs the evaluation; returns the summary dict (also written to ``output``).
 
   ``backend``: how the trials' worlds are stepped (:data:`BACKENDS`; default
-  batched for a trained policy, composer otherwise: the scripted baseline
-  reads privileged observations, the random policy draws in trial order and
-  the breakaway clutch acts between physics substeps)."""
+  batched for a trained policy and the scripted baseline, composer otherwise:
+  the random policy draws in trial order and the breakaway clutch acts
+  between physics substeps)."""
   task_kwargs = dict(task_kwargs or {})
   if backend is None:
-    backend = ("batched" if policy == "trained" and not task_kwargs.get("breakaway")
+    backend = ("batched" if policy in BATCHED_POLICIES and not task_kwargs.get("breakaway")
                else "composer")
   if backend not in BACKENDS:
     raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
-  if backend == "batched" and policy != "trained":
-    raise ValueError(f"the batched backend runs trained policies; use backend='composer' for "
-                     f"the {policy} policy")
+  if backend == "batched" and policy not in BATCHED_POLICIES:
+    raise ValueError(f"the batched backend runs {' and '.join(BATCHED_POLICIES)} policies; use "
+                     f"backend='composer' for the {policy} policy")
   output = writable_folder(output)
   # Load and check the policy (and its checkpoint) once here, before any
   # worker starts: a bad file is one clear error, not a pool of failing workers.
@@ -475,13 +477,15 @@ def main(argv=None):
                            f"{STABLE_BREAK_STEPS}; 0: the first failed step ends it)")
   parser.add_argument("--backend", default=None, choices=BACKENDS,
                       help="how trials are stepped: batched (many worlds of a row together; "
-                           "the default for a trained policy) or composer (one environment a "
-                           "trial; the default otherwise). The records are the same")
+                           "the default for the trained and scripted policies) or composer "
+                           "(one environment a trial; the default otherwise). The records are "
+                           "the same")
   parser.add_argument("--no-plot", action="store_true")
   parser.add_argument("--output", default="outputs/evaluation")
   args = parser.parse_args(argv)
-  if args.backend == "batched" and args.policy != "trained":
-    parser.error(f"--backend batched runs trained policies, not {args.policy}")
+  if args.backend == "batched" and args.policy not in BATCHED_POLICIES:
+    parser.error(f"--backend batched runs {' and '.join(BATCHED_POLICIES)} policies, "
+                 f"not {args.policy}")
   if args.trials < 1:
     parser.error("--trials must be at least 1")
   if args.stable_break_steps < 0:

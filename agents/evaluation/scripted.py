@@ -39,6 +39,11 @@ class ScriptedGrasper:
     object_half_depth: half the object's extent along the approach, m.
   """
 
+  # The privileged observables it reads, without their "privileged/" prefix
+  # (batched trials hand it these alone).
+  privileged_keys = tuple(key.split("/", 1)[1] for key in (_PALM_KEY, _YAW_KEY, _OBJECT_KEY,
+                                                           _FORCES_KEY))
+
   def __init__(self, object_half_depth=0.035, config: ScriptedGraspConfig | None = None):
     self._half_depth = float(object_half_depth)
     self.config = config or ScriptedGraspConfig()

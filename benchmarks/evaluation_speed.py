@@ -1,12 +1,15 @@
-"""Seconds of evaluation trials three ways, in one process, in one run.
+"""Seconds of evaluation trials four ways, in one process, in one run.
 
 1. TorchRL's actor call each step (the distribution built, its
    log-probability computed) on one composer environment a trial: how
    evaluation ran before ``DeterministicAction``;
 2. ``DeterministicAction`` on one composer environment a trial
    (``--backend composer``);
-3. ``DeterministicAction`` on the batched backend (the default): the row's
-   trials on worlds stepped together.
+3. the batched backend with the action's normaliser and MLP called as
+   modules (``nn.Sequential``), as ``DeterministicAction`` did until
+   2026-12-24;
+4. ``DeterministicAction`` on the batched backend (the default): the row's
+   trials on worlds stepped together, the layers called as functions.
 
 Each way runs the same trials (``--trials`` of each ``--rows`` row from seed
 1000, the lift test, the shipped policy, one core) and must give the same
@@ -52,6 +55,28 @@ class ActorCallPolicy:
     return td["action"].numpy().astype(np.float64)
 
 
+class ModuleCallAction:
+  """The trained policy's deterministic action with its normaliser and MLP
+  called as modules (the same kernels through ``nn.Module.__call__``)."""
+
+  def __init__(self, policy):
+    net = policy.actor.module[0].module  # Sequential(normaliser, MLP, scale)
+    self._loc = torch.nn.Sequential(net[0], net[1])
+    low, high = policy.actor.module[1].distribution_kwargs["low"], \
+        policy.actor.module[1].distribution_kwargs["high"]
+    self._centre, self._half_range = (high + low) / 2, (high - low) / 2
+    self._limit = 1.0 - torch.finfo(torch.float32).resolution
+
+  def reset(self):
+    pass
+
+  def act_flat(self, flat):
+    with torch.no_grad():
+      x = torch.from_numpy(np.asarray(flat).astype(np.float32))
+      squashed = self._loc(x).tanh().clamp(-self._limit, self._limit)
+      return (self._centre + self._half_range * squashed).numpy().astype(np.float64)
+
+
 def main():
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--trials", type=int, default=16)
@@ -72,8 +97,8 @@ def main():
     records = [protocol.run_trial(row, seed) for row in args.rows for seed in seeds]
     return time.perf_counter() - start, records
 
-  def batched():
-    trials = {row: BatchedTrials(policy, row, worlds_for(len(seeds)), None, kwargs)
+  def batched(acting):
+    trials = {row: BatchedTrials(acting, row, worlds_for(len(seeds)), None, kwargs)
               for row in args.rows}
     start = time.perf_counter()
     records = [r for row in args.rows for r in trials[row].run(seeds)]
@@ -81,7 +106,8 @@ def main():
 
   results = {"TorchRL actor call, composer": composer(ActorCallPolicy(policy)),
              "DeterministicAction, composer": composer(policy),
-             "DeterministicAction, batched": batched()}
+             "module calls, batched": batched(ModuleCallAction(policy)),
+             "DeterministicAction, batched": batched(policy)}
   base = results["TorchRL actor call, composer"][0]
   steps = sum(r["steps"] for r in results["DeterministicAction, batched"][1])
   reference = results["TorchRL actor call, composer"][1]

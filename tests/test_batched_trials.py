@@ -44,6 +44,26 @@ def test_the_deterministic_action_is_the_actors_bit_for_bit(policy, gain):
   assert (saturated > 100) == (gain > 1.0)
 
 
+@pytest.mark.parametrize("activation", ["relu", "elu"])
+def test_the_deterministic_action_is_the_actors_for_every_activation(activation):
+  from torchrl.data import Bounded  # pylint: disable=import-outside-toplevel
+  from agents.training.networks import build_networks  # pylint: disable=import-outside-toplevel
+  spec = Bounded(low=torch.tensor([-1.0] * 3 + [-2.0] * 3), high=torch.tensor([1.0] * 3 + [2.0] * 3),
+                 shape=(6,))
+  torch.manual_seed(3)
+  actor, _, _ = build_networks(17, spec, activation=activation)
+  act = DeterministicAction(actor)
+  observations = torch.from_numpy(np.random.default_rng(1).normal(size=(50, 17)).astype(np.float32))
+  with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+    expected = actor(TensorDict({"observation": observations}, batch_size=(50,)))["action"]
+  assert torch.equal(act(observations), expected)
+  with torch.no_grad():  # weights changed in place are the ones it acts with
+    actor.module[0].module[1][0].weight.mul_(2.0)
+  with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+    expected = actor(TensorDict({"observation": observations}, batch_size=(50,)))["action"]
+  assert torch.equal(act(observations), expected)
+
+
 def test_worlds_spread_the_trials_over_as_few_rounds_as_can_be():
   assert [worlds_for(n) for n in (1, 5, 16, 17, 20, 32, 33, 100)] == [1, 5, 16, 9, 10, 16, 11, 15]
   with pytest.raises(ValueError, match="at least 1"):

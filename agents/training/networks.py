@@ -11,6 +11,7 @@ import numpy as np
 import torch
 from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
 from torch import nn
+from torch.nn import functional as F
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 
 _ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
@@ -117,22 +118,47 @@ def build_networks(observation_size, action_spec, hidden=(64, 64), activation="t
   return actor, critic, normalizer
 
 
+# Each activation module's own function, called as its forward calls it.
+_ACTIVATION_FUNCTIONS = {nn.Tanh: lambda module: torch.tanh,
+                         nn.ReLU: lambda module: torch.relu,
+                         nn.ELU: lambda module: lambda x: F.elu(x, module.alpha)}
+
+
+def _layer_functions(mlp):
+  """Each layer of a TorchRL ``MLP`` (linear layers and activations) as the
+  function its forward calls, bound to the layer's own tensors (not copies,
+  so that weights changed in place are seen)."""
+  functions = []
+  for module in mlp:
+    if isinstance(module, nn.Linear):
+      functions.append(lambda x, w=module.weight, b=module.bias: F.linear(x, w, b))
+    elif type(module) in _ACTIVATION_FUNCTIONS:
+      functions.append(_ACTIVATION_FUNCTIONS[type(module)](module))
+    else:
+      raise TypeError(f"the MLP holds a {type(module).__name__}")
+  return functions
+
+
 class DeterministicAction:
   """The action an actor of :func:`build_networks` takes in its deterministic
   mode (the squashed mean), without TorchRL's per-call distribution: the
   normaliser and MLP, then TanhNormal's deterministic sample written out
   (its safe tanh, ``tanh(x)`` clamped to 1 - float32 resolution, then the
   affine map onto the action bounds), op for op, so the same float32 result
-  bit for bit (``tests/test_networks.py``) at a fraction of the time: the
+  bit for bit (``tests/test_batched_trials.py``) at a fraction of the time: the
   distribution's construction, its log-probability and the autograd
-  function around its tanh dominate an actor call.
+  function around its tanh dominate an actor call. The normaliser and the
+  layers are called as the functions their modules' forwards call, on the
+  same tensors, without the modules' call machinery (which took about two
+  thirds of a one-observation call: docs/evaluation.md).
 
   ``action = DeterministicAction(actor)(observation)``, observation a
   float32 tensor of the actor's input size (or a batch of them)."""
 
   def __init__(self, actor):
     policy_net = actor.module[0].module  # Sequential(normaliser, MLP, scale)
-    self._loc = nn.Sequential(policy_net[0], policy_net[1])
+    self._normalize = policy_net[0].forward
+    self._layers = _layer_functions(policy_net[1])
     probabilistic = actor.module[1]
     if probabilistic.distribution_class is not TanhNormal:
       raise TypeError(f"a TanhNormal actor is needed, got {probabilistic.distribution_class}")
@@ -143,5 +169,8 @@ class DeterministicAction:
 
   def __call__(self, observation):
     with torch.no_grad():
-      squashed = self._loc(observation).tanh().clamp(-self._limit, self._limit)
+      x = self._normalize(observation)
+      for layer in self._layers:
+        x = layer(x)
+      squashed = x.tanh().clamp(-self._limit, self._limit)
       return self._centre + self._half_range * squashed

@@ -176,3 +176,4 @@ logging:
   checkpoint_every: 5
   snapshot_every: 0
   tensorboard: false
+  part_seconds: false

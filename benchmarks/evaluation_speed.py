@@ -21,6 +21,7 @@ lifts; the ratios are the point (the machine is shared).
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import time
 
@@ -34,6 +35,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type  # noqa: E4
 from agents.evaluation import protocol  # noqa: E402
 from agents.evaluation.batched_trials import BatchedTrials, worlds_for  # noqa: E402
 from agents.evaluation.policies import make_policy  # noqa: E402
+from agents.training.networks import DeterministicAction  # noqa: E402
 from graspsuite.tasks.grasp import flat_policy_observation  # noqa: E402
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
@@ -55,26 +57,22 @@ class ActorCallPolicy:
     return td["action"].numpy().astype(np.float64)
 
 
-class ModuleCallAction:
-  """The trained policy's deterministic action with its normaliser and MLP
-  called as modules (the same kernels through ``nn.Module.__call__``)."""
+class ModuleCallAction(DeterministicAction):
+  """``DeterministicAction`` with its normaliser and MLP called as modules
+  (one ``nn.Sequential`` call, the same kernels through ``nn.Module.__call__``),
+  as it acted until 2026-12-24."""
 
-  def __init__(self, policy):
-    net = policy.actor.module[0].module  # Sequential(normaliser, MLP, scale)
-    self._loc = torch.nn.Sequential(net[0], net[1])
-    low, high = policy.actor.module[1].distribution_kwargs["low"], \
-        policy.actor.module[1].distribution_kwargs["high"]
-    self._centre, self._half_range = (high + low) / 2, (high - low) / 2
-    self._limit = 1.0 - torch.finfo(torch.float32).resolution
+  def __init__(self, actor):
+    super().__init__(actor)
+    net = actor.module[0].module  # Sequential(normaliser, MLP, scale)
+    self._normalize, self._layers = torch.nn.Sequential(net[0], net[1]), ()
 
-  def reset(self):
-    pass
 
-  def act_flat(self, flat):
-    with torch.no_grad():
-      x = torch.from_numpy(np.asarray(flat).astype(np.float32))
-      squashed = self._loc(x).tanh().clamp(-self._limit, self._limit)
-      return (self._centre + self._half_range * squashed).numpy().astype(np.float64)
+def module_call_policy(policy):
+  """``policy`` (a TrainedPolicy) acting through :class:`ModuleCallAction`."""
+  acting = copy.copy(policy)
+  acting._act = ModuleCallAction(policy.actor)  # pylint: disable=protected-access
+  return acting
 
 
 def main():
@@ -100,13 +98,15 @@ def main():
   def batched(acting):
     trials = {row: BatchedTrials(acting, row, worlds_for(len(seeds)), None, kwargs)
               for row in args.rows}
+    for row in args.rows:  # the first reset's one-time compiles outside the timing
+      trials[row].run(seeds[:1])
     start = time.perf_counter()
     records = [r for row in args.rows for r in trials[row].run(seeds)]
     return time.perf_counter() - start, records
 
   results = {"TorchRL actor call, composer": composer(ActorCallPolicy(policy)),
              "DeterministicAction, composer": composer(policy),
-             "module calls, batched": batched(ModuleCallAction(policy)),
+             "module calls, batched": batched(module_call_policy(policy)),
              "DeterministicAction, batched": batched(policy)}
   base = results["TorchRL actor call, composer"][0]
   steps = sum(r["steps"] for r in results["DeterministicAction, batched"][1])

@@ -13,6 +13,7 @@ from agents.evaluation import protocol
 from agents.evaluation.batched_trials import BatchedTrials, worlds_for
 from agents.evaluation.policies import SHIPPED_CHECKPOINT, make_policy
 from agents.training.networks import DeterministicAction
+from graspsuite.tasks.grasp_world import ACTION_MAXIMUM, ACTION_MINIMUM
 
 KWARGS = {"mount": "floating", "test": "lift"}
 
@@ -48,8 +49,8 @@ def test_the_deterministic_action_is_the_actors_bit_for_bit(policy, gain):
 def test_the_deterministic_action_is_the_actors_for_every_activation(activation):
   from torchrl.data import Bounded  # pylint: disable=import-outside-toplevel
   from agents.training.networks import build_networks  # pylint: disable=import-outside-toplevel
-  spec = Bounded(low=torch.tensor([-1.0] * 3 + [-2.0] * 3), high=torch.tensor([1.0] * 3 + [2.0] * 3),
-                 shape=(6,))
+  spec = Bounded(low=torch.tensor(ACTION_MINIMUM, dtype=torch.float32),
+                 high=torch.tensor(ACTION_MAXIMUM, dtype=torch.float32), shape=(6,))
   torch.manual_seed(3)
   actor, _, _ = build_networks(17, spec, activation=activation)
   act = DeterministicAction(actor)

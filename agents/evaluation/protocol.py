@@ -389,11 +389,30 @@ def plot_recovery(records, rows, path, grasp_seconds=GRASP_STEPS * 0.02):
   return path
 
 
+def unseen_props(props):
+  """The unseen props an evaluation's ``props`` argument names: none for a
+  false value, all of :data:`UNSEEN_PROPS` for True, else those it lists
+  (names of :data:`UNSEEN_PROPS`, in its order)."""
+  if props is True:
+    return UNSEEN_PROPS
+  if not props:
+    return ()
+  if isinstance(props, str):
+    props = (props,)
+  unknown = [prop for prop in props if prop not in UNSEEN_PROPS]
+  if unknown:
+    raise ValueError(f"unknown unseen prop(s) {', '.join(map(repr, unknown))}; valid: "
+                     f"{', '.join(UNSEEN_PROPS)}")
+  return tuple(props)
+
+
 def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, rows=TABLE_I_ROWS,
              props=False, task_kwargs=None, output="outputs/evaluation", plot=True, progress=True,
              backend=None):
   """Runs the evaluation; returns the summary dict (also written to ``output``).
 
+  ``props``: also the static task on unseen props (:func:`unseen_props`:
+  True for all four, or a list of their names).
   ``backend``: how the trials' worlds are stepped (:data:`BACKENDS`; default
   batched for a trained policy and the scripted baseline, composer otherwise:
   the random policy draws in trial order and the breakaway clutch acts
@@ -412,9 +431,8 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
   # worker starts: a bad file is one clear error, not a pool of failing workers.
   from agents.evaluation.policies import make_policy  # pylint: disable=import-outside-toplevel
   checked_policy = make_policy(policy, checkpoint)
-  groups = [(row, None) for row in rows]
-  if props:
-    groups += [("static", prop) for prop in UNSEEN_PROPS]
+  props = unseen_props(props)
+  groups = [(row, None) for row in rows] + [("static", prop) for prop in props]
   jobs = _jobs(groups, trials, seed, backend == "batched", workers)
   if plot:  # the action figure's trial, recording its actions
     jobs.append(("static", (seed,), None, True, False))
@@ -445,7 +463,7 @@ def evaluate(policy="trained", checkpoint=None, trials=100, seed=0, workers=2, r
              "rows": {row: summarize([r for r in records if r["row"] == row and r["prop"] is None])
                       for row in rows},
              "props": {prop: summarize([r for r in records if r["prop"] == prop])
-                       for prop in UNSEEN_PROPS} if props else {},
+                       for prop in props},
              "wall_seconds": round(time.perf_counter() - start, 1)}
   (output / "evaluation.json").write_text(json.dumps({"summary": summary, "trials": records},
                                                      indent=1) + "\n")

@@ -53,3 +53,37 @@ def load_checkpoint(path):
     raise CheckpointError(f"not a graspsuite checkpoint ({path}): expected the keys "
                           f"{', '.join(REQUIRED_KEYS)}, found {found}")
   return state
+
+
+def average_checkpoints(paths):
+  """A checkpoint whose actor and critic weights are the means of those saved
+  at ``paths`` (in float64, cast back); everything else (the config, the
+  optimiser's state, the iteration) is the last one's. The networks must have
+  the same parameters, and their observation normalisers the same fixed
+  statistics: a mean of weights that read differently scaled inputs means
+  nothing."""
+  states = [load_checkpoint(path) for path in paths]
+  if not states:
+    raise ValueError("need at least one checkpoint to average")
+  averaged = dict(states[-1])
+  for part in ("actor", "critic"):
+    if part not in averaged:
+      continue
+    names = set(averaged[part])
+    if any(set(state.get(part, {})) != names for state in states):
+      raise CheckpointError(f"the checkpoints' {part} networks differ in their parameters")
+    mean = {}
+    for name, last in averaged[part].items():
+      values = [state[part][name] for state in states]
+      if any(v.shape != last.shape for v in values):
+        raise CheckpointError(f"the checkpoints' {part}.{name} differ in shape")
+      if name.rsplit(".", 1)[-1] in ("loc", "scale", "log_mask"):  # the normaliser's statistics
+        if any(not torch.equal(v, last) for v in values):
+          raise CheckpointError(f"the checkpoints' observation normalisers differ ({part}.{name})")
+        mean[name] = last
+      elif last.is_floating_point():
+        mean[name] = (sum(v.double() for v in values) / len(values)).to(last.dtype)
+      else:
+        mean[name] = last
+    averaged[part] = mean
+  return averaged

@@ -37,6 +37,8 @@ from graspsuite.tasks.scenarios import TABLE_I_ROWS
 # Fresh trials start here: above the selection seeds and past the reporting ones.
 DEFAULT_SEED = 2000
 REPORTING_TRIALS = 100  # seeds 1000-1099 report (README, docs/evaluation.md)
+# The level lines' colours (selection's reading is red, the snapshots blue).
+_LEVEL_COLOURS = ["tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:gray", "tab:cyan"]
 _SNAPSHOT = re.compile(r"iteration_(\d+)\.pt$")
 
 
@@ -122,8 +124,8 @@ def plot_spread(rows, path):
       if read:
         axis.plot(*zip(*read), "x--", color="tab:red", label="selection's reading")
     others = [row for row in rows if row["cell"] == cell and row["iteration"] == ""]
-    for k, row in enumerate(others):
-      axis.axhline(100 * row["lift"], color=f"C{k + 2}", linestyle=":",
+    for row, colour in zip(others, _LEVEL_COLOURS * len(others)):
+      axis.axhline(100 * row["lift"], color=colour, linestyle=":",
                    label=f"{row['checkpoint']}: {100 * row['lift']:.0f} %")
     axis.set_title(cell)
     axis.set_xlabel("iteration")

@@ -4,10 +4,11 @@ In one process, ``--collectors`` lean collectors of 2 workers x 2 static
 worlds (floating mount, ``draw=torch``) are built one after another, each
 run to its first batch of 30 steps and shut down: first with spawned workers,
 then with workers forked from the fork server the suite uses
-(``agents/training/worker_processes.py``), each method in a fresh interpreter of its
+(``agents/training/worker_processes.py``), then from a fork server that
+imports the modules without stepping a world first, each method in a fresh interpreter of its
 own so that neither finds the other's imports or server. Printed: the CPU
 model, each collector's seconds to its first batch, and the fork server's
-time over spawn's for every collector after the first.
+times over spawn's for every collector after the first.
 
     python benchmarks/worker_startup.py [--collectors 3]
 """
@@ -23,6 +24,11 @@ import sys
 import time
 
 import benchmark_machine  # noqa: E402  (this folder's; the script's own directory is on sys.path)
+
+# spawned workers; forked from the suite's fork server (its imports, then a
+# world of each mount stepped once: agents/training/worker_warmup.py); forked
+# from a server that only imports.
+METHODS = ("spawn", "forkserver", "forkserver-cold")
 
 
 def cpu_model():
@@ -45,6 +51,10 @@ def measure(method, collectors):
   from agents.training.sampling_policy import SamplingPolicy  # pylint: disable=import-outside-toplevel
   if method == "spawn":
     lean_collector.worker_context = lambda: multiprocessing.get_context("spawn")
+  if method == "forkserver-cold":  # the server imports the modules but steps no world
+    from agents.training import worker_processes  # pylint: disable=import-outside-toplevel
+    worker_processes.WORKER_MODULES = tuple(m for m in worker_processes.WORKER_MODULES
+                                            if not m.endswith("worker_warmup"))
   torch.manual_seed(0)
   actor = make_agent(load_config())[0]
   kwargs = [dict(task="static", task_kwargs={"mount": "floating"}, num_envs=2, backend="batched",
@@ -62,21 +72,22 @@ def measure(method, collectors):
 def main():
   parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   parser.add_argument("--collectors", type=int, default=3)
-  parser.add_argument("--method", choices=("spawn", "forkserver"), help=argparse.SUPPRESS)
+  parser.add_argument("--method", choices=METHODS, help=argparse.SUPPRESS)
   args = parser.parse_args()
   if args.method:  # one method, in this fresh interpreter
     print(json.dumps(measure(args.method, args.collectors)))
     return
   print(f"CPU: {cpu_model()}")
   results = {}
-  for method in ("spawn", "forkserver"):
+  for method in METHODS:
     out = subprocess.run([sys.executable, __file__, "--method", method,
                           "--collectors", str(args.collectors)],
                          capture_output=True, text=True, check=True)
     results[method] = json.loads(out.stdout.strip().splitlines()[-1])
     print(f"{method:>10}: " + "  ".join(f"{s:5.1f} s" for s in results[method]))
-  ratios = [f / s for f, s in zip(results["forkserver"][1:], results["spawn"][1:])]
-  print("fork server / spawn, collectors 2..: " + "  ".join(f"{r:.2f}" for r in ratios))
+  for method in METHODS[1:]:
+    ratios = [f / s for f, s in zip(results[method][1:], results["spawn"][1:])]
+    print(f"{method} / spawn, collectors 2..: " + "  ".join(f"{r:.2f}" for r in ratios))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,9 @@
 compiled draw close to them, and runs trained with it."""
 
 import copy
+import pathlib
+import subprocess
+import sys
 
 import pytest
 import torch
@@ -184,3 +187,24 @@ def test_timed_batches_are_the_same_and_their_parts_add_up(tmp_path):
     train(load_config(overrides=[*TINY, "collector.kind=multisync", "collector.total_frames=400",
                                  f"logging.output_dir={tmp_path / 'b'}",
                                  "logging.part_seconds=true"]), progress=False)
+
+
+def test_the_fork_server_loads_a_workers_first_step_without_starting_threads():
+  # In a fresh interpreter, as the fork server imports it last: after the
+  # warm-up the compiled functions of a worker's step are loaded, and no numba
+  # thread pool (which a fork would inherit half-alive) has started.
+  from agents.training.worker_processes import WORKER_MODULES  # pylint: disable=import-outside-toplevel
+  assert WORKER_MODULES[-1] == "agents.training.worker_warmup"
+  script = "; ".join(["import agents.training.worker_warmup",
+                      "from graspsuite.tasks import batch_state, episode_state",
+                      "from graspsuite.batched import physics",
+                      "import numba.np.ufunc.parallel as pool",
+                      "print(len(batch_state._measure_worlds.signatures),"
+                      " len(batch_state._perceive_worlds.signatures),"
+                      " len(physics._advance_serial.signatures),"
+                      " len(episode_state.advance_episodes.signatures), pool._is_initialized)"])
+  out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True,
+                       cwd=pathlib.Path(__file__).parents[1])
+  loaded = out.stdout.split()
+  assert [int(n) >= 1 for n in loaded[:4]] == [True] * 4, out.stdout
+  assert loaded[4] == "False"

@@ -6,7 +6,8 @@ TorchRL, dm_control and the suite again, about 5 s of one core before it
 builds its worlds (a collector of two workers took 10-12 s to its first
 batch of 30 steps on a 2-core AMD EPYC, benchmarks/worker_startup.py). The
 fork server does those imports once per parent process and forks every later
-worker from that state: the next collector of the same process (a curriculum
+worker from that state, the compiled functions of a worker's first step
+loaded (its last import steps a small world of each mount): the next collector of the same process (a curriculum
 stage, the tests' many small collectors) reaches its first batch in about 3 s. The first collector
 waits for the server's imports, which run on one core where two spawned
 workers import side by side. A forked worker shares nothing with the learner
@@ -20,8 +21,11 @@ from __future__ import annotations
 
 from torch import multiprocessing
 
-# What every worker imports: the lean collector's worker loop and the worlds it builds.
-WORKER_MODULES = ("agents.training.lean_collector", "agents.training.torchrl_env")
+# What every worker imports: the lean collector's worker loop and the worlds it
+# builds; then the compiled functions of a worker's first step, loaded once
+# (agents/training/worker_warmup.py).
+WORKER_MODULES = ("agents.training.lean_collector", "agents.training.torchrl_env",
+                  "agents.training.worker_warmup")
 
 
 def worker_context():

@@ -22,7 +22,6 @@ import argparse
 import concurrent.futures
 from concurrent.futures.process import BrokenProcessPool
 import json
-import multiprocessing
 import os
 import pathlib
 import sys
@@ -180,15 +179,18 @@ class EvaluationError(RuntimeError):
 
 
 def _run_in_workers(jobs, workers, init, progress):
-  """Records of ``jobs`` in their order, run in ``workers`` spawned processes.
+  """Records of ``jobs`` in their order, run in ``workers`` processes forked
+  from the collectors' fork server (:mod:`agents.training.worker_processes`:
+  torch, the suite and a worker's compiled step already loaded, so that the
+  selections of a training run start their pools in about a second).
 
   A worker that dies (killed, out of memory) breaks the pool: the trials that
   did not finish are named in an :class:`EvaluationError` instead of being
   left out of the tables. On SIGINT/SIGTERM the workers are ended too.
   """
-  context = multiprocessing.get_context("spawn")
+  from agents.training.worker_processes import worker_context  # pylint: disable=import-outside-toplevel
   executor = concurrent.futures.ProcessPoolExecutor(
-      workers, mp_context=context, initializer=_worker_init, initargs=init)
+      workers, mp_context=worker_context(), initializer=_worker_init, initargs=init)
   records = [None] * len(jobs)
   try:
     futures = {executor.submit(_run, job): k for k, job in enumerate(jobs)}

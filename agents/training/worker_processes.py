@@ -14,7 +14,9 @@ workers import side by side. A forked worker shares nothing with the learner
 but what it is sent, as a spawned one: the server was started before the
 parent did any work, and the batches are bit for bit the spawned workers'
 (tests/test_lean_collector.py compares them with TorchRL's collector).
-Evaluation workers are still spawned: an evaluation starts its pool once.
+Evaluation pools fork from the same server (agents/evaluation/protocol.py):
+a training run's selections start theirs in a few seconds instead of
+importing everything again each time.
 """
 
 from __future__ import annotations

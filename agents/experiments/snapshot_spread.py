@@ -48,7 +48,7 @@ def snapshots(run):
   found = {int(m.group(1)): path for path in sorted(folder.glob("iteration_*.pt"))
            if (m := _SNAPSHOT.search(path.name))}
   if not found:
-    raise ValueError(f"no snapshots in {folder} (a run keeps them with logging.snapshot_every)")
+    raise ValueError(f"no snapshots in {folder} (a run keeps one at each selection, and more with logging.snapshot_every)")
   return found
 
 

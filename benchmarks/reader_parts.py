@@ -1,4 +1,4 @@
-"""Where the state reader's time goes in place: its compiled calls, their dispatch, the Python around them.
+"""Where the state reader's time goes in place: its compiled calls, their dispatch, its Python.
 
 A collector worker's ``BatchStateReader`` (``graspsuite/tasks/batch_state.py``)
 reads every world after the physics: ``measure`` (the contacts gathered

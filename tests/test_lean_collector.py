@@ -21,6 +21,7 @@ from agents.training.lean_collector import LeanCollector  # pylint: disable=wron
 from agents.training.loop import train  # pylint: disable=wrong-import-position
 from agents.training.sampling_policy import SamplingPolicy  # pylint: disable=wrong-import-position
 from agents.training.torchrl_env import make_grasp_env  # pylint: disable=wrong-import-position
+from agents.training.worker_processes import WORKER_MODULES  # pylint: disable=wrong-import-position
 from tests.test_ppo import TINY  # pylint: disable=wrong-import-position
 
 WORKERS, WORLDS, STEPS, BATCHES = 2, 2, 30, 4
@@ -193,7 +194,6 @@ def test_the_fork_server_loads_a_workers_first_step_without_starting_threads():
   # In a fresh interpreter, as the fork server imports it last: after the
   # warm-up the compiled functions of a worker's step are loaded, and no numba
   # thread pool (which a fork would inherit half-alive) has started.
-  from agents.training.worker_processes import WORKER_MODULES  # pylint: disable=import-outside-toplevel
   assert WORKER_MODULES[-1] == "agents.training.worker_warmup"
   script = "; ".join(["import agents.training.worker_warmup",
                       "from graspsuite.tasks import batch_state, episode_state",

@@ -182,7 +182,8 @@ def _run_in_workers(jobs, workers, init, progress):
   """Records of ``jobs`` in their order, run in ``workers`` processes forked
   from the collectors' fork server (:mod:`agents.training.worker_processes`:
   torch, the suite and a worker's compiled step already loaded, so that the
-  selections of a training run start their pools in about a second).
+  selections of a training run start their pools in about a second:
+  benchmarks/worker_startup.py).
 
   A worker that dies (killed, out of memory) breaks the pool: the trials that
   did not finish are named in an :class:`EvaluationError` instead of being

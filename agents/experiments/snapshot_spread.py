@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import math
 import pathlib
@@ -48,7 +49,8 @@ def snapshots(run):
   found = {int(m.group(1)): path for path in sorted(folder.glob("iteration_*.pt"))
            if (m := _SNAPSHOT.search(path.name))}
   if not found:
-    raise ValueError(f"no snapshots in {folder} (a run keeps one at each selection, and more with logging.snapshot_every)")
+    raise ValueError(f"no snapshots in {folder} (a run keeps one at each selection, and more "
+                     f"with logging.snapshot_every)")
   return found
 
 
@@ -78,9 +80,8 @@ def wilson_interval(successes, trials, z=1.96):
 def check_seeds(seed, trials):
   """Raises a ValueError where the fresh trials would reach the selection or
   the reporting seeds."""
-  end = seed + trials
-  if seed < REPORTING_SEED + REPORTING_TRIALS and end > 0:
-    raise ValueError(f"seeds {seed}-{end - 1} overlap the selection (below {REPORTING_SEED}) or "
+  if seed < REPORTING_SEED + REPORTING_TRIALS:
+    raise ValueError(f"seeds {seed}-{seed + trials - 1} overlap the selection (below {REPORTING_SEED}) or "
                      f"the reporting seeds ({REPORTING_SEED}-"
                      f"{REPORTING_SEED + REPORTING_TRIALS - 1}); start at "
                      f"{REPORTING_SEED + REPORTING_TRIALS} or later")
@@ -124,7 +125,7 @@ def plot_spread(rows, path):
       if read:
         axis.plot(*zip(*read), "x--", color="tab:red", label="selection's reading")
     others = [row for row in rows if row["cell"] == cell and row["iteration"] == ""]
-    for row, colour in zip(others, _LEVEL_COLOURS * len(others)):
+    for row, colour in zip(others, itertools.cycle(_LEVEL_COLOURS)):
       axis.axhline(100 * row["lift"], color=colour, linestyle=":",
                    label=f"{row['checkpoint']}: {100 * row['lift']:.0f} %")
     axis.set_title(cell)

@@ -81,7 +81,8 @@ def check_seeds(seed, trials):
   """Raises a ValueError where the fresh trials would reach the selection or
   the reporting seeds."""
   if seed < REPORTING_SEED + REPORTING_TRIALS:
-    raise ValueError(f"seeds {seed}-{seed + trials - 1} overlap the selection (below {REPORTING_SEED}) or "
+    raise ValueError(f"seeds {seed}-{seed + trials - 1} overlap the selection (below "
+                     f"{REPORTING_SEED}) or "
                      f"the reporting seeds ({REPORTING_SEED}-"
                      f"{REPORTING_SEED + REPORTING_TRIALS - 1}); start at "
                      f"{REPORTING_SEED + REPORTING_TRIALS} or later")

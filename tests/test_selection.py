@@ -12,7 +12,8 @@ from agents.training.checkpoint import load_checkpoint
 from agents.training.config import load_config
 from agents.training.loop import train
 from agents.training.selection import (REPORTING_SEED, Selection, better, check_selection,
-                                       evaluate_snapshot, score)
+                                       criterion_key, evaluate_snapshot, score, shortfall,
+                                       summary_lifts)
 from tests.test_ppo import TINY
 
 ROWS = ("static", "close_finger_regrasp")
@@ -81,6 +82,64 @@ def test_best_pt_follows_the_best_evaluation_and_survives_a_resume(tmp_path):
   assert (tmp_path / "rounded" / "best.pt").read_bytes() == bytes([10])
   resumed.forget_after(20)  # iterations after the checkpoint are redone
   assert [int(row["iteration"]) for row in resumed.rows] == [10, 20]
+
+
+# runs/recipe_s3's selections at iterations 2000 and 2200 (20 trials a part):
+# static, 5 N, 8 N, close-finger, shallow, dynamic re-grasp, the four props.
+RECIPE_S3 = {2000: (0.95, 1.0, 0.70, 1.0, 1.0, 1.0, 0.95, 0.95, 1.0, 0.95),
+             2200: (1.0, 1.0, 0.60, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.95)}
+PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
+TABLE_I = ("static", "dynamic_5n", "dynamic_8n", "close_finger_regrasp", "shallow_regrasp",
+           "dynamic_regrasp")
+
+
+def _part_summary(lifts, recovery=0.3):
+  rows = {row: {"lift": lift, "recovery_time": recovery} for row, lift in zip(TABLE_I, lifts)}
+  props = {prop: {"lift": lift, "recovery_time": None} for prop, lift in zip(PROPS, lifts[6:])}
+  return {"rows": rows, "props": props}
+
+
+def test_the_bar_criterion_weighs_the_rows_below_the_bar():
+  # The bar: each row's lift at the paper's less 5 points, each prop's at 85 %.
+  assert shortfall({"dynamic_8n": 0.70, "static": 1.0, "can": 0.80}) == pytest.approx(
+      (0.78 - 0.05 - 0.70) + (0.85 - 0.80))
+  assert shortfall({"dynamic_8n": 0.75, "close_finger_regrasp": 0.95, "can": 0.85}) == 0.0
+  at_2000, at_2200 = (_part_summary(RECIPE_S3[k]) for k in (2000, 2200))
+  # The mean over the ten parts chose 2200 (0.955 against 0.950), whose 8 N
+  # falls 13 points below the bar; the bar chooses 2000 (3 points below).
+  def mean_key(summary):
+    return criterion_key("mean_lift", summary_lifts(summary), 0.3)
+
+  def bar_key(summary):
+    return criterion_key("bar", summary_lifts(summary), 0.3)
+
+  assert better(mean_key(at_2200), mean_key(at_2000))
+  assert better(bar_key(at_2000), bar_key(at_2200))
+  assert not better(bar_key(at_2200), bar_key(at_2000))
+  # As little short: the mean lift, then the recovery decide.
+  met = _part_summary((1.0,) * 10)
+  assert better(bar_key(met), criterion_key("bar", summary_lifts(_part_summary((0.95,) * 10)), 0.3))
+  assert better(bar_key(met), criterion_key("bar", summary_lifts(met), 0.4))
+  with pytest.raises(ValueError, match="unknown selection.criterion"):
+    criterion_key("best_lift", summary_lifts(met), 0.3)
+
+
+def test_a_resumed_selection_chooses_by_its_criterion(tmp_path):
+  snapshots = []
+  for iteration in (2000, 2200):
+    path = tmp_path / f"snapshot_{iteration}.pt"
+    path.write_bytes(bytes([iteration // 100]))
+    snapshots.append(path)
+  for criterion, kept in (("mean_lift", 22), ("bar", 20)):
+    out = tmp_path / criterion
+    out.mkdir()
+    Selection(out).record(_part_summary(RECIPE_S3[2000]), snapshots[0], 2000, 8_000_000, "final",
+                          1.0, criterion)
+    # A resumed run reads the incumbent back from selection.csv.
+    row = Selection(out).record(_part_summary(RECIPE_S3[2200]), snapshots[1], 2200, 8_800_000,
+                                "final", 1.0, criterion)
+    assert row["shortfall"] == "0.1300"
+    assert (out / "best.pt").read_bytes() == bytes([kept])
 
 
 def test_no_reporting_seed_can_select(tmp_path):

@@ -147,7 +147,7 @@ selection:
   seed: 500                 # selection seeds 500-519
   props: true               # also the four stand-ins (static)
   test: lift                # each trial's test: lift (half the time of lift_and_shake) | lift_and_shake
-  criterion: mean_lift      # the mean lift over rows (and props); ties: the shorter mean recovery
+  criterion: mean_lift      # the mean lift over rows (and props); ties: the shorter mean recovery | bar: the least shortfall below the bar (rows at the paper's lift less 5 points, props at 85 %), then mean_lift's
   workers: 2
 
 logging:

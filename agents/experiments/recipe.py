@@ -45,6 +45,7 @@ from omegaconf import OmegaConf
 
 from agents.cli import reports_bad_input, stop_on_signals
 from agents.experiments.seed_statistics import describe
+from agents.training.selection import BAR_LIFT_MARGIN, BAR_OBJECT_LIFT
 
 LIFT_COLUMNS = ("lift", "shake_12", "shake_15")
 COLUMN_TITLES = {"lift": "Lift", "shake_12": "Shake12", "shake_15": "Shake15",
@@ -238,10 +239,10 @@ def _paper(part, column):
 
 
 # What a seed's selected policy must reach on the reporting seeds (the
-# recipe's acceptance bar, docs/training.md "Across seeds").
-BAR_LIFT_MARGIN = 0.05      # every Table I lift within 5 points of the paper's
+# recipe's acceptance bar, docs/training.md "Across seeds"; the lift margin
+# and the objects' lift are agents.training.selection's, which its ``bar``
+# criterion reads on the selection seeds).
 BAR_RECOVERY_SECONDS = 1.0  # every re-grasp row's mean recovery
-BAR_OBJECT_LIFT = 0.85      # every stand-in and YCB mesh, static
 BAR_WALL_SECONDS = 3600.0   # training and selection on 2 cores
 BAR_CRITERIA = ("lift within 5 points of the paper", "recovery under 1 s", "objects at 85 %",
                 "wall time under 60 min")

@@ -300,7 +300,7 @@ def train(config, resume=False, progress=True):
     finally:
       torch.set_rng_state(rng)
     row = selection.record(result, snapshot, iteration, frames, stage.name,
-                           time.perf_counter() - start)
+                           time.perf_counter() - start, str(stage.config.selection.criterion))
     bar.write(f"selection at iteration {iteration}: mean lift {row['mean_lift']}, "
               f"recovery {row['mean_recovery']} s{' (best so far)' if row['best'] == '1' else ''}")
 

@@ -11,7 +11,12 @@ snapshot so far as ``best.pt``. The criterion (``selection.criterion``):
 
 * ``mean_lift``: the mean lift rate over the rows (and the props), ties
   broken by the shorter mean recovery time over the re-grasp rows (a row
-  with no recovery counts as 10 s), then by the earlier iteration.
+  with no recovery counts as 10 s), then by the earlier iteration;
+* ``bar``: the least shortfall below the bar of docs/training.md ("Across
+  seeds"): the points by which each Table I row's lift falls below the
+  paper's less 5, and each prop's below 85 %, summed; ties broken by the
+  mean lift, then as ``mean_lift``'s. It weighs the weak rows (dynamic 8 N)
+  that a mean over ten parts hides.
 
 Selection seeds lie below :data:`REPORTING_SEED`: the seeds from 1000 on
 report a policy (README, docs/evaluation.md) and never choose one. The
@@ -25,11 +30,13 @@ import math
 import pathlib
 import shutil
 
-from agents.evaluation.protocol import REGRASP_ROWS
+from agents.evaluation.protocol import PAPER_TABLE_I, REGRASP_ROWS
 from graspsuite.tasks.scenarios import TABLE_I_ROWS, TESTS
 
 REPORTING_SEED = 1000  # seeds from here on report, never select
-CRITERIA = ("mean_lift",)
+CRITERIA = ("mean_lift", "bar")
+BAR_LIFT_MARGIN = 0.05  # the bar: every Table I lift within 5 points of the paper's
+BAR_OBJECT_LIFT = 0.85  # and every unseen object's static lift at 85 %
 NO_RECOVERY_SECONDS = 10.0  # a re-grasp row with no recovered trial, for the tie-break
 BEST_NAME = "best.pt"
 TABLE_NAME = "selection.csv"
@@ -71,6 +78,37 @@ def score(summary):
   return lift, (sum(times) / len(times) if times else math.nan)
 
 
+def shortfall(lifts):
+  """The summed shortfall below the bar of ``lifts`` ({row or prop: lift
+  rate}): a Table I row below the paper's lift less
+  :data:`BAR_LIFT_MARGIN`, any other part (a prop) below
+  :data:`BAR_OBJECT_LIFT`; 0 where every part meets it."""
+  total = 0.0
+  for part, lift in lifts.items():
+    floor = (PAPER_TABLE_I[part][0] / 100 - BAR_LIFT_MARGIN if part in PAPER_TABLE_I
+             else BAR_OBJECT_LIFT)
+    total += max(0.0, floor - lift)
+  return total
+
+
+def summary_lifts(summary):
+  """{row or prop: lift rate} of an evaluation summary."""
+  return {name: part["lift"] for group in ("rows", "props")
+          for name, part in summary.get(group, {}).items()}
+
+
+def criterion_key(criterion, lifts, recovery):
+  """What ``criterion`` compares, most weighty first, larger better but for
+  the last, the recovery (shorter better): ``mean_lift`` (mean lift,
+  recovery), ``bar`` (minus the shortfall, mean lift, recovery)."""
+  mean = sum(lifts.values()) / len(lifts)
+  if criterion == "mean_lift":
+    return mean, recovery
+  if criterion == "bar":
+    return -shortfall(lifts), mean, recovery
+  raise ValueError(f"unknown selection.criterion {criterion!r}; valid: {', '.join(CRITERIA)}")
+
+
 # Scores within this of each other tie. selection.csv keeps 4 decimals (the
 # incumbent comes back from it rounded by up to 5e-5), and two lift rates
 # differ by at least 1 / (trials x rows and props), 1e-3 or more here.
@@ -78,14 +116,18 @@ TIE = 1e-4
 
 
 def better(candidate, incumbent):
-  """Whether the (lift, recovery) ``candidate`` beats ``incumbent`` (None: any
-  candidate does): more lift, or as much and a shorter recovery (within
-  :data:`TIE`, a tie keeps the incumbent)."""
+  """Whether ``candidate`` beats ``incumbent`` (None: any candidate does),
+  both keys as :func:`criterion_key` gives, for example (lift, recovery):
+  more of the first, or as much and more of the next, ..., or all as much and
+  a shorter recovery, the last (within :data:`TIE`, a tie keeps the
+  incumbent)."""
   if incumbent is None:
     return True
-  (lift, recovery), (best_lift, best_recovery) = candidate, incumbent
-  if abs(lift - best_lift) > TIE:
-    return lift > best_lift
+  *values, recovery = candidate
+  *best_values, best_recovery = incumbent
+  for value, best_value in zip(values, best_values):
+    if abs(value - best_value) > TIE:
+      return value > best_value
   if math.isnan(recovery) or math.isnan(best_recovery):
     return False
   return recovery < best_recovery - TIE
@@ -113,22 +155,38 @@ class Selection:
     row = chosen[-1]
     return float(row["mean_lift"]), float(row["mean_recovery"]), int(row["iteration"])
 
+  def _best_key(self, criterion):
+    """:func:`criterion_key` of the best snapshot so far, read back from its
+    table row (the lifts as the table keeps them), or None."""
+    chosen = [row for row in self.rows if row["best"] == "1"]
+    if not chosen:
+      return None
+    row = chosen[-1]
+    mean, recovery = float(row["mean_lift"]), float(row["mean_recovery"])
+    if criterion == "mean_lift":
+      return mean, recovery
+    lifts = {key[len("lift_"):]: float(value) for key, value in row.items()
+             if key.startswith("lift_") and value != ""}
+    return criterion_key(criterion, lifts, recovery)[:-2] + (mean, recovery)
+
   def forget_after(self, iteration):
     """Drops the rows of iterations after ``iteration`` (a resumed run redoes them)."""
     self.rows = [row for row in self.rows if int(row["iteration"]) <= iteration]
     self._write()
 
-  def record(self, summary, snapshot, iteration, frames, stage, seconds):
+  def record(self, summary, snapshot, iteration, frames, stage, seconds, criterion="mean_lift"):
     """Adds an evaluation of ``snapshot`` (taken at ``iteration``); copies it to
-    best.pt when it beats the best so far. Returns the table's new row."""
+    best.pt when it beats the best so far by ``criterion`` (:data:`CRITERIA`).
+    Returns the table's new row."""
     lift, recovery = score(summary)
-    best = self.best
-    wins = better((lift, recovery), None if best is None else best[:2])
+    lifts = summary_lifts(summary)
+    wins = better(criterion_key(criterion, lifts, recovery), self._best_key(criterion))
     row = {"iteration": iteration, "frames": frames, "stage": stage,
            **{f"lift_{name}": f"{part['lift']:.4f}" for name, part in summary["rows"].items()},
            **{f"lift_{name}": f"{part['lift']:.4f}"
               for name, part in summary.get("props", {}).items()},
            "mean_lift": f"{lift:.4f}", "mean_recovery": f"{recovery:.4f}",
+           "shortfall": f"{shortfall(lifts):.4f}",
            "seconds": f"{seconds:.1f}", "best": "1" if wins else "0"}
     if wins:
       partial = self.best_path.with_name(BEST_NAME + ".partial")

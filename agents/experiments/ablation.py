@@ -8,7 +8,7 @@ Each variant is the recipe (the default config) with one change, trained at
 the same fixed budget (``--frames``: the recipe's stages scaled to it, the
 same selection rule; 4.8 M by default, the least at which the control
 showed all four capabilities on seeds 0 and 1, where 3 M missed re-grasp on
-seed 1: docs/training.md) in ``ROOT/ablation_<variant>_s<seed>/``:
+seed 1: docs/ablation.md) in ``ROOT/ablation_<variant>_s<seed>/``:
 
 * ``full``: nothing removed (the control; it must show all four);
 * ``no_dist_tips``, ``no_vector``, ``no_topology``, ``no_contact``,

@@ -90,3 +90,42 @@ def test_term_curves_average_seeds_and_smooth_over_iterations_with_episodes(tmp_
   assert png.stat().st_size > 10_000
   with pytest.raises(ValueError, match="no runs"):
     term_curves.plot_term_curves({}, tmp_path / "none.png")
+
+
+def test_the_command_trains_each_variant_once_and_writes_table_ii(tmp_path, monkeypatch):
+  import json  # pylint: disable=import-outside-toplevel
+  from tests.test_ppo import TINY  # pylint: disable=import-outside-toplevel
+  selections = []
+
+  def fake_selection(snapshot, settings, output):  # the run's own choosing: no simulation
+    selections.append(snapshot)
+    return {"rows": {row: {"lift": 1.0, "recovery_time": 0.5} for row in settings.rows}}
+
+  monkeypatch.setattr("agents.training.loop.evaluate_snapshot", fake_selection)
+  root, output = tmp_path / "runs", tmp_path / "table"
+  argv = ["--variants", "full", "no_contact", "--seeds", "0", "--frames", "400", "--trials", "1",
+          "--workers", "1", "--root", str(root), "--output", str(output), "--no-progress",
+          *TINY, "curriculum=[]", "selection.every=2"]
+  assert ablation.main(argv) == 0
+  runs = {variant: root / f"ablation_{variant}_s0" for variant in ("full", "no_contact")}
+  weights = {v: load_config(run / "config.yaml").env.task_kwargs.reward_weights.contact
+             for v, run in runs.items()}
+  assert weights == {"full": 2.0, "no_contact": 0.0}  # the removal, and nothing else's
+  for run in runs.values():
+    with (run / "progress.csv").open(newline="") as handle:
+      assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [1, 2]
+    trials = json.loads((run / "capabilities" / "evaluation.json").read_text())["trials"]
+    assert sorted(t["row"] for t in trials) == sorted(ablation.EVALUATION_ROWS)
+  lines = (output / "table2.md").read_text().splitlines()
+  assert [line.split(" | ")[0] for line in lines[2:]] == ["| full", "| no_contact"]
+  assert lines[3].endswith("| ✓ ✗ ✗ ✗ |") and (output / "terms.png").exists()
+  written = {p: p.read_bytes() for run in runs.values()
+             for p in (run / "progress.csv", run / "capabilities" / "evaluation.json")}
+
+  def no_evaluation(*args, **kwargs):
+    raise AssertionError("a written evaluation is evaluated again")
+
+  # Again: the finished runs are not trained, selected or evaluated again.
+  monkeypatch.setattr("agents.evaluation.protocol.evaluate", no_evaluation)
+  assert ablation.main(argv) == 0
+  assert len(selections) == 2 and {p: p.read_bytes() for p in written} == written

@@ -108,9 +108,10 @@ def test_the_command_trains_each_variant_once_and_writes_table_ii(tmp_path, monk
           *TINY, "curriculum=[]", "selection.every=2"]
   assert ablation.main(argv) == 0
   runs = {variant: root / f"ablation_{variant}_s0" for variant in ("full", "no_contact")}
-  weights = {v: load_config(run / "config.yaml").env.task_kwargs.reward_weights.contact
+  weights = {v: load_config(run / "config.yaml").env.task_kwargs.reward_weights
              for v, run in runs.items()}
-  assert weights == {"full": 2.0, "no_contact": 0.0}  # the removal, and nothing else's
+  assert weights["no_contact"].contact == 0.0 and "contact" not in weights["full"]
+  assert {k: v for k, v in weights["no_contact"].items() if k != "contact"} == weights["full"]
   for run in runs.values():
     with (run / "progress.csv").open(newline="") as handle:
       assert [int(row["iteration"]) for row in csv.DictReader(handle)] == [1, 2]

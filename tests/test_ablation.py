@@ -1,6 +1,7 @@
 """The ablation's variants: one removal each, at the same scaled budget; Table II from trials."""
 
 import csv
+import json
 
 import pytest
 
@@ -93,7 +94,6 @@ def test_term_curves_average_seeds_and_smooth_over_iterations_with_episodes(tmp_
 
 
 def test_the_command_trains_each_variant_once_and_writes_table_ii(tmp_path, monkeypatch):
-  import json  # pylint: disable=import-outside-toplevel
   from tests.test_ppo import TINY  # pylint: disable=import-outside-toplevel
   selections = []
 

@@ -97,11 +97,14 @@ def summary_lifts(summary):
           for name, part in summary.get(group, {}).items()}
 
 
-def criterion_key(criterion, lifts, recovery):
+def criterion_key(criterion, lifts, recovery, mean=None):
   """What ``criterion`` compares, most weighty first, larger better but for
   the last, the recovery (shorter better): ``mean_lift`` (mean lift,
-  recovery), ``bar`` (minus the shortfall, mean lift, recovery)."""
-  mean = sum(lifts.values()) / len(lifts)
+  recovery), ``bar`` (minus the shortfall, mean lift, recovery). ``mean``:
+  the mean lift where it is known already (the table's), else that of
+  ``lifts``."""
+  if mean is None:
+    mean = sum(lifts.values()) / len(lifts)
   if criterion == "mean_lift":
     return mean, recovery
   if criterion == "bar":
@@ -146,28 +149,29 @@ class Selection:
       with self.table.open(newline="") as handle:
         self.rows = list(csv.DictReader(handle))
 
+  def _best_row(self):
+    """The table row of the best snapshot so far, or None."""
+    chosen = [row for row in self.rows if row["best"] == "1"]
+    return chosen[-1] if chosen else None
+
   @property
   def best(self):
     """(lift, recovery, iteration) of the best snapshot so far, or None."""
-    chosen = [row for row in self.rows if row["best"] == "1"]
-    if not chosen:
+    row = self._best_row()
+    if row is None:
       return None
-    row = chosen[-1]
     return float(row["mean_lift"]), float(row["mean_recovery"]), int(row["iteration"])
 
   def _best_key(self, criterion):
     """:func:`criterion_key` of the best snapshot so far, read back from its
-    table row (the lifts as the table keeps them), or None."""
-    chosen = [row for row in self.rows if row["best"] == "1"]
-    if not chosen:
+    table row (the lifts and their mean as the table keeps them), or None."""
+    row = self._best_row()
+    if row is None:
       return None
-    row = chosen[-1]
-    mean, recovery = float(row["mean_lift"]), float(row["mean_recovery"])
-    if criterion == "mean_lift":
-      return mean, recovery
     lifts = {key[len("lift_"):]: float(value) for key, value in row.items()
              if key.startswith("lift_") and value != ""}
-    return criterion_key(criterion, lifts, recovery)[:-2] + (mean, recovery)
+    return criterion_key(criterion, lifts, float(row["mean_recovery"]),
+                         mean=float(row["mean_lift"]))
 
   def forget_after(self, iteration):
     """Drops the rows of iterations after ``iteration`` (a resumed run redoes them)."""
@@ -180,11 +184,10 @@ class Selection:
     Returns the table's new row."""
     lift, recovery = score(summary)
     lifts = summary_lifts(summary)
-    wins = better(criterion_key(criterion, lifts, recovery), self._best_key(criterion))
+    wins = better(criterion_key(criterion, lifts, recovery, mean=lift),
+                  self._best_key(criterion))
     row = {"iteration": iteration, "frames": frames, "stage": stage,
-           **{f"lift_{name}": f"{part['lift']:.4f}" for name, part in summary["rows"].items()},
-           **{f"lift_{name}": f"{part['lift']:.4f}"
-              for name, part in summary.get("props", {}).items()},
+           **{f"lift_{name}": f"{value:.4f}" for name, value in lifts.items()},
            "mean_lift": f"{lift:.4f}", "mean_recovery": f"{recovery:.4f}",
            "shortfall": f"{shortfall(lifts):.4f}",
            "seconds": f"{seconds:.1f}", "best": "1" if wins else "0"}

@@ -132,3 +132,33 @@ def test_the_row_starts_variant_branches_from_the_recipe_at_the_arm_end():
   variant.env.task_kwargs.train_push_at_start = 0.0
   variant.env.task_kwargs.beta = 0.8
   assert {key for key in recipe if variant[key] != recipe[key]} == {"logging"}
+
+
+def test_a_draw_of_the_last_stage_shares_the_stages_before_and_collects_anew(tmp_path):
+  # Draw 0 is the run itself; draw 1 seeds the last stage's collectors
+  # otherwise: the same first stage (branched there), other episodes after.
+  from agents.experiments.recipe import DRAW_SEED_STRIDE, last_stage_draw
+  from agents.training.config import DEFAULT_CONFIG
+  common = STAGED + [STAGE_ONE, "selection.every=0", "seed=3"]
+  assert last_stage_draw(DEFAULT_CONFIG, common, 3, 0) == []
+  draw = last_stage_draw(DEFAULT_CONFIG, common, 3, 1)
+  assert draw == [f"collector.seed={3 + DRAW_SEED_STRIDE}", "curriculum.0.collector.seed=null"]
+  with pytest.raises(ValueError, match="0 or more"):
+    last_stage_draw(DEFAULT_CONFIG, common, 3, -1)
+  base, drawn, same = tmp_path / "base", tmp_path / "drawn", tmp_path / "same"
+  base_config = load_config(overrides=common + [f"logging.output_dir={base}"])
+  train(base_config, progress=False)
+  (base / "config.yaml").write_text(OmegaConf.to_yaml(base_config))
+  config = load_config(overrides=common + draw + [f"logging.output_dir={drawn}"])
+  assert shared_stages(base_config, config) == 1
+  assert branch(base, config)["stage"] == "stage 0"
+  train(config, resume=True, progress=False)
+  base_rows, drawn_rows = _progress(base), _progress(drawn)
+  assert len(drawn_rows) == len(base_rows) == 4
+  assert drawn_rows[:2] == base_rows[:2]  # the shared stage
+  assert all(a["loss_critic"] != b["loss_critic"]  # every later batch another draw
+             for a, b in zip(drawn_rows[2:], base_rows[2:]))
+  # The run's own seed written out as the stage's is the run itself, bit for bit.
+  train(load_config(overrides=common + ["collector.seed=3", f"logging.output_dir={same}"]),
+        progress=False)
+  assert _progress(same) == base_rows

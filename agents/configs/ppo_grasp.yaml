@@ -108,6 +108,7 @@ collector:
   frames_per_batch: 4000    # 10 grasp episodes of 400 steps
   restart_every: 100        # iterations: a fresh collector (and a checkpoint) every so many, so that a run resumed there repeats the unstopped run bit for bit (0: only at stage starts)
   total_frames: 9400000    # the last stage, final, ends here
+  seed: null                # of the collectors' worlds and sampling noise (null: the run's seed); a stage's own draws it anew
 
 normalization:
   kind: physical            # physical (agents/training/observation_scales.py) | random_steps

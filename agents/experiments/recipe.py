@@ -3,7 +3,7 @@ evaluated with the reporting protocol, and every cell's spread over seeds.
 
     python -m agents.experiments.recipe [--seeds 0 1 2 3] [--config C] [--root runs]
         [--trials 100] [--ycb-root PATH] [--output docs/recipe] [--name NAME]
-        [--branch-from ROOT] [key=value ...]
+        [--branch-from ROOT] [--last-stage-draw K] [key=value ...]
 
 Seed ``S`` trains in ``ROOT/recipe_sS`` as ``python -m agents.train seed=S
 logging.output_dir=ROOT/recipe_sS key=value ...`` would: the whole recipe of
@@ -20,6 +20,11 @@ as ``runs/recipe_NAME_s{seed}``) a variant that changes only the later
 stages starts each new seed from its base run's state at the end of the
 last stage the two configs share (agents.training.branching): the same
 iterations as from scratch, without training the shared stages again.
+
+``--last-stage-draw K`` (with a ``--name`` of its own) trains the last stage
+again from the same start with its collectors seeded otherwise: another draw
+of its episodes and sampling noise, to size how much of a seed's result the
+last stage's draw alone moves.
 
 Run again, it goes on where it stopped: a seed that finished training is
 not trained again, a shorter one resumes inside its stage, an evaluation
@@ -69,10 +74,32 @@ def _folder(args, seed):
   return run_folder(args.root, seed, getattr(args, "name", None))
 
 
+# Between the collector seeds of two draws of the last stage: beyond any run's
+# own (the run's seed + 1000 per iteration + one per world).
+DRAW_SEED_STRIDE = 10_000_000
+
+
+def last_stage_draw(config_path, overrides, seed, draw):
+  """The overrides that seed the last stage's collectors for its ``draw``-th
+  draw (0: the run's seed, nothing to add): ``collector.seed`` for the config's
+  last stage and the run's seed kept in every stage before, so that the
+  draws share those stages (and branch from them)."""
+  from agents.training.config import load_config  # pylint: disable=import-outside-toplevel
+  if draw < 0:
+    raise ValueError(f"the last stage's draw must be 0 or more, got {draw}")
+  if draw == 0:
+    return []
+  earlier = len(load_config(config_path, overrides).get("curriculum") or ())
+  return [f"collector.seed={seed + DRAW_SEED_STRIDE * draw}",
+          *(f"curriculum.{i}.collector.seed=null" for i in range(earlier))]
+
+
 def train_seed(seed, args, progress=True):
   """Trains (or resumes, or skips) one seed's recipe; its folder."""
   base = getattr(args, "branch_from", None)
-  return train_run(_folder(args, seed), args.config, [f"seed={seed}", *args.overrides], progress,
+  overrides = [f"seed={seed}", *args.overrides]
+  overrides += last_stage_draw(args.config, overrides, seed, getattr(args, "last_stage_draw", 0))
+  return train_run(_folder(args, seed), args.config, overrides, progress,
                    branch_from=None if base is None else base_folder(base, seed))
 
 
@@ -382,6 +409,10 @@ def parse_args(argv=None):
                       help="the runs to branch from: a root holding recipe_s<seed>/, or a folder "
                            "with {seed} (runs/recipe_armtall_s{seed}); each new seed starts at "
                            "the end of the last stage its run there shares with this config")
+  parser.add_argument("--last-stage-draw", type=int, default=0, metavar="K",
+                      help="draw the last stage anew: its collectors (episodes, sampling noise) "
+                           "seeded otherwise for K > 0, the stages before as the run's seed "
+                           "trains them (with --branch-from, from the same start)")
   parser.add_argument("--no-train", action="store_true",
                       help="only evaluate and tabulate the seeds already trained")
   parser.add_argument("--no-progress", action="store_true")
@@ -389,6 +420,8 @@ def parse_args(argv=None):
   args = parser.parse_args(argv)
   if args.trials < 1:
     parser.error("--trials must be at least 1")
+  if args.last_stage_draw < 0:
+    parser.error("--last-stage-draw must be 0 or more")
   if args.eval_seed < 1000:
     parser.error("--eval-seed must be 1000 or more: seeds below are for selection")
   if args.output is None:

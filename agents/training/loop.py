@@ -198,6 +198,14 @@ def _check_stages(config, run_stages, probe_env):
                        "(a selection evaluates a checkpointed policy)")
 
 
+def collector_seed(config, stage_config):
+  """The seed of a stage's collectors: its ``collector.seed``, where set, else
+  the run's ``seed``. A stage with a seed of its own collects other episodes
+  and sampling noise from the same weights: another draw of the stage."""
+  seed = OmegaConf.select(stage_config, "collector.seed")
+  return int(config.seed if seed is None else seed)
+
+
 def _segments(stage, iteration, frames, batch, restart_every):
   """Frames for the next collector of ``stage`` from ``iteration`` (``frames``
   collected): to the stage's end, or to the next multiple of
@@ -335,7 +343,7 @@ def train(config, resume=False, progress=True):
         # drawn; no episode spans two collectors.
         collector = make_collector(stage_config, actor,
                                    _segments(stage, iteration, frames, batch, restart_every),
-                                   int(config.seed) + 1000 * (iteration + 1))
+                                   collector_seed(config, stage_config) + 1000 * (iteration + 1))
         tracker = EpisodeTracker()
         start = time.perf_counter()
         for data in collector:

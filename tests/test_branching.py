@@ -6,9 +6,10 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
+from agents.experiments.recipe import DRAW_SEED_STRIDE, last_stage_draw
 from agents.training.branching import branch, shared_stages, stage_end_path
 from agents.training.checkpoint import load_checkpoint
-from agents.training.config import load_config
+from agents.training.config import DEFAULT_CONFIG, load_config
 from agents.training.loop import train
 from tests.test_curriculum import STAGE_ONE, STAGED
 
@@ -137,8 +138,6 @@ def test_the_row_starts_variant_branches_from_the_recipe_at_the_arm_end():
 def test_a_draw_of_the_last_stage_shares_the_stages_before_and_collects_anew(tmp_path):
   # Draw 0 is the run itself; draw 1 seeds the last stage's collectors
   # otherwise: the same first stage (branched there), other episodes after.
-  from agents.experiments.recipe import DRAW_SEED_STRIDE, last_stage_draw
-  from agents.training.config import DEFAULT_CONFIG
   common = STAGED + [STAGE_ONE, "selection.every=0", "seed=3"]
   assert last_stage_draw(DEFAULT_CONFIG, common, 3, 0) == []
   draw = last_stage_draw(DEFAULT_CONFIG, common, 3, 1)

@@ -50,8 +50,8 @@ def _what_trains(stage, ignored=_IGNORED):
   for key in ignored:
     settings.pop(key, None)
   settings["collector"].pop("total_frames", None)
-  if settings["collector"].get("seed", 0) is None:  # written out as the run's seed, or left out
-    settings["collector"].pop("seed")
+  if settings["collector"].get("seed") is None:  # the run's seed, written out or left out
+    settings["collector"].pop("seed", None)
   # A task kwarg written out at its default is the one left out.
   task_kwargs = {**task_kwarg_defaults(), **settings["env"]["task_kwargs"]}
   # A weight written out at the paper's value is the one left out.

@@ -18,11 +18,12 @@ from agents.training.torchrl_env import make_grasp_env
 SIZE = 500
 
 
-def _networks(hidden=(64, 64), activation="tanh", seed=0):
+def _networks(hidden=(64, 64), activation="tanh", seed=0, critic_hidden=None):
   env = make_grasp_env("static", task_kwargs={"mount": "floating"})
   torch.manual_seed(seed)
   actor, critic, normalizer = build_networks(17, env.action_spec, hidden=hidden,
-                                             activation=activation, initial_std=0.6)
+                                             activation=activation, initial_std=0.6,
+                                             critic_hidden=critic_hidden)
   normalizer.set_physical_scales(*physical_statistics())
   return actor, critic
 

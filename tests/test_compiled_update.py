@@ -36,9 +36,12 @@ def test_its_tanh_is_within_three_ulp_of_tanh_in_float64():
 
 
 @pytest.mark.parametrize("normalize", [True, False])
-@pytest.mark.parametrize("hidden, activation", NETWORK_SHAPES)
-def test_its_losses_and_gradients_are_the_analytic_updates(normalize, hidden, activation):
-  actor, critic = _networks(hidden, activation)
+@pytest.mark.parametrize("hidden, activation, critic_hidden",
+                         [shape + (None,) for shape in NETWORK_SHAPES]
+                         + [((64, 64), "tanh", (128, 128))])  # a wider critic (network.critic_hidden)
+def test_its_losses_and_gradients_are_the_analytic_updates(normalize, hidden, activation,
+                                                            critic_hidden):
+  actor, critic = _networks(hidden, activation, critic_hidden=critic_hidden)
   data = _batch(actor)
   loss = _loss(actor, critic, normalize)
   analytic, compiled = AnalyticUpdate(loss), CompiledUpdate(loss)

@@ -176,6 +176,23 @@ def test_a_checkpoint_of_another_network_says_what_differs(tiny_run, tmp_path):
     train(config, progress=False)
 
 
+def test_a_wider_critic_trains_beside_the_papers_actor_and_is_checked_on_resume(tmp_path):
+  # network.critic_hidden widens the critic alone; the actor keeps hidden's
+  # layers, and a checkpoint of another critic is refused by name.
+  config = load_config(overrides=TINY + ["network.critic_hidden=[96]", "collector.total_frames=200",
+                                         f"logging.output_dir={tmp_path}"])
+  train(config, progress=False)
+  state = load_checkpoint(tmp_path / "checkpoint.pt")
+  actor_shapes = [tuple(v.shape) for k, v in state["actor"].items() if k.endswith("weight")]
+  critic_shapes = [tuple(v.shape) for k, v in state["critic"].items() if k.endswith("weight")]
+  assert actor_shapes == [(64, 17), (64, 64), (6, 64)]
+  assert critic_shapes == [(96, 17), (1, 96)]
+  narrow = load_config(overrides=TINY + ["collector.total_frames=400",
+                                         f"logging.output_dir={tmp_path}"])
+  with pytest.raises(ValueError, match=r"network.critic_hidden: checkpoint \[96\], config None"):
+    train(narrow, resume=True, progress=False)
+
+
 def test_ray_workers_are_set_up_to_give_the_weight_sync_ten_minutes(monkeypatch):
   # Without starting Ray (a minute to minutes here): the setup hook that every
   # Ray worker runs is the function that lengthens the rendezvous's timeout.

@@ -116,6 +116,7 @@ normalization:
 
 network:
   hidden: [64, 64]          # paper: two hidden layers of 64 units
+  critic_hidden: null       # the critic's hidden layers (null: hidden's; the actor's stay the paper's)
   activation: tanh
   initial_std: 0.6          # of the Gaussian before the tanh squashing
 

@@ -91,8 +91,9 @@ def collect_normalizer_statistics(env, steps, seed=0):
 
 
 def build_networks(observation_size, action_spec, hidden=(64, 64), activation="tanh",
-                   initial_std=1.0):
-  """(actor, critic, normalizer) for the paper's PPO."""
+                   initial_std=1.0, critic_hidden=None):
+  """(actor, critic, normalizer) for the paper's PPO; the critic's hidden
+  layers are ``critic_hidden`` where given, else the actor's ``hidden``."""
   if activation not in _ACTIVATIONS:
     raise ValueError(f"unknown activation {activation!r}; valid: {', '.join(_ACTIVATIONS)}")
   act = _ACTIVATIONS[activation]
@@ -112,7 +113,8 @@ def build_networks(observation_size, action_spec, hidden=(64, 64), activation="t
       return_log_prob=True)
   value_net = nn.Sequential(
       normalizer,
-      MLP(in_features=observation_size, out_features=1, num_cells=list(hidden),
+      MLP(in_features=observation_size, out_features=1,
+          num_cells=list(hidden if critic_hidden is None else critic_hidden),
           activation_class=act))
   critic = ValueOperator(value_net, in_keys=["observation"])
   return actor, critic, normalizer

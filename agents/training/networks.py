@@ -1,4 +1,5 @@
-"""Actor and critic of the paper: MLPs with two hidden layers of 64 units.
+"""Actor and critic of the paper: MLPs with two hidden layers of 64 units
+(the critic's layers may be set apart from the actor's: ``network.critic_hidden``).
 
 Both start with the same fixed observation normaliser, saved with the
 weights: fixed physical scales (:mod:`agents.training.observation_scales`, the

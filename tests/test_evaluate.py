@@ -118,6 +118,20 @@ def test_the_results_record_against_what_the_stable_grasp_test_measured(tmp_path
   assert "invalid choice: 'palm'" in capsys.readouterr().err
 
 
+def test_a_lift_test_runs_no_shakes_and_leaves_their_cells_blank(tmp_path, capsys):
+  # --test lift: the trial ends after the lift's hold (GRASP_STEPS + 50 + 500
+  # steps at most), its shakes unrun, so the table shows "-" for them, not 0 %.
+  assert main(["--policy", "scripted", "--trials", "1", "--rows", "static", "--test", "lift",
+               "--workers", "1", "--no-plot", "--output", str(tmp_path)]) == 0
+  evaluation = json.loads((tmp_path / "evaluation.json").read_text())
+  assert evaluation["summary"]["task_kwargs"]["test"] == "lift"
+  (trial,) = evaluation["trials"]
+  assert trial["lift"] and not trial["shake_12"] and trial["steps"] <= 400 + 50 + 500
+  table = (tmp_path / "evaluation.md").read_text()
+  assert "| Static Target Grasp | 100% | - | - |" in table
+  capsys.readouterr()
+
+
 def test_one_run_rescores_the_recovery_time_under_every_tolerance(tmp_path):
   # One trial (the scripted baseline's dynamic re-grasp, whose grasp the
   # move-out push ends) scored by the task with k = 0 and with k = 2: either

@@ -252,6 +252,14 @@ def _percent(x):
 
 
 def markdown_tables(summary, label):
+  # A lift test's trials run no shakes: their cells read "-", not 0 %.
+  lift_only = (summary.get("task_kwargs") or {}).get("test") == "lift"
+
+  def shakes(result):
+    if lift_only:
+      return "- | -"
+    return f"{_percent(result['shake_12'])} | {_percent(result['shake_15'])}"
+
   lines = [f"### Table I: {label}", "",
            "| | Lift | Shake12 | Shake15 | Recover [s] | paper Lift | paper Shake12 | paper Shake15 | paper Recover [s] |",
            "|---|---|---|---|---|---|---|---|---|"]
@@ -262,7 +270,7 @@ def markdown_tables(summary, label):
       recover = "∅"
     paper_recover = "∅" if paper[3] is None else f"{paper[3]:.2f}"
     lines.append(f"| {ROW_TITLES.get(row, row)} | {_percent(result['lift'])} | "
-                 f"{_percent(result['shake_12'])} | {_percent(result['shake_15'])} | {recover} | "
+                 f"{shakes(result)} | {recover} | "
                  f"{paper[0]}% | {paper[1]}% | {paper[2]}% | {paper_recover} |")
   spread = [(row, result) for row, result in summary["rows"].items()
             if row in REGRASP_ROWS and result.get("recovery_time_median") is not None]
@@ -298,8 +306,7 @@ def markdown_tables(summary, label):
     lines += ["", f"### Unseen objects, static task: {label}", "",
               "| object | Lift | Shake12 | Shake15 |", "|---|---|---|---|"]
     for prop, result in summary["props"].items():
-      lines.append(f"| {prop} | {_percent(result['lift'])} | {_percent(result['shake_12'])} | "
-                   f"{_percent(result['shake_15'])} |")
+      lines.append(f"| {prop} | {_percent(result['lift'])} | {shakes(result)} |")
   lines += _failure_table(summary, label)
   return "\n".join(lines) + "\n"
 
@@ -496,6 +503,10 @@ def main(argv=None):
                       help="control steps in a row that the stable-grasp test may fail without "
                            f"ending the stable grasp (the recovery time; default "
                            f"{STABLE_BREAK_STEPS}; 0: the first failed step ends it)")
+  parser.add_argument("--test", default="lift_and_shake", choices=("lift_and_shake", "lift"),
+                      help="each trial's test after the grasp phase: the lift and the 12 N and "
+                           "15 N shakes (the paper's Table I), or the lift alone (the 1 s lift "
+                           "and a 10 s hold: about half the simulated time; no shake cells)")
   parser.add_argument("--backend", default=None, choices=BACKENDS,
                       help="how trials are stepped: batched (many worlds of a row together; "
                            "the default for the trained and scripted policies) or composer "
@@ -516,6 +527,8 @@ def main(argv=None):
                  "stable_break_steps": args.stable_break_steps}
   if args.push_time != "start":
     task_kwargs["push_time"] = args.push_time
+  if args.test != "lift_and_shake":
+    task_kwargs["test"] = args.test
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root
   try:

@@ -7,7 +7,7 @@ import torch
 from omegaconf import OmegaConf
 
 from agents.experiments.recipe import DRAW_SEED_STRIDE, last_stage_draw
-from agents.training.branching import branch, shared_stages, stage_end_path
+from agents.training.branching import branch, first_difference, shared_stages, stage_end_path
 from agents.training.checkpoint import load_checkpoint
 from agents.training.config import DEFAULT_CONFIG, load_config
 from agents.training.loop import train
@@ -27,7 +27,14 @@ def test_the_default_recipe_shares_the_stages_a_variant_leaves_alone():
                                                       "selection.trials=40"])) == 3
   assert shared_stages(recipe, load_config(overrides=["seed=1"])) == 0
   assert shared_stages(recipe, load_config(overrides=["ppo.epochs=5"])) == 0
+  assert shared_stages(recipe, load_config(overrides=["network.critic_hidden=[128,128]"])) == 0
   assert shared_stages(recipe, recipe) == 3  # never the last: something is left to train
+  # A run written before network.critic_hidden (or collector.seed) existed:
+  # their nulls are the fields left out.
+  older = load_config()
+  del older.network.critic_hidden
+  del older.collector.seed
+  assert shared_stages(older, recipe) == 3 and first_difference(older, recipe) is None
   # The final stage alone with early pushes: the others write out the paper's 0.
   final_only = load_config(overrides=["env.task_kwargs.train_push_at_start=0.5"])
   assert shared_stages(recipe, final_only) == 3

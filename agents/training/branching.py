@@ -13,7 +13,9 @@ the variant would train from scratch (``tests/test_branching.py``).
 Two stages are the same when their ends and configs are equal but for the
 fields that do not change what trains: ``logging`` and
 ``collector.total_frames``; a task kwarg written out at its default equals
-one left out, and so does a reward weight written out at the paper's value.
+one left out, and so does a reward weight written out at the paper's value
+(and a null ``collector.seed`` or ``network.critic_hidden``, a run's
+written before either field).
 A stage that chooses snapshots (``selection.every``) is never shared: its
 selections belong to its run.
 """
@@ -52,6 +54,8 @@ def _what_trains(stage, ignored=_IGNORED):
   settings["collector"].pop("total_frames", None)
   if settings["collector"].get("seed") is None:  # the run's seed, written out or left out
     settings["collector"].pop("seed", None)
+  if settings.get("network", {}).get("critic_hidden") is None:  # the actor's layers, likewise
+    settings.get("network", {}).pop("critic_hidden", None)
   # A task kwarg written out at its default is the one left out.
   task_kwargs = {**task_kwarg_defaults(), **settings["env"]["task_kwargs"]}
   # A weight written out at the paper's value is the one left out.

@@ -36,7 +36,7 @@ from agents.evaluation.records import BEHAVIOUR_INPUTS, evaluation_kwargs, trial
 from graspsuite.tasks.episode_state import FAILURE_NAMES, stable_grasp_start
 from graspsuite.tasks.grasp import GRASP_STEPS, STABLE_BREAK_STEPS, STABLE_SPEED_FRAMES
 from graspsuite.tasks.grasp_world import CONTROL_TIMESTEP
-from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS
+from graspsuite.tasks.scenarios import PUSH_TIMES, TABLE_I_ROWS, TEST_LIFT, TEST_LIFT_AND_SHAKE
 
 UNSEEN_PROPS = ("cylinder", "can", "mustard_bottle", "wood_block")
 # The paper's Table I (Lift, Shake12, Shake15 in %, recovery in s) and Table III.
@@ -253,7 +253,7 @@ def _percent(x):
 
 def markdown_tables(summary, label):
   # A lift test's trials run no shakes: their cells read "-", not 0 %.
-  lift_only = (summary.get("task_kwargs") or {}).get("test") == "lift"
+  lift_only = (summary.get("task_kwargs") or {}).get("test") == TEST_LIFT
 
   def shakes(result):
     if lift_only:
@@ -503,7 +503,8 @@ def main(argv=None):
                       help="control steps in a row that the stable-grasp test may fail without "
                            f"ending the stable grasp (the recovery time; default "
                            f"{STABLE_BREAK_STEPS}; 0: the first failed step ends it)")
-  parser.add_argument("--test", default="lift_and_shake", choices=("lift_and_shake", "lift"),
+  parser.add_argument("--test", default=TEST_LIFT_AND_SHAKE,
+                      choices=(TEST_LIFT_AND_SHAKE, TEST_LIFT),
                       help="each trial's test after the grasp phase: the lift and the 12 N and "
                            "15 N shakes (the paper's Table I), or the lift alone (the 1 s lift "
                            "and a 10 s hold: about half the simulated time; no shake cells)")
@@ -527,7 +528,7 @@ def main(argv=None):
                  "stable_break_steps": args.stable_break_steps}
   if args.push_time != "start":
     task_kwargs["push_time"] = args.push_time
-  if args.test != "lift_and_shake":
+  if args.test != TEST_LIFT_AND_SHAKE:
     task_kwargs["test"] = args.test
   if args.ycb_root:
     task_kwargs["ycb_root"] = args.ycb_root

@@ -39,6 +39,9 @@ from graspsuite.tasks.rewards import RewardWeights
 STAGES_FOLDER = "stages"
 CONFIG_NAME = "config.yaml"
 _IGNORED = ("logging", "selection")  # selection: shared stages choose nothing (every 0)
+# Fields whose null means what leaving them out means (the run's seed, the
+# actor's layers): a run written before the field existed lacks it.
+_NULL_AS_ABSENT = (("collector", "seed"), ("network", "critic_hidden"))
 
 
 def stage_end_path(run, index, name):
@@ -52,10 +55,10 @@ def _what_trains(stage, ignored=_IGNORED):
   for key in ignored:
     settings.pop(key, None)
   settings["collector"].pop("total_frames", None)
-  if settings["collector"].get("seed") is None:  # the run's seed, written out or left out
-    settings["collector"].pop("seed", None)
-  if settings.get("network", {}).get("critic_hidden") is None:  # the actor's layers, likewise
-    settings.get("network", {}).pop("critic_hidden", None)
+  for section, key in _NULL_AS_ABSENT:
+    fields = settings.get(section, {})
+    if fields.get(key) is None:
+      fields.pop(key, None)
   # A task kwarg written out at its default is the one left out.
   task_kwargs = {**task_kwarg_defaults(), **settings["env"]["task_kwargs"]}
   # A weight written out at the paper's value is the one left out.

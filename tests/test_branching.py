@@ -29,12 +29,18 @@ def test_the_default_recipe_shares_the_stages_a_variant_leaves_alone():
   assert shared_stages(recipe, load_config(overrides=["ppo.epochs=5"])) == 0
   assert shared_stages(recipe, load_config(overrides=["network.critic_hidden=[128,128]"])) == 0
   assert shared_stages(recipe, recipe) == 3  # never the last: something is left to train
-  # A run written before network.critic_hidden (or collector.seed) existed:
-  # their nulls are the fields left out.
+  # A run written before network.critic_hidden, collector.seed or
+  # ppo.lr_final existed: their nulls are the fields left out.
   older = load_config()
   del older.network.critic_hidden
   del older.collector.seed
+  del older.ppo.lr_final
+  for stage in older.curriculum:
+    del stage.ppo.lr_final
   assert shared_stages(older, recipe) == 3 and first_difference(older, recipe) is None
+  # The stages before the last write out a constant step size: an anneal
+  # set at the top anneals the last stage alone.
+  assert shared_stages(recipe, load_config(overrides=["ppo.lr_final=1e-5"])) == 3
   # The final stage alone with early pushes: the others write out the paper's 0.
   final_only = load_config(overrides=["env.task_kwargs.train_push_at_start=0.5"])
   assert shared_stages(recipe, final_only) == 3

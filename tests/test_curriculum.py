@@ -193,6 +193,31 @@ def test_a_stage_switch_carries_the_run_over_with_the_stages_own_fields(tmp_path
   assert steps == {2 * 2 + 2 * 8} and state["optimizer"]["param_groups"][0]["lr"] == 1.0e-4
 
 
+def test_a_stage_with_lr_final_anneals_its_step_size_over_its_frames(tmp_path, monkeypatch):
+  # Stage one keeps 1e-3; the last, frames 400-1200 in 200-frame batches,
+  # goes from the config's 1e-4 to lr_final 0 along a line: each update's
+  # step size is the line's at the frames collected so far.
+  from agents.training import loop  # pylint: disable=import-outside-toplevel
+  seen = []
+  update_call = loop._Update.__call__  # pylint: disable=protected-access
+
+  def recording_update(self, optimizer, data):
+    seen.append(optimizer.param_groups[0]["lr"])
+    return update_call(self, optimizer, data)
+
+  monkeypatch.setattr(loop._Update, "__call__",  # pylint: disable=protected-access
+                      recording_update)
+  stage = "curriculum=[{until_frames: 400, ppo: {lr: 1.0e-3, lr_final: null}}]"
+  train(load_config(overrides=STAGED + [stage, "collector.total_frames=1200", "ppo.lr_final=0.0",
+                                        f"logging.output_dir={tmp_path}"]), progress=False)
+  np.testing.assert_allclose(seen, [1e-3, 1e-3, 7.5e-5, 5e-5, 2.5e-5, 0.0], rtol=1e-12, atol=0)
+  assert loop.step_size(load_config().ppo, 0, 100, 50) == 1e-4  # null: lr throughout
+  with pytest.raises(ValueError, match="lr_final must be null or a step size of 0 or more"):
+    train(load_config(overrides=STAGED + ["ppo.lr_final=-1e-5",
+                                          f"logging.output_dir={tmp_path / 'bad'}"]),
+          progress=False)
+
+
 def _progress(out):
   with open(out / "progress.csv", newline="") as handle:
     return [{k: v for k, v in row.items() if k not in ("fps", "collect_seconds", "update_seconds")}
@@ -216,3 +241,37 @@ def test_a_run_resumed_inside_a_stage_repeats_the_unstopped_run(tmp_path):
     torch.testing.assert_close(one["actor"][key], two["actor"][key], rtol=0, atol=0, msg=key)
   assert _progress(whole) == _progress(stopped)
   assert sum(int(row["episodes"]) for row in _progress(whole)) >= 2
+
+
+def test_a_run_stopped_inside_an_annealed_stage_resumes_on_the_same_step_sizes(tmp_path,
+                                                                              monkeypatch):
+  # Each stage's step size goes from lr to lr_final over its frames. Stopped
+  # (as by Ctrl-C) when its third collector starts, at iteration 4 inside
+  # the second stage, and resumed with the same config, the run gives the
+  # unstopped run's iterations.
+  from agents.training import loop  # pylint: disable=import-outside-toplevel
+  common = STAGED + [STAGE_ONE, "collector.restart_every=2", "collector.total_frames=1200",
+                     "ppo.lr=1e-3", "ppo.lr_final=1e-5"]
+  whole, stopped = tmp_path / "whole", tmp_path / "stopped"
+  train(load_config(overrides=common + [f"logging.output_dir={whole}"]), progress=False)
+  make, calls = loop.make_collector, []
+
+  def stopping_make(*args):
+    calls.append(args)
+    if len(calls) == 3:
+      raise KeyboardInterrupt
+    return make(*args)
+
+  monkeypatch.setattr(loop, "make_collector", stopping_make)
+  with pytest.raises(KeyboardInterrupt):
+    train(load_config(overrides=common + [f"logging.output_dir={stopped}"]), progress=False)
+  monkeypatch.setattr(loop, "make_collector", make)
+  assert load_checkpoint(stopped / "checkpoint.pt")["iteration"] == 4
+  train(load_config(overrides=common + [f"logging.output_dir={stopped}"]), resume=True,
+        progress=False)
+  one, two = (load_checkpoint(path / "checkpoint.pt") for path in (whole, stopped))
+  assert one["iteration"] == two["iteration"] == 6
+  assert one["optimizer"]["param_groups"][0]["lr"] == pytest.approx(1e-5, rel=1e-12)
+  for key in one["actor"]:
+    torch.testing.assert_close(one["actor"][key], two["actor"][key], rtol=0, atol=0, msg=key)
+  assert _progress(whole) == _progress(stopped)

@@ -76,27 +76,29 @@ env:
 # wrist's limit does on the arm.
 curriculum:
   # The fields a later stage changes are written out in each earlier stage
-  # (randomization, train_push_at_start, beta at the paper's values), so a
-  # variant that sets them at the top changes the last stage alone and can
-  # branch from a recipe run's arm end (agents/training/branching.py).
+  # (randomization, train_push_at_start, beta at the paper's values, a
+  # constant step size), so a variant that sets them at the top changes the
+  # last stage alone and can branch from a recipe run's arm end
+  # (agents/training/branching.py).
   - until_frames: 480000
     name: contact
     task_kwargs: {mount: floating, reward_weights: {obj_vel: -2.0}, floating_yaw_range: [-2.5, 2.5],
                   randomization: null, train_push_at_start: 0.0, beta: 0.8}
-    ppo: {lr: 3.0e-4}
+    ppo: {lr: 3.0e-4, lr_final: null}
     selection: {every: 0}
     env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}
   - until_frames: 4800000
     name: floating
     task_kwargs: {mount: floating, reward_weights: {obj_vel: -10.0}, floating_yaw_range: [-2.5, 2.5],
                   randomization: null, train_push_at_start: 0.0, beta: 0.8}
-    ppo: {lr: 3.0e-4}
+    ppo: {lr: 3.0e-4, lr_final: null}
     selection: {every: 0}
     env: {props: [cube, cube, cube, cube, cylinder, can, mustard_bottle, wood_block]}
   - until_frames: 7000000
     name: arm
     task_kwargs: {reward_weights: {obj_vel: -10.0}, randomization: null, train_push_at_start: 0.0,
                   beta: 0.8}
+    ppo: {lr_final: null}
     selection: {every: 0}
 
 collector:
@@ -127,6 +129,7 @@ ppo:
   epochs: 10
   minibatch_size: 500
   lr: 1.0e-4                # the arm's; the floating stages' 3e-4
+  lr_final: null            # a stage's step size at its end, reached linearly from lr over its frames (null: lr throughout)
   entropy_coeff: 0.0
   critic_coeff: 0.5
   max_grad_norm: 0.5

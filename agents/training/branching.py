@@ -14,8 +14,8 @@ Two stages are the same when their ends and configs are equal but for the
 fields that do not change what trains: ``logging`` and
 ``collector.total_frames``; a task kwarg written out at its default equals
 one left out, and so does a reward weight written out at the paper's value
-(and a null ``collector.seed`` or ``network.critic_hidden``, a run's
-written before either field).
+(and a null ``collector.seed``, ``network.critic_hidden`` or
+``ppo.lr_final``, a run's written before the field).
 A stage that chooses snapshots (``selection.every``) is never shared: its
 selections belong to its run.
 """
@@ -40,8 +40,9 @@ STAGES_FOLDER = "stages"
 CONFIG_NAME = "config.yaml"
 _IGNORED = ("logging", "selection")  # selection: shared stages choose nothing (every 0)
 # Fields whose null means what leaving them out means (the run's seed, the
-# actor's layers): a run written before the field existed lacks it.
-_NULL_AS_ABSENT = (("collector", "seed"), ("network", "critic_hidden"))
+# actor's layers, a constant step size): a run written before the field
+# existed lacks it.
+_NULL_AS_ABSENT = (("collector", "seed"), ("network", "critic_hidden"), ("ppo", "lr_final"))
 
 
 def stage_end_path(run, index, name):

@@ -192,10 +192,28 @@ def _check_stages(config, run_stages, probe_env):
                          f"ppo.loss=torchrl's loss module fixes for the whole run")
     elif stage_config.ppo.get("loss", "compiled") != first.get("loss", "compiled"):
       raise ValueError(f"stage {stage.name!r} changes ppo.loss: one update for the whole run")
+    final = stage_config.ppo.get("lr_final")
+    if final is not None and (isinstance(final, bool) or not isinstance(final, (int, float))
+                              or final < 0):
+      raise ValueError(f"stage {stage.name!r}: ppo.lr_final must be null or a step size of 0 "
+                       f"or more, got {final!r}")
     every = int(OmegaConf.select(stage_config, "selection.every") or 0)
     if every and every % int(stage_config.logging.checkpoint_every):
       raise ValueError("selection.every must be a multiple of logging.checkpoint_every "
                        "(a selection evaluates a checkpointed policy)")
+
+
+def step_size(ppo, start, end, frames):
+  """The step size of the update that follows ``frames`` collected, in a
+  stage that trains from ``start`` to ``end`` frames: ``ppo.lr``, or, with
+  ``ppo.lr_final`` set, the point at ``frames`` on the line from ``lr`` at the
+  stage's start to ``lr_final`` at its end (a function of the frames alone,
+  so that a resumed run steps as the one that was not stopped)."""
+  lr, final = float(ppo.lr), ppo.get("lr_final")
+  if final is None:
+    return lr
+  share = min(max((frames - start) / (end - start), 0.0), 1.0)
+  return lr + (float(final) - lr) * share
 
 
 def collector_seed(config, stage_config):
@@ -337,6 +355,7 @@ def train(config, resume=False, progress=True):
         group["lr"] = float(stage_config.ppo.lr)
       restart_every = int(stage_config.collector.get("restart_every") or 0)
       batch = int(stage_config.collector.frames_per_batch)
+      stage_start = run_stages[index - 1].end if index else 0
       while frames < stage.end:
         # A fresh collector per stage, per restart_every iterations and per
         # resumed run resets its worlds, seeded past the episodes already
@@ -351,6 +370,9 @@ def train(config, resume=False, progress=True):
           collect_seconds = time.perf_counter() - start
           update_start = time.perf_counter()
           finished = tracker.update(data)
+          for group in optimizer.param_groups:
+            group["lr"] = step_size(stage_config.ppo, stage_start, stage.end,
+                                    frames + data.numel())
           losses = update(optimizer, data)
           collector.update_policy_weights_()
           update_seconds = time.perf_counter() - update_start

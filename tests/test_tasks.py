@@ -282,6 +282,23 @@ def test_training_mixes_special_initial_states_with_probability_one_minus_beta()
   assert {"random", "close_finger", "shallow"} == set(states)
 
 
+@pytest.mark.parametrize("share, low, high", [(0.8, 0.65, 0.95), (1.0, 1.0, 1.0), (0.0, 0.0, 0.0)])
+def test_close_finger_share_splits_the_special_initial_states(share, low, high):
+  env = suite.load("grasp", "train", seed=1, task_kwargs={
+      "mount": "floating", "beta": 0.0, "close_finger_share": share})
+  states = []
+  for _ in range(40):
+    env.reset()
+    states.append(env.task.episode_metrics["initial_state"])
+  assert set(states) <= {"close_finger", "shallow"}
+  assert low <= np.mean([s == "close_finger" for s in states]) <= high, states
+
+
+def test_close_finger_share_outside_zero_to_one_is_refused():
+  with pytest.raises(ValueError, match="close_finger_share"):
+    suite.load("grasp", "train", task_kwargs={"close_finger_share": 1.5})
+
+
 @pytest.mark.parametrize("name", ["close_finger_regrasp", "shallow_regrasp"])
 def test_special_initial_states_are_collision_free(name):
   env = suite.load("grasp", name, seed=0)

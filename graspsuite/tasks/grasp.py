@@ -54,6 +54,10 @@ HELD_HEIGHT = 0.5 * LIFT_HEIGHT  # m above the resting height while held
 # Training: probability of the normal initial state (the paper's beta; not
 # given there). 0.8 leaves one episode in ten to each special state.
 DEFAULT_BETA = 0.8
+# Training: the share of the special starts (1 - beta) that is the
+# close-finger state, the rest the shallow one; 0.5: the paper's two states
+# alike (drawn by random_state.choice of the two, as before the setting).
+DEFAULT_CLOSE_FINGER_SHARE = 0.5
 # Who moves the hand in the plane during the test phases (lift, hold, shake):
 # "robot" (the default) holds its planar position and yaw while it lifts, the
 # policy driving the fingers; "policy" keeps the policy's v_x, v_y and yaw
@@ -159,6 +163,9 @@ class GraspTask(GraspWorld):
     reward_weights: a :class:`~graspsuite.tasks.rewards.RewardWeights` or a
       mapping of term name to weight (missing terms keep the paper's weight).
     beta: training only: probability of the normal initial state.
+    close_finger_share: training only: the share of the other episodes
+      (``1 - beta``) that start in the close-finger state; the rest start in
+      the shallow one (default :data:`DEFAULT_CLOSE_FINGER_SHARE`).
     contact_count: how n_con and n_c count (:data:`CONTACT_COUNTS`).
     lift_probability: training only: share of episodes that continue into a
       lift and a :data:`TRAIN_HOLD_STEPS` hold (dropping the object there
@@ -191,7 +198,8 @@ class GraspTask(GraspWorld):
   """
 
   def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,
-               reward_weights=None, beta: float = DEFAULT_BETA, contact_count: str = "regions",
+               reward_weights=None, beta: float = DEFAULT_BETA,
+               close_finger_share: float = DEFAULT_CLOSE_FINGER_SHARE, contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
                train_push_at_start: float = 0.0, stable_speed_frame: str = "hand",
@@ -206,6 +214,8 @@ class GraspTask(GraspWorld):
       raise ValueError(f"unknown test {test!r}; valid: {', '.join(scenarios.TESTS)}")
     if not 0.0 <= beta <= 1.0:
       raise ValueError(f"beta must lie in [0, 1], got {beta}")
+    if not 0.0 <= close_finger_share <= 1.0:
+      raise ValueError(f"close_finger_share must lie in [0, 1], got {close_finger_share}")
     if contact_count not in CONTACT_COUNTS:
       raise ValueError(f"unknown contact_count {contact_count!r}; valid: {', '.join(CONTACT_COUNTS)}")
     if not 0.0 <= lift_probability <= 1.0:
@@ -272,6 +282,7 @@ class GraspTask(GraspWorld):
     self._push_force = np.zeros(3)
     self.use_episode_state(EpisodeState(1), 0)
     self._beta = float(beta)
+    self._close_finger_share = float(close_finger_share)
     self._random = np.random.RandomState(0)
     self._episode = 0
     self._geom_masks = PerModel(self._lookup_geom_masks)
@@ -381,6 +392,10 @@ class GraspTask(GraspWorld):
   @property
   def beta(self):
     return self._beta
+
+  @property
+  def close_finger_share(self):
+    return self._close_finger_share
 
   @property
   def contact_count(self):
@@ -514,7 +529,7 @@ class GraspTask(GraspWorld):
     state = self._scenario.initial_state
     if state == scenarios.TRAINING_MIX:
       state = (scenarios.RANDOM_PLACEMENT if random_state.uniform() < self._beta
-               else random_state.choice([scenarios.CLOSE_FINGER, scenarios.SHALLOW]))
+               else self._special_state(random_state))
     initial_states.PLACERS[state](self, physics, random_state)
     self._metrics["initial_state"] = state
     self._episode_state.resting_centre[self._episode_row] = self.object_scale * (
@@ -523,6 +538,14 @@ class GraspTask(GraspWorld):
     if self._scenario.recovery_from == "start" or (
         self._scenario.initial_state == scenarios.TRAINING_MIX and state != "random"):
       self._times[FAILURE_EVENT_TIME] = 0.0
+
+  def _special_state(self, random_state):
+    """Close-finger or shallow, the first with :attr:`close_finger_share`."""
+    special = [scenarios.CLOSE_FINGER, scenarios.SHALLOW]
+    if self._close_finger_share == DEFAULT_CLOSE_FINGER_SHARE:
+      return random_state.choice(special)  # the draw of every run before the setting
+    share = self._close_finger_share
+    return random_state.choice(special, p=[share, 1.0 - share])
 
   def _plan_disturbances(self, random_state):
     kind = self._scenario.disturbance

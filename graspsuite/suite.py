@@ -6,8 +6,8 @@ Task kwargs (all optional): ``prop`` (cube, cylinder, can, mustard_bottle,
 wood_block), ``ycb_root`` (folder of real YCB meshes), ``test`` (none, lift,
 shake_12, shake_15, lift_and_shake), ``mount`` (arm, floating), ``noise_std``
 (key-point noise, m), ``partial_view`` (bool), ``reward_weights`` (mapping of
-term to weight), ``beta`` and ``close_finger_share`` (train only: the
-share of normal starts, and of the others the close-finger one's), ``contact_count`` (regions,
+term to weight), ``beta`` (train only), ``close_finger_share`` (train only:
+the share of the other starts in the close-finger state), ``contact_count`` (regions,
 points), ``lift_probability`` and ``train_hold_steps`` (train only),
 ``test_hand_motion`` (robot, policy), ``push_time`` (start, training: when
 the dynamic rows' push acts), ``stable_speed_frame`` (hand, world: against
@@ -36,10 +36,10 @@ DOMAINS = {"grasp": tuple(SCENARIOS)}
 ALL_TASKS = tuple((domain, task) for domain, tasks in DOMAINS.items() for task in tasks)
 
 TASK_KWARGS = ("prop", "ycb_root", "test", "mount", "noise_std", "partial_view", "reward_weights",
-               "beta", "close_finger_share", "contact_count", "lift_probability", "train_hold_steps",
-               "test_hand_motion", "push_time", "train_push_at_start", "stable_speed_frame",
-               "stable_break_steps", "breakaway", "privileged_observables", "randomization",
-               "floating_yaw_range", "object_workspace")
+               "beta", "close_finger_share", "contact_count", "lift_probability",
+               "train_hold_steps", "test_hand_motion", "push_time", "train_push_at_start",
+               "stable_speed_frame", "stable_break_steps", "breakaway", "privileged_observables",
+               "randomization", "floating_yaw_range", "object_workspace")
 # The MJCF never changes between episodes: compile it once.
 # An unstable physics state ends the episode (terminated_by="physics") instead
 # of raising: a long training run goes on past one bad step.

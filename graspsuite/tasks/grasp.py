@@ -199,7 +199,8 @@ class GraspTask(GraspWorld):
 
   def __init__(self, scenario="static", test=None, perception: PerceptionSettings | None = None,
                reward_weights=None, beta: float = DEFAULT_BETA,
-               close_finger_share: float = DEFAULT_CLOSE_FINGER_SHARE, contact_count: str = "regions",
+               close_finger_share: float = DEFAULT_CLOSE_FINGER_SHARE,
+               contact_count: str = "regions",
                lift_probability: float = 0.0, train_hold_steps: int = TRAIN_HOLD_STEPS,
                test_hand_motion: str = "robot", push_time: str = scenarios.PUSH_AT_START,
                train_push_at_start: float = 0.0, stable_speed_frame: str = "hand",
@@ -394,10 +395,6 @@ class GraspTask(GraspWorld):
     return self._beta
 
   @property
-  def close_finger_share(self):
-    return self._close_finger_share
-
-  @property
   def contact_count(self):
     return self._contact_count
 
@@ -540,7 +537,7 @@ class GraspTask(GraspWorld):
       self._times[FAILURE_EVENT_TIME] = 0.0
 
   def _special_state(self, random_state):
-    """Close-finger or shallow, the first with :attr:`close_finger_share`."""
+    """Close-finger or shallow, the first with the task's ``close_finger_share``."""
     special = [scenarios.CLOSE_FINGER, scenarios.SHALLOW]
     if self._close_finger_share == DEFAULT_CLOSE_FINGER_SHARE:
       return random_state.choice(special)  # the draw of every run before the setting

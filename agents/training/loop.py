@@ -32,6 +32,7 @@ from agents.training.checkpoint import load_checkpoint, save_checkpoint
 from agents.training.collectors import backend_kwargs, make_collector, training_props
 from agents.training.compiled_update import CompiledUpdate
 from agents.training.curriculum import stages, task_kwargs_of
+from agents.training.episode_tracker import EpisodeTracker
 from agents.training.lean_collector import CollectorError
 from agents.training.log import PartSecondsLog, TrainingLog, plot_learning_curve, weight_stages
 from agents.training.networks import collect_normalizer_statistics
@@ -49,36 +50,6 @@ CHECKPOINT_NAME = "checkpoint.pt"
 # tests/test_compiled_update.py).
 LOSS_KINDS = ("compiled", "torchrl")
 NORMALIZATION_KINDS = ("physical", "random_steps")
-
-
-class EpisodeTracker:
-  """Running per-environment sums of reward and reward terms across the
-  batches of one collector (a new collector resets its worlds: a new tracker)."""
-
-  def __init__(self):
-    self._sums = None
-
-  def update(self, data):
-    """Statistics of the episodes that ended in ``data`` ([..., time]): one row
-    per episode of (return, length, the term sums, physics error, stable grasp)."""
-    nxt = data["next"]
-    reward, terms = nxt["reward"], nxt["reward_terms"]
-    done, stable, physics = nxt["done"], nxt["stable_grasp"], nxt["physics_error"]
-    steps = reward.shape[-2]  # [..., time, 1]: flatten workers and batched envs
-    reward, terms, done, stable, physics = (x.reshape(-1, steps, x.shape[-1])
-                                            for x in (reward, terms, done, stable, physics))
-    envs = reward.shape[0]
-    if self._sums is None or self._sums.shape[0] != envs:
-      self._sums = torch.zeros(envs, 2 + len(TERM_NAMES))
-    finished = []
-    for t in range(steps):
-      self._sums[:, 0] += reward[:, t, 0]
-      self._sums[:, 1] += 1
-      self._sums[:, 2:] += terms[:, t]
-      for e in torch.nonzero(done[:, t, 0]).flatten().tolist():
-        finished.append(torch.cat([self._sums[e], physics[e, t], stable[e, t]]))
-        self._sums[e] = 0
-    return torch.stack(finished) if finished else None
 
 
 def _torchrl_update(loss_module, optimizer, buffer, data, epochs, updates_per_epoch, max_grad_norm):

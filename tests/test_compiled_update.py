@@ -102,15 +102,14 @@ def test_no_gradient_reaches_a_scale_held_at_its_floor():
   assert log_std_gradient[others].abs().min() > 0.0
 
 
-def _update(kind, actor, critic, data, updates=1, threads=None):
+def _update(kind, actor, critic, data, updates=1):
   actor, critic = copy.deepcopy(actor), copy.deepcopy(critic)
   loss = _loss(actor, critic)
   optimizer = torch.optim.Adam(loss.parameters(), lr=3e-4, fused=True)
   torch.manual_seed(3)
   histories = []
   for kind_k in ([kind] * updates if isinstance(kind, str) else kind):
-    update = (AnalyticUpdate(loss) if kind_k == "analytic"
-              else CompiledUpdate(loss, threads=threads))
+    update = {"analytic": AnalyticUpdate, "compiled": CompiledUpdate}[kind_k](loss)
     histories.append(update.run(optimizer, data.clone(), 2, 100, 0.5))
   return loss, optimizer, histories, torch.get_rng_state()
 
@@ -136,25 +135,6 @@ def test_a_whole_update_leaves_the_analytic_updates_weights_and_adam_state():
     torch.testing.assert_close(got_state[key]["exp_avg"], state["exp_avg"], rtol=1e-4, atol=1e-7)
     torch.testing.assert_close(got_state[key]["exp_avg_sq"], state["exp_avg_sq"], rtol=1e-4,
                                atol=1e-9)
-
-
-def test_two_threads_leave_what_one_leaves_bit_for_bit():
-  # The actor's and the critic's halves of each minibatch on two threads.
-  actor, critic = _networks()
-  data = _batch(actor)
-  one, two = (_update("compiled", actor, critic, data, updates=2, threads=threads)
-              for threads in (1, 2))
-  assert one[2] == two[2] and len(one[2][0]) == 10
-  moved = max((a - b).abs().max().item() for a, b in zip(one[0].parameters(),
-                                                          actor.parameters()))
-  assert moved > 1e-4
-  for a, b in zip(one[0].parameters(), two[0].parameters()):
-    assert torch.equal(a, b)
-  for want, got in zip(one[1].state_dict()["state"].values(),
-                       two[1].state_dict()["state"].values()):
-    assert all(torch.equal(want[key], got[key]) for key in ("step", "exp_avg", "exp_avg_sq"))
-  with pytest.raises(ValueError, match="1 or 2 threads"):
-    CompiledUpdate(_loss(actor, critic), threads=3)
 
 
 def test_torchs_adam_carries_on_from_the_state_it_leaves():

@@ -16,10 +16,7 @@ vectorising polynomial form (:func:`tanh_into`). The weights and moments are
 copied back into the torch parameters and the optimiser's state afterwards,
 so checkpoints, ``--resume`` and a later torch update see what the torch
 update would leave. The same update takes 0.052-0.054 s, 2.5-2.6x less than
-the analytic update's 0.133-0.139 s (docs/performance.md). Where numba has
-two threads, each minibatch's actor and critic halves run on one each (the
-collector's workers wait while the learner updates, so both cores are the
-learner's then): the same numbers as on one thread, bit for bit.
+the analytic update's 0.133-0.139 s (docs/performance.md).
 
 Rounding differs from the torch update's (other summation orders, libm's
 exp and tanh): the losses, gradients and a whole update's weights agree with
@@ -41,7 +38,6 @@ from threadpoolctl import ThreadpoolController
 from agents.training.analytic_update import AnalyticUpdate
 from agents.training.sampling_policy import LOG_SQRT_TWO_PI
 from graspsuite import numba_cache
-from graspsuite.batched.physics import use_numbas_thread_pool
 
 # The kernels here read constants of other agents/ modules: stamp them with all of agents/.
 numba_cache.stamp_package(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -188,9 +184,10 @@ Batch = collections.namedtuple(
 
 
 @numba.njit(**_KERNEL)
-def _actor_gradient(theta, gradient, rows, batch, layout, loss):
-  """The clipped surrogate of the minibatch ``rows``; its gradient into the
-  actor's part of ``gradient`` (its layers and log sigma)."""
+def minibatch_gradient(theta, gradient, rows, batch, layout, loss):
+  """(objective, critic loss) of the minibatch ``rows`` of ``batch``, as
+  :meth:`AnalyticUpdate.losses_and_gradients`; their gradient into
+  ``gradient`` (laid out as ``theta``)."""
   f32 = np.float32
   count = rows.size
   actions = batch.preimage.shape[1]
@@ -233,15 +230,7 @@ def _actor_gradient(theta, gradient, rows, batch, layout, loss):
                                            else f32(0.0))
   _backward(grad_loc, inputs, pre, theta, layout.actor_sizes, layout.actor_offsets,
             layout.activation[0], gradient)
-  return objective / count
-
-
-@numba.njit(**_KERNEL)
-def _critic_gradient(theta, gradient, rows, batch, layout, loss):
-  """critic_coeff x the mean squared error of the minibatch ``rows``; its
-  gradient into the critic's part of ``gradient``."""
-  f32 = np.float32
-  count = rows.size
+  # the critic: critic_coeff * mean squared error
   value, inputs, pre = _forward(np.ascontiguousarray(batch.x_critic[rows]), theta,
                                 layout.critic_sizes, layout.critic_offsets, layout.activation[1])
   grad_value = np.empty_like(value)
@@ -252,52 +241,23 @@ def _critic_gradient(theta, gradient, rows, batch, layout, loss):
     grad_value[i, 0] = f32(2.0 * loss.critic_coeff / count) * error
   _backward(grad_value, inputs, pre, theta, layout.critic_sizes, layout.critic_offsets,
             layout.activation[1], gradient)
-  return critic / count
-
-
-@numba.njit(**_KERNEL)
-def minibatch_gradient(theta, gradient, rows, batch, layout, loss):
-  """(objective, critic loss) of the minibatch ``rows`` of ``batch``, as
-  :meth:`AnalyticUpdate.losses_and_gradients`; their gradient into
-  ``gradient`` (laid out as ``theta``)."""
-  return (_actor_gradient(theta, gradient, rows, batch, layout, loss),
-          _critic_gradient(theta, gradient, rows, batch, layout, loss))
-
-
-# The actor's and the critic's halves of a minibatch step write disjoint parts
-# of the gradient and read nothing the other writes, so two threads can take
-# one each and leave what one thread leaves, bit for bit. parallel=True on
-# this function alone: numba turns only its prange into threads (the kernels
-# it calls stay serial, so no sum changes its order).
-@numba.njit(cache=True, nogil=True, parallel=True)
-def _minibatch_gradient_in_two(theta, gradient, rows, batch, layout, loss, out):
-  for half in numba.prange(2):
-    if half == 0:
-      out[0] = _actor_gradient(theta, gradient, rows, batch, layout, loss)
-    else:
-      out[1] = _critic_gradient(theta, gradient, rows, batch, layout, loss)
+  return objective / count, critic / count
 
 
 @numba.njit(**_KERNEL)
 def _epochs(theta, first_moment, second_moment, step, adam, batch, orders, minibatch_size,
-            layout, loss, max_grad_norm, in_two):
+            layout, loss, max_grad_norm):
   """All epochs of one update, in place on theta and Adam's moments; returns
-  (objective, critic loss) per minibatch step (steps, 2). ``in_two``: each
-  minibatch's actor and critic halves on two threads (the same numbers)."""
+  (objective, critic loss) per minibatch step (steps, 2)."""
   f32 = np.float32
   size = batch.x.shape[0]
   history = np.zeros((orders.shape[0] * (size // minibatch_size), 2), dtype=np.float32)
   gradient = np.zeros_like(theta)
-  losses = np.zeros(2)
   n = 0
   for epoch in range(orders.shape[0]):
     for start in range(0, size - minibatch_size + 1, minibatch_size):
-      rows = orders[epoch, start:start + minibatch_size]
-      if in_two:
-        _minibatch_gradient_in_two(theta, gradient, rows, batch, layout, loss, losses)
-        history[n, 0], history[n, 1] = losses[0], losses[1]
-      else:
-        history[n] = minibatch_gradient(theta, gradient, rows, batch, layout, loss)
+      history[n] = minibatch_gradient(theta, gradient, orders[epoch, start:start + minibatch_size],
+                                      batch, layout, loss)
       # clip_grad_norm_: every gradient times max_norm / (norm + 1e-6), at most 1
       factor = f32(min(max_grad_norm / (np.sqrt((gradient.astype(np.float64) ** 2).sum())
                                         + 1e-6), 1.0))
@@ -332,21 +292,10 @@ class CompiledUpdate(AnalyticUpdate):
   Args:
     loss_module: a :class:`~agents.training.ppo_loss.LeanClipPPOLoss`, as for
       :class:`AnalyticUpdate` (which checks it).
-    threads: 2 runs each minibatch's actor and critic halves on two of
-      numba's threads (the collector's workers wait while the learner
-      updates, so a second core is free), 1 on the calling thread; the same
-      numbers either way. None: 2 where numba has two threads or more.
   """
 
-  def __init__(self, loss_module, threads=None):
+  def __init__(self, loss_module):
     super().__init__(loss_module)
-    if threads is None:
-      threads = 2 if numba.config.NUMBA_NUM_THREADS >= 2 else 1
-    if threads not in (1, 2):
-      raise ValueError(f"the compiled update runs on 1 or 2 threads, got {threads!r}")
-    if threads == 2:
-      use_numbas_thread_pool()
-    self.threads = threads
     actor_layers, critic_layers = self._actor.layers, self._critic.layers
     actor_sizes, actor_offsets, end = _layout(actor_layers, 0)
     critic_sizes, critic_offsets, end = _layout(critic_layers, end)
@@ -401,7 +350,7 @@ class CompiledUpdate(AnalyticUpdate):
       adam = Adam(float(group["lr"]), float(beta1), float(beta2), float(group["eps"]))
       with _BLAS.limit(limits=1, user_api="blas"):
         history = _epochs(theta, first, second, step, adam, batch, orders, minibatch_size,
-                          self._layout, self._loss, float(max_grad_norm), self.threads == 2)
+                          self._layout, self._loss, float(max_grad_norm))
       _unflatten(theta, self._flat)
       _unflatten(first, [state["exp_avg"] for state in states])
       _unflatten(second, [state["exp_avg_sq"] for state in states])

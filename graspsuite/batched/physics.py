@@ -58,7 +58,7 @@ def _advance_serial(models, datas, warnings, substeps, rk4, worlds, diverged):
     diverged[i] = _advance_one(models[i], datas[i], warnings[i], substeps, rk4)
 
 
-def use_numbas_thread_pool():
+def _use_numbas_thread_pool():
   """numba's own thread pool (its workqueue layer) rather than OpenMP, unless
   ``NUMBA_THREADING_LAYER`` says otherwise; chosen at the first parallel call.
 
@@ -117,7 +117,7 @@ class MultiWorldStepper:
     other core is busy or idle alike (docs/log.md)."""
     if self.threads == 1:
       return self.advance_serial(worlds)
-    use_numbas_thread_pool()
+    _use_numbas_thread_pool()
     worlds = self._all if worlds is None else np.asarray(worlds, dtype=np.int64)
     if self._threads is not None:
       numba.set_num_threads(self._threads)

@@ -10,7 +10,8 @@ same losses, the gradients in closed form in torch, no autograd) and the
 compiled update (``ppo.loss=compiled``, the default: the analytic update's
 epochs in one numba call; compiled before the rounds, or loaded from
 numba's cache); prints seconds per update, microseconds per frame, and the
-ratios to ClipPPOLoss's measured in each round. Then the compiled update
+ratios to ClipPPOLoss's measured in each round, and the episode tracker's
+cost on the batch (:class:`agents.training.episode_tracker.EpisodeTracker`). Then the compiled update
 alone at each of ``--minibatch-sizes`` (the same 10 epochs: fewer, larger
 minibatch steps), with its cost relative to the first size, in each round.
 
@@ -23,6 +24,7 @@ import argparse
 import copy
 import time
 
+import numpy as np
 import torch
 from omegaconf import OmegaConf
 from torchrl.collectors import Collector
@@ -35,6 +37,7 @@ from agents.training.agent import make_agent
 from agents.training.analytic_update import AnalyticUpdate
 from agents.training.compiled_update import CompiledUpdate
 from agents.training.config import load_config
+from agents.training.episode_tracker import EpisodeTracker
 from agents.training.loop import _torchrl_update
 from agents.training.ppo_loss import LeanClipPPOLoss
 from agents.training.sampling_policy import SamplingPolicy
@@ -52,12 +55,13 @@ def _batch(config):
   collector = Collector(env, SamplingPolicy(actor), frames_per_batch=frames, total_frames=frames)
   data = next(iter(collector))
   collector.shutdown()
+  episodes = data.clone()  # [worlds, steps], as the tracker reads a batch
   ppo = config.ppo
   data["next", "reward"] = data["next", "reward"] * float(ppo.reward_scale)
   with torch.no_grad():
     GAE(gamma=float(ppo.gamma), lmbda=float(ppo.lmbda), value_network=critic,
         average_gae=False)(data)
-  return actor, critic, data.reshape(-1)
+  return actor, critic, data.reshape(-1), episodes
 
 
 def _time_update(kind, actor, critic, data, config):
@@ -75,8 +79,8 @@ def _time_update(kind, actor, critic, data, config):
   optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
   start = time.perf_counter()
   if kind in ("analytic", "compiled"):
-    update = AnalyticUpdate if kind == "analytic" else CompiledUpdate
-    update(loss).run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
+    update = AnalyticUpdate(loss) if kind == "analytic" else CompiledUpdate(loss)
+    update.run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
   else:
     buffer = ReplayBuffer(storage=LazyTensorStorage(data.numel()),
                           sampler=SamplerWithoutReplacement(), batch_size=minibatch)
@@ -95,7 +99,7 @@ def main():
   torch.set_num_threads(1)
   torch.manual_seed(0)
   config = load_config()
-  actor, critic, data = _batch(config)
+  actor, critic, data, episodes = _batch(config)
   frames = data.numel()
   print(f"PPO update of one {frames}-frame batch ({config.ppo.epochs} epochs x "
         f"{frames // int(config.ppo.minibatch_size)} minibatches of {config.ppo.minibatch_size}), "
@@ -109,6 +113,13 @@ def main():
     print(f"{k + 1:5d}  " + "".join(f"{t:16.3f}  {t / frames * 1e6:8.1f}" for t in seconds)
           + "".join(f"  {seconds[0] / t:{10 + len(kind)}.2f}"
                     for kind, t in zip(kinds[1:], seconds[1:])))
+  tracker = EpisodeTracker()
+  seconds = []
+  for _ in range(20):
+    start = time.perf_counter()
+    tracker.update(episodes)
+    seconds.append(time.perf_counter() - start)
+  print(f"the episode tracker on the batch: {1e3 * np.median(seconds):.3f} ms (median of 20)")
   sizes = args.minibatch_sizes
   print(f"compiled update by minibatch size ({config.ppo.epochs} epochs); seconds, and / the first size")
   print("round  " + "  ".join(f"{size:>6d} s  ratio" for size in sizes))

@@ -11,9 +11,10 @@ compiled update (``ppo.loss=compiled``, the default: the analytic update's
 epochs in one numba call; compiled before the rounds, or loaded from
 numba's cache); prints seconds per update, microseconds per frame, and the
 ratios to ClipPPOLoss's measured in each round, and the episode tracker's
-cost on the batch (:class:`agents.training.episode_tracker.EpisodeTracker`). Then the compiled update
-alone at each of ``--minibatch-sizes`` (the same 10 epochs: fewer, larger
-minibatch steps), with its cost relative to the first size, in each round.
+cost on the batch (:class:`agents.training.episode_tracker.EpisodeTracker`).
+Then the compiled update alone at each of ``--minibatch-sizes`` (the same
+10 epochs: fewer, larger minibatch steps), with its cost relative to the
+first size, in each round.
 
     python benchmarks/ppo_update.py [--rounds 3] [--minibatch-sizes 500 1000]
 """
@@ -79,8 +80,8 @@ def _time_update(kind, actor, critic, data, config):
   optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
   start = time.perf_counter()
   if kind in ("analytic", "compiled"):
-    update = AnalyticUpdate(loss) if kind == "analytic" else CompiledUpdate(loss)
-    update.run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
+    update = AnalyticUpdate if kind == "analytic" else CompiledUpdate
+    update(loss).run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
   else:
     buffer = ReplayBuffer(storage=LazyTensorStorage(data.numel()),
                           sampler=SamplerWithoutReplacement(), batch_size=minibatch)

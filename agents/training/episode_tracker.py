@@ -3,10 +3,10 @@
 A batch is ``[..., time]`` (workers, worlds, steps), and an episode may span
 batches of one collector, so :class:`EpisodeTracker` keeps each world's
 running sums from batch to batch. The sums run in float32, step after step,
-in one compiled call a batch (a loop of torch operations over the batch's
-steps took about 5 ms of every iteration's update, ``benchmarks/ppo_update.py``);
-its rows, and so the logs, are those the torch loop gave, bit for bit
-(``tests/test_episode_tracker.py``).
+in one compiled call a batch: 0.03-0.07 ms (``benchmarks/ppo_update.py``)
+where a loop of torch operations over the batch's steps took 3-7 ms of
+every iteration's update (docs/performance.md). Its rows, and so the logs,
+are those the torch loop gave, bit for bit (``tests/test_episode_tracker.py``).
 """
 
 from __future__ import annotations

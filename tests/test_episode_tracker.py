@@ -69,3 +69,18 @@ def test_a_batch_where_no_episode_ends_gives_none_and_keeps_the_sums():
   assert rows.shape[0] == 6 and torch.all(rows[:, 1] == 45)
   reward = torch.cat([quiet["next", "reward"], ending["next", "reward"]], dim=2)
   torch.testing.assert_close(rows[:, 0], reward.reshape(6, 45).sum(1), rtol=1e-5, atol=1e-3)
+
+
+def test_progress_csv_reads_each_column_by_its_name():
+  from agents.training.loop import _progress_row  # pylint: disable=import-outside-toplevel
+  # Two episodes with a distinct value in every column, so that a column
+  # read from the wrong place shows.
+  values = {name: [10.0 * (k + 1), 10.0 * (k + 1) + 2.0] for k, name in enumerate(COLUMNS)}
+  values["physics_error"], values["stable_grasp"] = [1.0, 0.0], [1.0, 1.0]
+  finished = torch.tensor([[values[name][e] for name in COLUMNS] for e in range(2)])
+  row = _progress_row(7, 28000, 4000, 0.3, 0.1, [[0.5, 2.0, 0.0]], finished)
+  assert row["episodes"] == 2 and row["physics_errors"] == 1 and row["success_rate"] == 1.0
+  assert row["episode_return"] == 11.0 and row["episode_length"] == 21.0
+  for name in TERM_NAMES:
+    assert row[f"term_{name}"] == values[name][0] + 1.0
+  assert row["fps"] == 10000.0 and row["loss_critic"] == 2.0

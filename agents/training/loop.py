@@ -32,7 +32,7 @@ from agents.training.checkpoint import load_checkpoint, save_checkpoint
 from agents.training.collectors import backend_kwargs, make_collector, training_props
 from agents.training.compiled_update import CompiledUpdate
 from agents.training.curriculum import stages, task_kwargs_of
-from agents.training.episode_tracker import EpisodeTracker
+from agents.training.episode_tracker import COLUMNS as TRACKER_COLUMNS, EpisodeTracker
 from agents.training.lean_collector import CollectorError
 from agents.training.log import PartSecondsLog, TrainingLog, plot_learning_curve, weight_stages
 from agents.training.networks import collect_normalizer_statistics
@@ -83,11 +83,13 @@ def _progress_row(iteration, frames, batch_frames, collect_seconds, update_secon
   if finished is None:
     row.update(episodes=0, physics_errors=0)
     return row
-  row.update(episodes=len(finished), physics_errors=int(finished[:, -2].sum().item()),
-             episode_return=finished[:, 0].mean().item(), episode_length=finished[:, 1].mean().item(),
-             success_rate=finished[:, -1].mean().item())
-  for k, name in enumerate(TERM_NAMES):
-    row[f"term_{name}"] = finished[:, 2 + k].mean().item()
+  column = {name: finished[:, k] for k, name in enumerate(TRACKER_COLUMNS)}
+  row.update(episodes=len(finished), physics_errors=int(column["physics_error"].sum().item()),
+             episode_return=column["return"].mean().item(),
+             episode_length=column["length"].mean().item(),
+             success_rate=column["stable_grasp"].mean().item())
+  for name in TERM_NAMES:
+    row[f"term_{name}"] = column[name].mean().item()
   return row
 
 

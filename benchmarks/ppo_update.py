@@ -80,8 +80,8 @@ def _time_update(kind, actor, critic, data, config):
   optimizer = torch.optim.Adam(loss.parameters(), lr=float(ppo.lr), fused=True)
   start = time.perf_counter()
   if kind in ("analytic", "compiled"):
-    update = AnalyticUpdate if kind == "analytic" else CompiledUpdate
-    update(loss).run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
+    update = AnalyticUpdate(loss) if kind == "analytic" else CompiledUpdate(loss)
+    update.run(optimizer, data, epochs, minibatch, float(ppo.max_grad_norm))
   else:
     buffer = ReplayBuffer(storage=LazyTensorStorage(data.numel()),
                           sampler=SamplerWithoutReplacement(), batch_size=minibatch)

@@ -279,6 +279,13 @@ def _points(value):
   return round(100 * value)  # cells compare as the tables print them, in whole percent
 
 
+def lift_bar(part):
+  """The least lift the bar asks of ``part``, in whole percent: a Table I row's
+  paper lift less 5 points, an object's (stand-in or ``ycb:`` mesh) 85."""
+  paper = _paper(part, "lift")
+  return _points(BAR_OBJECT_LIFT if paper is None else paper - BAR_LIFT_MARGIN)
+
+
 def bar(cells, wall_seconds=None):
   """One seed's cells against the bar: {criterion: (met, what falls short)};
   ``met`` is None where the cells (or the wall time) are missing."""
@@ -286,12 +293,12 @@ def bar(cells, wall_seconds=None):
   rows = [part for part, column in cells if column == "lift" and part in PAPER_TABLE_I]
   objects = [part for part, column in cells if column == "lift" and part not in PAPER_TABLE_I]
   short_lift = [f"{row} {_points(cells[(row, 'lift')])} %" for row in rows
-                if _points(cells[(row, "lift")]) < _points(_paper(row, "lift") - BAR_LIFT_MARGIN)]
+                if _points(cells[(row, "lift")]) < lift_bar(row)]
   slow = [f"{row} {cells[(row, 'recovery_time')]:.2f} s" for row in rows
           if (row, "recovery_time") in cells
           and cells[(row, "recovery_time")] >= BAR_RECOVERY_SECONDS]
   short_object = [f"{part} {_points(cells[(part, 'lift')])} %" for part in objects
-                  if _points(cells[(part, "lift")]) < _points(BAR_OBJECT_LIFT)]
+                  if _points(cells[(part, "lift")]) < lift_bar(part)]
   at_paper = sum(_points(cells[(row, column)]) >= _points(_paper(row, column))
                  for row in rows for column in LIFT_COLUMNS if (row, column) in cells)
   total = sum((row, column) in cells for row in rows for column in LIFT_COLUMNS)

@@ -1,0 +1,179 @@
+"""Every recipe run against the bar: how often a seed meets it, by variant and by cell.
+
+    python -m agents.experiments.bar_tally [--runs runs] [--output docs/recipe_tally]
+
+Reads every ``RUNS/recipe_sS`` and ``RUNS/recipe_NAME_sS`` folder (the
+layout of agents.experiments.recipe) whose best.pt has its reporting
+evaluation (``evaluation/``, and the YCB meshes' ``evaluation_ycb/`` where
+written) and holds each to the recipe's bar (:func:`agents.experiments.recipe.bar`).
+It writes, in ``--output``:
+
+* ``tally.md``: per variant its seeds and how many of them meet each
+  criterion and the whole bar; per lift cell (the Table I rows, the
+  stand-ins, the meshes) in how many runs it falls below the bar, with the
+  median and the range of its lift;
+* ``tally.csv``: one row a run, its verdict on each criterion and what
+  falls short;
+* ``tally.png``: each cell's share of runs below the bar.
+
+A variant's seeds are draws of one recipe; the cells' shares say which
+cells a next variant has to move, and by how much a single seed's pass or
+miss can be trusted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import pathlib
+import re
+import statistics
+
+from agents.cli import reports_bad_input
+from agents.experiments.recipe import BAR_CRITERIA, bar, cells, lift_bar, wall_seconds
+
+RUN_NAME = re.compile(r"^recipe(?:_(?P<variant>.+))?_s(?P<seed>\d+)$")
+DEFAULT_VARIANT = "recipe"  # runs/recipe_s<seed>: the default config
+
+
+def evaluated_runs(root):
+  """[(variant, seed, folder)] of every recipe run under ``root`` with a
+  reporting evaluation, the default recipe's first, then by variant and seed."""
+  found = []
+  for folder in pathlib.Path(root).iterdir():
+    match = RUN_NAME.match(folder.name)
+    if match and (folder / "evaluation" / "evaluation.json").exists():
+      found.append((match["variant"] or DEFAULT_VARIANT, int(match["seed"]), folder))
+  return sorted(found, key=lambda run: (run[0] != DEFAULT_VARIANT, run[0], run[1]))
+
+
+def tally(runs):
+  """Each run held to the bar: [{variant, seed, folder, criteria, whole, cells,
+  short}] where ``criteria`` is :func:`bar`'s verdicts, ``whole`` whether it
+  meets every criterion (False where one is unknown: a wall time not
+  recorded) and ``short`` the lift cells below the bar."""
+  result = []
+  for variant, seed, folder in runs:
+    run_cells = cells(folder)
+    criteria, _ = bar(run_cells, wall_seconds(folder))
+    lifts = {part: value for (part, column), value in run_cells.items() if column == "lift"}
+    short = [part for part, value in lifts.items() if round(100 * value) < lift_bar(part)]
+    result.append({"variant": variant, "seed": seed, "folder": folder, "criteria": criteria,
+                   "whole": all(met is True for met, _ in criteria.values()), "lifts": lifts,
+                   "short": short})
+  return result
+
+
+def by_variant(records):
+  """{variant: {"seeds": [...], "whole": n, criterion: n met}} in the records' order."""
+  table = {}
+  for record in records:
+    entry = table.setdefault(record["variant"], {"seeds": [], "whole": 0,
+                                                 **{c: 0 for c in BAR_CRITERIA}})
+    entry["seeds"].append(record["seed"])
+    entry["whole"] += record["whole"]
+    for criterion, (met, _) in record["criteria"].items():
+      entry[criterion] += met is True
+  return table
+
+
+def by_cell(records):
+  """[(part, runs with the cell, runs below the bar, median lift, least, most)]
+  in the order the cells first appear."""
+  parts = []
+  for record in records:
+    parts += [part for part in record["lifts"] if part not in parts]
+  rows = []
+  for part in parts:
+    values = [r["lifts"][part] for r in records if part in r["lifts"]]
+    short = sum(part in r["short"] for r in records)
+    rows.append((part, len(values), short, statistics.median(values), min(values), max(values)))
+  return rows
+
+
+def _percent(value):
+  return f"{100 * value:.0f} %"
+
+
+def markdown(records):
+  """tally.md's text."""
+  variants = by_variant(records)
+  whole = sum(r["whole"] for r in records)
+  lines = [f"{len(records)} recipe runs with a reporting evaluation, {whole} of them meeting the "
+           "whole bar (docs/training.md, \"Across seeds\"; `python -m "
+           "agents.experiments.bar_tally`).", "",
+           "| variant | seeds | whole bar | " + " | ".join(BAR_CRITERIA) + " |",
+           "|---|---|---|" + "---|" * len(BAR_CRITERIA)]
+  for variant, entry in variants.items():
+    n = len(entry["seeds"])
+    lines.append(f"| {variant} | {' '.join(map(str, entry['seeds']))} | {entry['whole']} of {n} | "
+                 + " | ".join(f"{entry[c]} of {n}" for c in BAR_CRITERIA) + " |")
+  lines += ["", "Each lift cell over the runs that have it: how many fall below the bar "
+            "(a Table I row at the paper's lift less 5 points, an object at 85 %), and its "
+            "lift:", "",
+            "| cell | bar | runs below the bar | median lift | range |", "|---|---|---|---|---|"]
+  for part, n, short, median, least, most in by_cell(records):
+    lines.append(f"| {part} | {lift_bar(part)} % | {short} of {n} | {_percent(median)} | "
+                 f"{_percent(least)}–{_percent(most)} |")
+  return "\n".join(lines) + "\n"
+
+
+def write_outputs(records, output):
+  """tally.md, tally.csv and tally.png in ``output``."""
+  output = pathlib.Path(output)
+  output.mkdir(parents=True, exist_ok=True)
+  (output / "tally.md").write_text(markdown(records))
+  with (output / "tally.csv").open("w", newline="") as handle:
+    writer = csv.writer(handle)
+    writer.writerow(["variant", "seed", "run", "whole_bar", *BAR_CRITERIA, "short"])
+    for r in records:
+      verdicts = ["" if met is None else int(met) for met, _ in r["criteria"].values()]
+      writer.writerow([r["variant"], r["seed"], r["folder"].name, int(r["whole"]), *verdicts,
+                       " ".join(r["short"])])
+  _plot(by_cell(records), len(records), output / "tally.png")
+  return output
+
+
+def _plot(cell_rows, runs, path):
+  import matplotlib  # pylint: disable=import-outside-toplevel
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt  # pylint: disable=import-outside-toplevel
+  figure, axis = plt.subplots(figsize=(7, 0.28 * len(cell_rows) + 1.2))
+  names = [part for part, *_ in cell_rows]
+  shares = [100 * short / n for _, n, short, *_ in cell_rows]
+  axis.barh(range(len(names)), shares, color="tab:red")
+  axis.set_yticks(range(len(names)), names, fontsize=8)
+  axis.invert_yaxis()
+  axis.set_xlim(0, 100)
+  axis.set_xlabel("runs below the bar [%]")
+  axis.set_title(f"Each cell below the bar, over {runs} recipe runs", fontsize=10)
+  axis.grid(axis="x", alpha=0.3)
+  figure.tight_layout()
+  figure.savefig(path, dpi=110)
+  plt.close(figure)
+
+
+def parse_args(argv=None):
+  parser = argparse.ArgumentParser(prog="python -m agents.experiments.bar_tally",
+                                   description=__doc__.splitlines()[0])
+  parser.add_argument("--runs", default="runs", help="the folder holding recipe*_s<seed>/")
+  parser.add_argument("--output", default="docs/recipe_tally")
+  return parser.parse_args(argv)
+
+
+@reports_bad_input("python -m agents.experiments.bar_tally")
+def main(argv=None):
+  args = parse_args(argv)
+  if not pathlib.Path(args.runs).is_dir():
+    raise ValueError(f"--runs {args.runs} is not a folder")
+  records = tally(evaluated_runs(args.runs))
+  if not records:
+    raise ValueError(f"no recipe run under {args.runs} has a reporting evaluation "
+                     "(recipe*_s<seed>/evaluation/evaluation.json)")
+  output = write_outputs(records, args.output)
+  print((output / "tally.md").read_text())
+  return 0
+
+
+if __name__ == "__main__":
+  raise SystemExit(main())

@@ -1,0 +1,68 @@
+"""Every recipe run against the bar, tallied by variant and by cell, on constructed runs."""
+
+import csv
+import json
+
+from agents.experiments import bar_tally
+
+PAPER_LIFTS = {"static": 0.97, "dynamic_5n": 0.98, "dynamic_8n": 0.78,
+               "close_finger_regrasp": 1.0, "shallow_regrasp": 1.0, "dynamic_regrasp": 0.83}
+
+
+def _run(root, name, lifts, wood, seconds=3000.0):
+  """A run folder as agents.experiments.recipe leaves it: the reporting
+  evaluation of its best.pt and its wall time."""
+  folder = root / name
+  (folder / "evaluation").mkdir(parents=True)
+  rows = {row: {"lift": lift, "shake_12": lift, "shake_15": lift,
+                "recovery_time": 0.4 if row.endswith("regrasp") else None}
+          for row, lift in lifts.items()}
+  props = {"wood_block": {"lift": wood, "shake_12": wood, "shake_15": wood,
+                          "recovery_time": None}}
+  (folder / "evaluation" / "evaluation.json").write_text(
+      json.dumps({"summary": {"rows": rows, "props": props}}))
+  (folder / "recipe.json").write_text(json.dumps({"train_seconds": seconds}))
+  return folder
+
+
+def test_runs_are_held_to_the_bar_and_counted_by_variant_and_cell(tmp_path):
+  runs = tmp_path / "runs"
+  _run(runs, "recipe_s0", PAPER_LIFTS, wood=0.90)                       # meets every criterion
+  _run(runs, "recipe_s1", PAPER_LIFTS | {"dynamic_8n": 0.72}, wood=0.90)  # 72 %: one below 73
+  _run(runs, "recipe_wood_s1", PAPER_LIFTS, wood=0.84)  # the block one below 85
+  _run(runs, "recipe_wood_s2", PAPER_LIFTS, wood=0.85, seconds=3700.0)  # over 60 min
+  (runs / "recipe_wood_s3").mkdir()          # not evaluated yet: left out
+  _run(runs, "ppo_other", PAPER_LIFTS, wood=0.1)  # not a recipe run: left out
+  found = bar_tally.evaluated_runs(runs)
+  assert [(variant, seed) for variant, seed, _ in found] == [
+      ("recipe", 0), ("recipe", 1), ("wood", 1), ("wood", 2)]
+  records = bar_tally.tally(found)
+  assert [r["whole"] for r in records] == [True, False, False, False]
+  assert [r["short"] for r in records] == [[], ["dynamic_8n"], ["wood_block"], []]
+  variants = bar_tally.by_variant(records)
+  assert variants["recipe"]["seeds"] == [0, 1] and variants["recipe"]["whole"] == 1
+  assert variants["recipe"]["lift within 5 points of the paper"] == 1
+  assert variants["wood"]["objects at 85 %"] == 1 and variants["wood"]["wall time under 60 min"] == 1
+  cells = {row[0]: row for row in bar_tally.by_cell(records)}
+  assert cells["dynamic_8n"][1:] == (4, 1, 0.78, 0.72, 0.78)  # runs, below, median, least, most
+  assert cells["wood_block"][1:3] == (4, 1)
+
+  output = bar_tally.write_outputs(records, tmp_path / "tally")
+  text = (output / "tally.md").read_text()
+  assert "4 recipe runs with a reporting evaluation, 1 of them meeting the whole bar" in text
+  assert "| recipe | 0 1 | 1 of 2 | 1 of 2 | 2 of 2 | 2 of 2 | 2 of 2 |" in text
+  assert "| dynamic_8n | 73 % | 1 of 4 | 78 % | 72 %–78 % |" in text
+  with (output / "tally.csv").open(newline="") as handle:
+    rows = list(csv.DictReader(handle))
+  assert [row["run"] for row in rows] == ["recipe_s0", "recipe_s1", "recipe_wood_s1",
+                                          "recipe_wood_s2"]
+  assert rows[3]["wall time under 60 min"] == "0" and rows[2]["short"] == "wood_block"
+  assert (output / "tally.png").stat().st_size > 5_000
+
+
+def test_the_command_says_what_is_wrong_with_its_folder(tmp_path, capsys):
+  assert bar_tally.main(["--runs", str(tmp_path / "missing")]) == 2
+  assert "is not a folder" in capsys.readouterr().err
+  (tmp_path / "runs" / "recipe_s0").mkdir(parents=True)
+  assert bar_tally.main(["--runs", str(tmp_path / "runs"), "--output", str(tmp_path / "out")]) == 2
+  assert "no recipe run" in capsys.readouterr().err

@@ -46,12 +46,15 @@ def test_runs_are_held_to_the_bar_and_counted_by_variant_and_cell(tmp_path):
   cells = {row[0]: row for row in bar_tally.by_cell(records)}
   assert cells["dynamic_8n"][1:] == (4, 1, 0.78, 0.72, 0.78)  # runs, below, median, least, most
   assert cells["wood_block"][1:3] == (4, 1)
+  # Every other cell clears the bar in all four: 3/4 (8 N) times 3/4 (the block).
+  assert bar_tally.independent_share(bar_tally.by_cell(records)) == 0.5625
 
   output = bar_tally.write_outputs(records, tmp_path / "tally")
   text = (output / "tally.md").read_text()
   assert "4 recipe runs with a reporting evaluation, 1 of them meeting the whole bar" in text
   assert "| recipe | 0 1 | 1 of 2 | 1 of 2 | 2 of 2 | 2 of 2 | 2 of 2 |" in text
   assert "| dynamic_8n | 73 % | 1 of 4 | 78 % | 72 %–78 % |" in text
+  assert "2 of 4 runs clear every lift cell" in text and ", 56 % would." in text
   with (output / "tally.csv").open(newline="") as handle:
     rows = list(csv.DictReader(handle))
   assert [row["run"] for row in rows] == ["recipe_s0", "recipe_s1", "recipe_wood_s1",

@@ -91,6 +91,16 @@ def by_cell(records):
   return rows
 
 
+def independent_share(cell_rows):
+  """The share of runs that would clear every lift cell if the cells fell
+  short independently, each as often as it did: the product of their shares
+  at or above the bar."""
+  share = 1.0
+  for _, n, short, *_ in cell_rows:
+    share *= 1 - short / n
+  return share
+
+
 def _percent(value):
   return f"{100 * value:.0f} %"
 
@@ -112,9 +122,14 @@ def markdown(records):
             "(a Table I row at the paper's lift less 5 points, an object at 85 %), and its "
             "lift:", "",
             "| cell | bar | runs below the bar | median lift | range |", "|---|---|---|---|---|"]
-  for part, n, short, median, least, most in by_cell(records):
+  cell_rows = by_cell(records)
+  for part, n, short, median, least, most in cell_rows:
     lines.append(f"| {part} | {lift_bar(part)} % | {short} of {n} | {_percent(median)} | "
                  f"{_percent(least)}–{_percent(most)} |")
+  clear = sum(not r["short"] for r in records)
+  lines += ["", f"{clear} of {len(records)} runs clear every lift cell; were the cells to fall "
+            f"short independently, each as often as above, {_percent(independent_share(cell_rows))}"
+            " would."]
   return "\n".join(lines) + "\n"
 
 

@@ -25,9 +25,21 @@ def _run(root, name, lifts, wood, seconds=3000.0):
   return folder
 
 
+def _selection(folder, snapshots):
+  """selection.csv with one row a snapshot: {cell: lift} each."""
+  columns = [f"lift_{cell}" for cell in snapshots[0]]
+  lines = ["iteration," + ",".join(columns) + ",mean_lift"]
+  for k, lifts in enumerate(snapshots):
+    lines.append(f"{100 * (k + 1)}," + ",".join(f"{v:.4f}" for v in lifts.values()) + ",0.9")
+  (folder / "selection.csv").write_text("\n".join(lines) + "\n")
+
+
 def test_runs_are_held_to_the_bar_and_counted_by_variant_and_cell(tmp_path):
   runs = tmp_path / "runs"
-  _run(runs, "recipe_s0", PAPER_LIFTS, wood=0.90)                       # meets every criterion
+  passing = _run(runs, "recipe_s0", PAPER_LIFTS, wood=0.90)             # meets every criterion
+  _selection(passing, [PAPER_LIFTS | {"wood_block": 0.85},                    # at the bar
+                       PAPER_LIFTS | {"wood_block": 0.80},                    # the block short
+                       PAPER_LIFTS | {"dynamic_8n": 0.70, "wood_block": 0.9}])  # 8 N short
   _run(runs, "recipe_s1", PAPER_LIFTS | {"dynamic_8n": 0.72}, wood=0.90)  # 72 %: one below 73
   _run(runs, "recipe_wood_s1", PAPER_LIFTS, wood=0.84)  # the block one below 85
   _run(runs, "recipe_wood_s2", PAPER_LIFTS, wood=0.85, seconds=3700.0)  # over 60 min
@@ -39,6 +51,7 @@ def test_runs_are_held_to_the_bar_and_counted_by_variant_and_cell(tmp_path):
   records = bar_tally.tally(found)
   assert [r["whole"] for r in records] == [True, False, False, False]
   assert [r["short"] for r in records] == [[], ["dynamic_8n"], ["wood_block"], []]
+  assert [r["selection"] for r in records] == [(3, 1), (0, 0), (0, 0), (0, 0)]
   variants = bar_tally.by_variant(records)
   assert variants["recipe"]["seeds"] == [0, 1] and variants["recipe"]["whole"] == 1
   assert variants["recipe"]["lift within 5 points of the paper"] == 1
@@ -55,11 +68,13 @@ def test_runs_are_held_to_the_bar_and_counted_by_variant_and_cell(tmp_path):
   assert "| recipe | 0 1 | 1 of 2 | 1 of 2 | 2 of 2 | 2 of 2 | 2 of 2 |" in text
   assert "| dynamic_8n | 73 % | 1 of 4 | 78 % | 72 %–78 % |" in text
   assert "2 of 4 runs clear every lift cell" in text and ", 56 % would." in text
+  assert "Selection read 3 snapshots of 1 runs on its seeds: 1 of them, in 1 runs" in text
   with (output / "tally.csv").open(newline="") as handle:
     rows = list(csv.DictReader(handle))
   assert [row["run"] for row in rows] == ["recipe_s0", "recipe_s1", "recipe_wood_s1",
                                           "recipe_wood_s2"]
   assert rows[3]["wall time under 60 min"] == "0" and rows[2]["short"] == "wood_block"
+  assert (rows[0]["selected_snapshots"], rows[0]["snapshots_at_bar"]) == ("3", "1")
   assert (output / "tally.png").stat().st_size > 5_000
 
 

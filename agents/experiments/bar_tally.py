@@ -12,8 +12,9 @@ It writes, in ``--output``:
   criterion and the whole bar; per lift cell (the Table I rows, the
   stand-ins, the meshes) in how many runs it falls below the bar, with the
   median and the range of its lift;
-* ``tally.csv``: one row a run, its verdict on each criterion and what
-  falls short;
+* ``tally.csv``: one row a run, its verdict on each criterion, what falls
+  short, and how many of the snapshots its selection read (selection.csv)
+  read the bar on the selection seeds;
 * ``tally.png``: each cell's share of runs below the bar.
 
 A variant's seeds are draws of one recipe; the cells' shares say which
@@ -31,6 +32,7 @@ import statistics
 
 from agents.cli import reports_bad_input
 from agents.experiments.recipe import BAR_CRITERIA, bar, cells, lift_bar, wall_seconds
+from agents.training.selection import TABLE_NAME
 
 RUN_NAME = re.compile(r"^recipe(?:_(?P<variant>.+))?_s(?P<seed>\d+)$")
 DEFAULT_VARIANT = "recipe"  # runs/recipe_s<seed>: the default config
@@ -47,11 +49,27 @@ def evaluated_runs(root):
   return sorted(found, key=lambda run: (run[0] != DEFAULT_VARIANT, run[0], run[1]))
 
 
+def selection_at_bar(folder):
+  """(snapshots the run's selection read, how many of them read every cell at
+  or above the bar on the selection seeds), from its selection.csv; (0, 0)
+  without one. Selection sees the stand-ins, not the YCB meshes."""
+  path = pathlib.Path(folder) / TABLE_NAME
+  if not path.exists():
+    return 0, 0
+  with path.open(newline="") as handle:
+    snapshots = list(csv.DictReader(handle))
+  at_bar = sum(all(round(100 * float(value)) >= lift_bar(column[len("lift_"):])
+                   for column, value in snapshot.items() if column.startswith("lift_") and value)
+               for snapshot in snapshots)
+  return len(snapshots), at_bar
+
+
 def tally(runs):
-  """Each run held to the bar: [{variant, seed, folder, criteria, whole, cells,
-  short}] where ``criteria`` is :func:`bar`'s verdicts, ``whole`` whether it
-  meets every criterion (False where one is unknown: a wall time not
-  recorded) and ``short`` the lift cells below the bar."""
+  """Each run held to the bar: [{variant, seed, folder, criteria, whole, lifts,
+  short, selection}] where ``criteria`` is :func:`bar`'s verdicts, ``whole``
+  whether it meets every criterion (False where one is unknown: a wall time
+  not recorded), ``short`` the lift cells below the bar and ``selection``
+  :func:`selection_at_bar`'s pair."""
   result = []
   for variant, seed, folder in runs:
     run_cells = cells(folder)
@@ -60,7 +78,7 @@ def tally(runs):
     short = [part for part, value in lifts.items() if round(100 * value) < lift_bar(part)]
     result.append({"variant": variant, "seed": seed, "folder": folder, "criteria": criteria,
                    "whole": all(met is True for met, _ in criteria.values()), "lifts": lifts,
-                   "short": short})
+                   "short": short, "selection": selection_at_bar(folder)})
   return result
 
 
@@ -130,6 +148,13 @@ def markdown(records):
   lines += ["", f"{clear} of {len(records)} runs clear every lift cell; were the cells to fall "
             f"short independently, each as often as above, {_percent(independent_share(cell_rows))}"
             " would."]
+  selected = [r["selection"] for r in records if r["selection"][0]]
+  if selected:
+    snapshots = sum(n for n, _ in selected)
+    at_bar = sum(k for _, k in selected)
+    lines += ["", f"Selection read {snapshots} snapshots of {len(selected)} runs on its seeds: "
+              f"{at_bar} of them, in {sum(k > 0 for _, k in selected)} runs, at or above the bar "
+              "on every row and stand-in (20 trials a cell; the YCB meshes unseen there)."]
   return "\n".join(lines) + "\n"
 
 
@@ -140,11 +165,12 @@ def write_outputs(records, output):
   (output / "tally.md").write_text(markdown(records))
   with (output / "tally.csv").open("w", newline="") as handle:
     writer = csv.writer(handle)
-    writer.writerow(["variant", "seed", "run", "whole_bar", *BAR_CRITERIA, "short"])
+    writer.writerow(["variant", "seed", "run", "whole_bar", *BAR_CRITERIA, "short",
+                     "selected_snapshots", "snapshots_at_bar"])
     for r in records:
       verdicts = ["" if met is None else int(met) for met, _ in r["criteria"].values()]
       writer.writerow([r["variant"], r["seed"], r["folder"].name, int(r["whole"]), *verdicts,
-                       " ".join(r["short"])])
+                       " ".join(r["short"]), *r["selection"]])
   _plot(by_cell(records), len(records), output / "tally.png")
   return output
 

@@ -84,3 +84,45 @@ def test_the_command_says_what_is_wrong_with_its_folder(tmp_path, capsys):
   (tmp_path / "runs" / "recipe_s0").mkdir(parents=True)
   assert bar_tally.main(["--runs", str(tmp_path / "runs"), "--output", str(tmp_path / "out")]) == 2
   assert "no recipe run" in capsys.readouterr().err
+
+
+def _push_trials(folder, lifted_seeds, seeds):
+  """Adds the 8 N row's trials to a run's evaluation.json: lifted where the
+  trial seed is in ``lifted_seeds``."""
+  path = folder / "evaluation" / "evaluation.json"
+  record = json.loads(path.read_text())
+  record["trials"] = [{"row": "dynamic_8n", "prop": None, "seed": seed,
+                       "lift": seed in lifted_seeds} for seed in seeds]
+  record["trials"].append({"row": "static", "prop": None, "seed": 5000, "lift": False})
+  path.write_text(json.dumps(record))
+
+
+def test_the_8n_trials_split_by_where_the_push_leaves_the_cube(tmp_path):
+  # Ten trial seeds: 1 leaves the workspace, 3 stop out of reach, 6 within it.
+  classes = {1000: "left", **{s: "out_of_reach" for s in (1001, 1002, 1003)},
+             **{s: "in_reach" for s in range(1004, 1010)}}
+  push_csv = tmp_path / "push_reach.csv"
+  push_csv.write_text("seed,class\n" + "".join(f"{s},{c}\n" for s, c in classes.items()))
+  runs = tmp_path / "runs"
+  seeds = list(classes)
+  at_bar = _run(runs, "recipe_s0", PAPER_LIFTS, wood=0.9)
+  _push_trials(at_bar, {1001, 1002, *range(1004, 1010)}, seeds)     # 2 caught, 6 in reach
+  below = _run(runs, "recipe_s1", PAPER_LIFTS | {"dynamic_8n": 0.5}, wood=0.9)
+  _push_trials(below, {1001, 1004, 1005, 1006}, seeds)              # 1 caught, 3 in reach
+  below2 = _run(runs, "recipe_s2", PAPER_LIFTS | {"dynamic_8n": 0.6}, wood=0.9)
+  _push_trials(below2, {1000, 1001, 1002, 1004, 1005, 1006, 1007, 1008}, seeds)
+  other_seeds = _run(runs, "recipe_s3", PAPER_LIFTS, wood=0.9)
+  _push_trials(other_seeds, set(), range(2000, 2010))  # seeds push_reach did not classify: left out
+  records = bar_tally.tally(bar_tally.evaluated_runs(runs))
+  split, sizes = bar_tally.push_split(records, bar_tally.read_push_classes(push_csv))
+  assert sizes == {"left": 1, "out_of_reach": 3, "in_reach": 6}
+  assert split == [(True, {"left": 0, "out_of_reach": 2, "in_reach": 6}),
+                   (False, {"left": 0, "out_of_reach": 1, "in_reach": 3}),
+                   (False, {"left": 1, "out_of_reach": 2, "in_reach": 5})]
+  output = bar_tally.write_outputs(records, tmp_path / "tally", push_classes=push_csv)
+  text = (output / "tally.md").read_text()
+  assert "| out of reach | 3 | 2 (2–2) | 1.5 (1–2) |" in text
+  assert "| in reach | 6 | 6 (6–6) | 4 (3–5) |" in text
+  assert "1 runs at the bar, 2 below it." in text
+  assert bar_tally.main(["--runs", str(runs), "--output", str(tmp_path / "t2"),
+                         "--push-classes", str(tmp_path / "missing.csv")]) == 2

@@ -1,6 +1,7 @@
 """Every recipe run against the bar: how often a seed meets it, by variant and by cell.
 
     python -m agents.experiments.bar_tally [--runs runs] [--output docs/recipe_tally]
+        [--push-classes docs/push_reach/push_reach.csv]
 
 Reads every ``RUNS/recipe_sS`` and ``RUNS/recipe_NAME_sS`` folder (the
 layout of agents.experiments.recipe) whose best.pt has its reporting
@@ -17,6 +18,14 @@ It writes, in ``--output``:
   read the bar on the selection seeds;
 * ``tally.png``: each cell's share of runs below the bar.
 
+With ``--push-classes`` (the ``push_reach.csv`` of ``python -m
+agents.experiments.push_reach`` on the dynamic 8 N row and the reporting
+seeds; by default the committed one where present) tally.md also splits each run's
+8 N trials by where the push alone leaves the cube (left the workspace,
+out of reach, in reach) and gives the lifted trials of each class for the
+runs at the bar and for those below it: whether a run falls short by
+losing cubes that stop within reach or by not catching those that do not.
+
 A variant's seeds are draws of one recipe; the cells' shares say which
 cells a next variant has to move, and by how much a single seed's pass or
 miss can be trusted.
@@ -26,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import pathlib
 import re
 import statistics
@@ -34,6 +44,9 @@ from agents.cli import reports_bad_input
 from agents.experiments.recipe import BAR_CRITERIA, bar, cells, lift_bar, wall_seconds
 from agents.training.selection import TABLE_NAME
 
+PUSH_ROW = "dynamic_8n"  # the row push_reach.csv classifies (push_reach's default)
+PUSH_CLASSES = ("left", "out_of_reach", "in_reach")  # agents.experiments.push_reach.CLASSES
+DEFAULT_PUSH_CLASSES = pathlib.Path("docs/push_reach/push_reach.csv")
 RUN_NAME = re.compile(r"^recipe(?:_(?P<variant>.+))?_s(?P<seed>\d+)$")
 DEFAULT_VARIANT = "recipe"  # runs/recipe_s<seed>: the default config
 
@@ -119,12 +132,54 @@ def independent_share(cell_rows):
   return share
 
 
+def read_push_classes(path):
+  """{trial seed: class} of a push_reach.csv."""
+  with pathlib.Path(path).open(newline="") as handle:
+    return {int(row["seed"]): row["class"] for row in csv.DictReader(handle)}
+
+
+def push_split(records, classes):
+  """Each run's trials of the 8 N row by push class: [(run at the row's bar,
+  {class: lifted trials})] for the runs whose every trial of the row has a
+  class (the same trial seeds as push_reach's), and {class: trials}."""
+  split = []
+  for record in records:
+    path = pathlib.Path(record["folder"]) / "evaluation" / "evaluation.json"
+    trials = [t for t in json.loads(path.read_text()).get("trials", [])
+              if t["row"] == PUSH_ROW and t.get("prop") is None]
+    if not trials or any(t["seed"] not in classes for t in trials):
+      continue
+    lifted = {name: 0 for name in PUSH_CLASSES}
+    for trial in trials:
+      lifted[classes[trial["seed"]]] += bool(trial["lift"])
+    split.append((PUSH_ROW not in record["short"], lifted))
+  sizes = {name: sum(c == name for c in classes.values()) for name in PUSH_CLASSES}
+  return split, sizes
+
+
+def _push_lines(split, sizes):
+  lines = ["", f"The {PUSH_ROW} trials by where the push alone leaves the cube "
+           "(`push_reach.csv`, the passive hand at home), lifted of each class: the "
+           "median (and range) over the runs at the row's bar and over those below it:", "",
+           "| class | trials | runs at the bar | runs below the bar |", "|---|---|---|---|"]
+  groups = [[lifted for at, lifted in split if at], [lifted for at, lifted in split if not at]]
+  for name in PUSH_CLASSES:
+    shown = []
+    for group in groups:
+      values = [lifted[name] for lifted in group]
+      shown.append(f"{statistics.median(values):g} ({min(values)}–{max(values)})"
+                   if values else "–")
+    lines.append(f"| {name.replace('_', ' ')} | {sizes[name]} | " + " | ".join(shown) + " |")
+  lines += ["", f"{len(groups[0])} runs at the bar, {len(groups[1])} below it."]
+  return lines
+
+
 def _percent(value):
   return f"{100 * value:.0f} %"
 
 
-def markdown(records):
-  """tally.md's text."""
+def markdown(records, push=None):
+  """tally.md's text; ``push`` :func:`push_split`'s pair, or None."""
   variants = by_variant(records)
   whole = sum(r["whole"] for r in records)
   lines = [f"{len(records)} recipe runs with a reporting evaluation, {whole} of them meeting the "
@@ -155,14 +210,18 @@ def markdown(records):
     lines += ["", f"Selection read {snapshots} snapshots of {len(selected)} runs on its seeds: "
               f"{at_bar} of them, in {sum(k > 0 for _, k in selected)} runs, at or above the bar "
               "on every row and stand-in (20 trials a cell; the YCB meshes unseen there)."]
+  if push and push[0]:
+    lines += _push_lines(*push)
   return "\n".join(lines) + "\n"
 
 
-def write_outputs(records, output):
-  """tally.md, tally.csv and tally.png in ``output``."""
+def write_outputs(records, output, push_classes=None):
+  """tally.md, tally.csv and tally.png in ``output``; ``push_classes`` a
+  push_reach.csv for the 8 N split, or None."""
   output = pathlib.Path(output)
   output.mkdir(parents=True, exist_ok=True)
-  (output / "tally.md").write_text(markdown(records))
+  push = push_split(records, read_push_classes(push_classes)) if push_classes else None
+  (output / "tally.md").write_text(markdown(records, push))
   with (output / "tally.csv").open("w", newline="") as handle:
     writer = csv.writer(handle)
     writer.writerow(["variant", "seed", "run", "whole_bar", *BAR_CRITERIA, "short",
@@ -199,6 +258,9 @@ def parse_args(argv=None):
                                    description=__doc__.splitlines()[0])
   parser.add_argument("--runs", default="runs", help="the folder holding recipe*_s<seed>/")
   parser.add_argument("--output", default="docs/recipe_tally")
+  parser.add_argument("--push-classes", default=None,
+                      help="push_reach.csv of the 8 N row on the reporting seeds (default "
+                      f"{DEFAULT_PUSH_CLASSES}, skipped where missing)")
   return parser.parse_args(argv)
 
 
@@ -211,7 +273,13 @@ def main(argv=None):
   if not records:
     raise ValueError(f"no recipe run under {args.runs} has a reporting evaluation "
                      "(recipe*_s<seed>/evaluation/evaluation.json)")
-  output = write_outputs(records, args.output)
+  if args.push_classes is None:
+    push_classes = DEFAULT_PUSH_CLASSES if DEFAULT_PUSH_CLASSES.exists() else None
+  elif pathlib.Path(args.push_classes).is_file():
+    push_classes = pathlib.Path(args.push_classes)
+  else:
+    raise ValueError(f"--push-classes {args.push_classes} is not a file")
+  output = write_outputs(records, args.output, push_classes)
   print((output / "tally.md").read_text())
   return 0
 

@@ -55,7 +55,8 @@ def test_runs_are_held_to_the_bar_and_counted_by_variant_and_cell(tmp_path):
   variants = bar_tally.by_variant(records)
   assert variants["recipe"]["seeds"] == [0, 1] and variants["recipe"]["whole"] == 1
   assert variants["recipe"]["lift within 5 points of the paper"] == 1
-  assert variants["wood"]["objects at 85 %"] == 1 and variants["wood"]["wall time under 60 min"] == 1
+  assert variants["wood"]["objects at 85 %"] == 1
+  assert variants["wood"]["wall time under 60 min"] == 1
   cells = {row[0]: row for row in bar_tally.by_cell(records)}
   assert cells["dynamic_8n"][1:] == (4, 1, 0.78, 0.72, 0.78)  # runs, below, median, least, most
   assert cells["wood_block"][1:3] == (4, 1)

@@ -41,11 +41,11 @@ import re
 import statistics
 
 from agents.cli import reports_bad_input
-from agents.experiments.recipe import BAR_CRITERIA, bar, cells, lift_bar, wall_seconds
+from agents.experiments.push_reach import CLASSES as PUSH_CLASSES
+from agents.experiments.recipe import BAR_CRITERIA, bar, below_bar, cells, lift_bar, wall_seconds
 from agents.training.selection import TABLE_NAME
 
 PUSH_ROW = "dynamic_8n"  # the row push_reach.csv classifies (push_reach's default)
-PUSH_CLASSES = ("left", "out_of_reach", "in_reach")  # agents.experiments.push_reach.CLASSES
 DEFAULT_PUSH_CLASSES = pathlib.Path("docs/push_reach/push_reach.csv")
 RUN_NAME = re.compile(r"^recipe(?:_(?P<variant>.+))?_s(?P<seed>\d+)$")
 DEFAULT_VARIANT = "recipe"  # runs/recipe_s<seed>: the default config
@@ -71,8 +71,9 @@ def selection_at_bar(folder):
     return 0, 0
   with path.open(newline="") as handle:
     snapshots = list(csv.DictReader(handle))
-  at_bar = sum(all(round(100 * float(value)) >= lift_bar(column[len("lift_"):])
-                   for column, value in snapshot.items() if column.startswith("lift_") and value)
+  at_bar = sum(not any(below_bar(column[len("lift_"):], float(value))
+                       for column, value in snapshot.items()
+                       if column.startswith("lift_") and value)
                for snapshot in snapshots)
   return len(snapshots), at_bar
 
@@ -88,7 +89,7 @@ def tally(runs):
     run_cells = cells(folder)
     criteria, _ = bar(run_cells, wall_seconds(folder))
     lifts = {part: value for (part, column), value in run_cells.items() if column == "lift"}
-    short = [part for part, value in lifts.items() if round(100 * value) < lift_bar(part)]
+    short = [part for part, value in lifts.items() if below_bar(part, value)]
     result.append({"variant": variant, "seed": seed, "folder": folder, "criteria": criteria,
                    "whole": all(met is True for met, _ in criteria.values()), "lifts": lifts,
                    "short": short, "selection": selection_at_bar(folder)})

@@ -286,6 +286,12 @@ def lift_bar(part):
   return _points(BAR_OBJECT_LIFT if paper is None else paper - BAR_LIFT_MARGIN)
 
 
+def below_bar(part, lift):
+  """Whether a lift rate of ``part`` falls below :func:`lift_bar`, as the
+  tables print it (in whole percent)."""
+  return _points(lift) < lift_bar(part)
+
+
 def bar(cells, wall_seconds=None):
   """One seed's cells against the bar: {criterion: (met, what falls short)};
   ``met`` is None where the cells (or the wall time) are missing."""
@@ -293,12 +299,12 @@ def bar(cells, wall_seconds=None):
   rows = [part for part, column in cells if column == "lift" and part in PAPER_TABLE_I]
   objects = [part for part, column in cells if column == "lift" and part not in PAPER_TABLE_I]
   short_lift = [f"{row} {_points(cells[(row, 'lift')])} %" for row in rows
-                if _points(cells[(row, "lift")]) < lift_bar(row)]
+                if below_bar(row, cells[(row, "lift")])]
   slow = [f"{row} {cells[(row, 'recovery_time')]:.2f} s" for row in rows
           if (row, "recovery_time") in cells
           and cells[(row, "recovery_time")] >= BAR_RECOVERY_SECONDS]
   short_object = [f"{part} {_points(cells[(part, 'lift')])} %" for part in objects
-                  if _points(cells[(part, "lift")]) < lift_bar(part)]
+                  if below_bar(part, cells[(part, "lift")])]
   at_paper = sum(_points(cells[(row, column)]) >= _points(_paper(row, column))
                  for row in rows for column in LIFT_COLUMNS if (row, column) in cells)
   total = sum((row, column) in cells for row in rows for column in LIFT_COLUMNS)
